@@ -1,0 +1,187 @@
+#include "kinematics.h"
+
+#include <urdf_model/model.h>
+
+#include <cmath>
+#include <deque>
+#include <stdexcept>
+
+namespace foliated
+{
+namespace
+{
+Eigen::Isometry3d to_isometry(const urdf::Pose &p)
+{
+    Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+    t.linear() = Eigen::Quaterniond(p.rotation.w, p.rotation.x, p.rotation.y, p.rotation.z).toRotationMatrix();
+    t.translation() = Eigen::Vector3d(p.position.x, p.position.y, p.position.z);
+    return t;
+}
+
+// Motion of a joint of `kind` about/along the unit `axis` by `value`.
+Eigen::Isometry3d joint_motion(JointKind kind, const Eigen::Vector3d &axis, double value)
+{
+    Eigen::Isometry3d m = Eigen::Isometry3d::Identity();
+    if (kind == JointKind::Prismatic)
+        m.translation() = axis * value;
+    else if (kind != JointKind::Fixed)
+        m.linear() = Eigen::AngleAxisd(value, axis).toRotationMatrix();
+    return m;
+}
+}  // namespace
+
+Kinematics::Kinematics(const urdf::ModelInterface &model, const std::vector<std::string> &group,
+                       const std::map<std::string, double> &fixed)
+{
+    auto root = model.getRoot();
+    if (!root)
+        throw std::runtime_error("URDF has no root link");
+    // Breadth-first from the root so that parents come before children.
+    std::deque<std::pair<urdf::LinkConstSharedPtr, int>> queue{{root, -1}};
+    std::map<std::string, int> joint_child;
+    while (!queue.empty())
+    {
+        auto [link, parent] = queue.front();
+        queue.pop_front();
+        KinLink k;
+        k.name = link->name;
+        k.parent = parent;
+        if (auto joint = link->parent_joint)
+        {
+            k.joint_name = joint->name;
+            k.origin = to_isometry(joint->parent_to_joint_origin_transform);
+            Eigen::Vector3d axis(joint->axis.x, joint->axis.y, joint->axis.z);
+            switch (joint->type)
+            {
+                case urdf::Joint::REVOLUTE:
+                    k.kind = JointKind::Revolute;
+                    break;
+                case urdf::Joint::CONTINUOUS:
+                    k.kind = JointKind::Continuous;
+                    break;
+                case urdf::Joint::PRISMATIC:
+                    k.kind = JointKind::Prismatic;
+                    break;
+                case urdf::Joint::FIXED:
+                    k.kind = JointKind::Fixed;
+                    break;
+                default:
+                    throw std::runtime_error("joint `" + joint->name +
+                                             "`: type not supported (expected revolute, continuous, "
+                                             "prismatic or fixed)");
+            }
+            if (k.kind != JointKind::Fixed)
+            {
+                if (axis.norm() < 1e-12)
+                    throw std::runtime_error("joint `" + joint->name + "`: zero axis");
+                k.axis = axis.normalized();
+            }
+            joint_child[joint->name] = static_cast<int>(links_.size());
+        }
+        int self = static_cast<int>(links_.size());
+        links_.push_back(k);
+        for (const auto &child : link->child_links)
+            queue.emplace_back(child, self);
+    }
+
+    // Joints of the group get configuration indices; other movable joints are frozen at their value.
+    for (std::size_t j = 0; j < group.size(); ++j)
+    {
+        auto it = joint_child.find(group[j]);
+        if (it == joint_child.end())
+            throw std::runtime_error("planning group joint `" + group[j] + "` is not a joint of the URDF");
+        KinLink &k = links_[it->second];
+        if (k.kind == JointKind::Fixed)
+            throw std::runtime_error("planning group joint `" + group[j] + "` is fixed (expected a movable joint)");
+        if (k.q_index >= 0)
+            throw std::runtime_error("planning group joint `" + group[j] + "` is listed twice");
+        k.q_index = static_cast<int>(j);
+        q_links_.push_back(it->second);
+        joint_names_.push_back(group[j]);
+        auto joint = model.getJoint(group[j]);
+        if (k.kind == JointKind::Continuous || !joint->limits)
+        {
+            lower_.push_back(-M_PI);
+            upper_.push_back(M_PI);
+        }
+        else
+        {
+            if (!(joint->limits->lower < joint->limits->upper))
+                throw std::runtime_error("joint `" + group[j] + "`: <limit> lower must be below upper");
+            lower_.push_back(joint->limits->lower);
+            upper_.push_back(joint->limits->upper);
+        }
+    }
+    for (const auto &[name, value] : fixed)
+        if (joint_child.find(name) == joint_child.end())
+            throw std::runtime_error("fixed joint value given for `" + name + "`, which is not a joint of the URDF");
+    for (auto &k : links_)
+    {
+        if (k.q_index >= 0 || k.kind == JointKind::Fixed || k.parent < 0)
+            continue;
+        auto it = fixed.find(k.joint_name);
+        double value = it == fixed.end() ? 0.0 : it->second;
+        k.origin = k.origin * joint_motion(k.kind, k.axis, value);
+        k.kind = JointKind::Fixed;
+    }
+
+    const std::size_t n = dof();
+    ancestors_.assign(links_.size() * n, 0);
+    moving_.assign(links_.size(), 0);
+    for (std::size_t l = 0; l < links_.size(); ++l)
+    {
+        for (int a = static_cast<int>(l); a >= 0; a = links_[a].parent)
+            if (links_[a].q_index >= 0)
+            {
+                ancestors_[l * n + links_[a].q_index] = 1;
+                moving_[l] = 1;
+            }
+    }
+}
+
+int Kinematics::find_link(const std::string &name) const
+{
+    for (std::size_t i = 0; i < links_.size(); ++i)
+        if (links_[i].name == name)
+            return static_cast<int>(i);
+    return -1;
+}
+
+void Kinematics::forward(const double *q, std::vector<Eigen::Isometry3d> &out) const
+{
+    out.resize(links_.size());
+    out[0].setIdentity();
+    for (std::size_t i = 1; i < links_.size(); ++i)
+    {
+        const KinLink &k = links_[i];
+        if (k.q_index < 0)
+            out[i] = out[k.parent] * k.origin;
+        else
+            out[i] = out[k.parent] * k.origin * joint_motion(k.kind, k.axis, q[k.q_index]);
+    }
+}
+
+void Kinematics::jacobian(const double * /*q*/, const std::vector<Eigen::Isometry3d> &poses, std::size_t l,
+                          Eigen::Ref<Eigen::Matrix<double, 6, Eigen::Dynamic>> out) const
+{
+    out.setZero();
+    const Eigen::Vector3d p = poses[l].translation();
+    for (std::size_t j = 0; j < dof(); ++j)
+    {
+        if (!moved_by(l, j))
+            continue;
+        const KinLink &k = links_[q_links_[j]];
+        // The joint frame is the child link's frame before the joint's own motion; for a revolute joint the
+        // axis and the position are the same in both, for a prismatic one the axis is too.
+        const Eigen::Isometry3d frame = poses[k.parent] * k.origin;
+        const Eigen::Vector3d z = frame.linear() * k.axis;
+        if (k.kind == JointKind::Prismatic)
+            out.block<3, 1>(0, j) = z;
+        else
+        {
+            out.block<3, 1>(0, j) = z.cross(p - frame.translation());
+            out.block<3, 1>(3, j) = z;
+        }
+    }
+}
+}  // namespace foliated

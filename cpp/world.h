@@ -1,0 +1,88 @@
+// A world = robot (kinematics + collision geometry from URDF) + static scene + at most one manipulated
+// object, placed in the scene or held by a link. One World per thread: queries reuse internal buffers.
+#pragma once
+
+#include "kinematics.h"
+
+#include <fcl/narrowphase/collision_object.h>
+#include <rust/cxx.h>
+
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace foliated
+{
+struct RobotSpec;
+struct ShapeSpec;
+struct Pose;
+struct CheckReport;
+struct IkRequest;
+struct IkResult;
+enum class Validity : std::uint8_t;
+
+/// One collision shape with its owner (a link, the scene or the manipulated object).
+struct Geom
+{
+    std::string owner;  // link, obstacle or object name (for reports)
+    int link = -1;      // link index for robot geometry, -1 otherwise
+    Eigen::Isometry3d local = Eigen::Isometry3d::Identity();  // pose in the owner's frame
+    std::unique_ptr<fcl::CollisionObjectd> object;
+};
+
+class World
+{
+public:
+    explicit World(const RobotSpec &spec);
+    World(const RobotSpec &spec, const urdf::ModelInterface &model);
+
+    std::size_t dof() const { return kin_.dof(); }
+    rust::Vec<rust::String> joint_names() const;
+    rust::Vec<double> joint_bounds() const;
+    rust::Vec<rust::String> link_names() const;
+
+    void fk_all(rust::Slice<const double> q, rust::Slice<double> out);
+    Pose link_pose(rust::Slice<const double> q, std::size_t link);
+    void jacobian(rust::Slice<const double> q, std::size_t link, rust::Slice<double> out);
+
+    void add_obstacle(rust::Str name, const ShapeSpec &shape);
+    void clear_obstacles();
+    void set_object(rust::Str name, rust::Slice<const ShapeSpec> shapes, rust::Slice<const rust::String> allowed);
+    void place_object(const Pose &pose);
+    void attach_object(std::size_t link, const Pose &object_in_link);
+    void remove_object();
+
+    Validity check(rust::Slice<const double> q);
+    CheckReport check_report(rust::Slice<const double> q);
+    IkResult ik(const IkRequest &request);
+
+    // For C++ callers (the manifold planner): the same operations on raw pointers, no checks.
+    const Kinematics &kinematics() const { return kin_; }
+    const std::vector<Eigen::Isometry3d> &poses_for(const double *q);
+    Validity validity(const double *q, std::vector<std::pair<std::string, std::string>> *pairs);
+
+private:
+    void update_robot(const double *q);
+    void update_object();
+    bool collide(Geom &a, Geom &b) const;
+    void require_q(std::size_t n) const;
+    void require_link(std::size_t link) const;
+
+    Kinematics kin_;
+    std::vector<Eigen::Isometry3d> poses_;
+    Eigen::Matrix<double, 6, Eigen::Dynamic> jac_;  // Jacobian buffer, sized once
+    std::vector<Geom> robot_;       // robot collision geometry
+    std::vector<std::pair<int, int>> self_pairs_;  // indices into robot_ checked for self-collision
+    std::vector<char> gripper_;     // per link: may touch the object
+    std::vector<Geom> obstacles_;
+    std::vector<Geom> object_;
+    std::string object_name_;
+    std::vector<std::string> object_allowed_;
+    std::vector<char> obstacle_allowed_;  // per obstacle: may touch the object
+    int attached_link_ = -1;
+    Eigen::Isometry3d object_pose_ = Eigen::Isometry3d::Identity();  // placed pose or object-in-link
+    bool has_object_ = false;
+};
+
+std::unique_ptr<World> new_world(const RobotSpec &spec);
+}  // namespace foliated
