@@ -10,10 +10,12 @@
 #include <fcl/geometry/shape/cylinder.h>
 #include <fcl/geometry/shape/sphere.h>
 #include <fcl/narrowphase/collision.h>
+#include <console_bridge/console.h>
 #include <urdf_parser/urdf_parser.h>
 
 #include <algorithm>
 #include <filesystem>
+#include <mutex>
 #include <random>
 #include <set>
 
@@ -146,12 +148,33 @@ std::unique_ptr<World> new_world(const RobotSpec &spec)
     return guarded("new_world", [&] { return std::make_unique<World>(spec); });
 }
 
+namespace
+{
+// urdfdom reports through console_bridge on stderr; collect its errors instead, for the exception.
+class CollectingHandler : public console_bridge::OutputHandler
+{
+public:
+    void log(const std::string &text, console_bridge::LogLevel level, const char *, int) override
+    {
+        if (level >= console_bridge::CONSOLE_BRIDGE_LOG_ERROR)
+            messages += (messages.empty() ? "" : "; ") + text;
+    }
+    std::string messages;
+};
+}  // namespace
+
 static urdf::ModelInterfaceSharedPtr parse_urdf(const RobotSpec &spec)
 {
+    static std::mutex mutex;  // console_bridge's handler is process-wide
+    std::lock_guard<std::mutex> lock(mutex);
+    static CollectingHandler handler;
+    console_bridge::useOutputHandler(&handler);
+    handler.messages.clear();
     auto model = urdf::parseURDF(std::string(spec.urdf_xml));
+    console_bridge::restorePreviousOutputHandler();
     if (!model)
-        throw std::runtime_error("urdfdom could not parse the URDF (malformed XML, a missing <robot>, a joint "
-                                 "naming an unknown link, or a link with a bad <geometry>)");
+        throw std::runtime_error("urdfdom rejected the URDF: " +
+                                 (handler.messages.empty() ? std::string("no details") : handler.messages));
     return model;
 }
 

@@ -1,0 +1,123 @@
+//! Helpers shared by the integration tests.
+#![allow(dead_code)]
+
+use std::collections::HashMap;
+use std::path::PathBuf;
+
+use nalgebra::{Isometry3, Translation3, Unit, UnitQuaternion, Vector3};
+
+/// `../shared/reference/` beside the repository, when it exists (tests that compare against the
+/// third-party reference models skip otherwise).
+pub fn reference_dir() -> Option<PathBuf> {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/reference");
+    dir.exists().then_some(dir)
+}
+
+/// The repository root.
+pub fn repo() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// An independent forward-kinematics oracle: parses a URDF with roxmltree and chains joint
+/// transforms in nalgebra, without any of the library's code.
+pub struct OracleFk {
+    /// child link -> (parent link, joint)
+    parent: HashMap<String, (String, OracleJoint)>,
+}
+
+#[derive(Clone)]
+pub struct OracleJoint {
+    pub name: String,
+    pub kind: String,
+    pub origin: Isometry3<f64>,
+    pub axis: Vector3<f64>,
+}
+
+fn numbers(s: Option<&str>, default: [f64; 3]) -> [f64; 3] {
+    match s {
+        None => default,
+        Some(s) => {
+            let v: Vec<f64> = s.split_whitespace().map(|x| x.parse().expect("number")).collect();
+            [v[0], v[1], v[2]]
+        }
+    }
+}
+
+impl OracleFk {
+    pub fn from_urdf(text: &str) -> OracleFk {
+        let doc = roxmltree::Document::parse(text).expect("reference URDF is XML");
+        let mut parent = HashMap::new();
+        for j in doc.root_element().children().filter(|n| n.has_tag_name("joint")) {
+            let child = |tag: &str| j.children().find(|c| c.has_tag_name(tag));
+            let origin = child("origin");
+            let xyz = numbers(origin.and_then(|o| o.attribute("xyz")), [0.0; 3]);
+            let rpy = numbers(origin.and_then(|o| o.attribute("rpy")), [0.0; 3]);
+            let axis = numbers(child("axis").and_then(|a| a.attribute("xyz")), [1.0, 0.0, 0.0]);
+            let joint = OracleJoint {
+                name: j.attribute("name").unwrap().to_owned(),
+                kind: j.attribute("type").unwrap().to_owned(),
+                origin: Isometry3::from_parts(
+                    Translation3::new(xyz[0], xyz[1], xyz[2]),
+                    UnitQuaternion::from_euler_angles(rpy[0], rpy[1], rpy[2]),
+                ),
+                axis: Vector3::new(axis[0], axis[1], axis[2]),
+            };
+            let p = child("parent").unwrap().attribute("link").unwrap().to_owned();
+            let c = child("child").unwrap().attribute("link").unwrap().to_owned();
+            parent.insert(c, (p, joint));
+        }
+        OracleFk { parent }
+    }
+
+    /// Pose of `link` relative to `base` with joint values from `values` (others 0).
+    pub fn pose(&self, base: &str, link: &str, values: &HashMap<String, f64>) -> Isometry3<f64> {
+        let mut t = Isometry3::identity();
+        let mut l = link.to_owned();
+        while l != base {
+            let (p, j) = self.parent.get(&l).unwrap_or_else(|| panic!("`{base}` is not an ancestor of `{link}`"));
+            let v = values.get(&j.name).copied().unwrap_or(0.0);
+            let motion = match j.kind.as_str() {
+                "revolute" | "continuous" => Isometry3::from_parts(
+                    Translation3::identity(),
+                    UnitQuaternion::from_axis_angle(&Unit::new_normalize(j.axis), v),
+                ),
+                "prismatic" => {
+                    let d = j.axis.normalize() * v;
+                    Isometry3::from_parts(Translation3::new(d.x, d.y, d.z), UnitQuaternion::identity())
+                }
+                _ => Isometry3::identity(),
+            };
+            t = j.origin * motion * t;
+            l = p.clone();
+        }
+        t
+    }
+}
+
+/// Largest absolute difference between two poses' translations and rotation matrices.
+pub fn pose_distance(a: &Isometry3<f64>, b: &Isometry3<f64>) -> f64 {
+    let dt = (a.translation.vector - b.translation.vector).amax();
+    let dr = (a.rotation.to_rotation_matrix().matrix() - b.rotation.to_rotation_matrix().matrix()).amax();
+    dt.max(dr)
+}
+
+/// A small deterministic generator for test configurations (splitmix64).
+pub struct TestRng(pub u64);
+
+impl TestRng {
+    pub fn next_f64(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9E3779B97F4A7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58476D1CE4E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D049BB133111EB);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    pub fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.next_f64()
+    }
+
+    pub fn config(&mut self, bounds: &[(f64, f64)]) -> Vec<f64> {
+        bounds.iter().map(|&(lo, hi)| self.uniform(lo, hi)).collect()
+    }
+}
