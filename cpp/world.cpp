@@ -253,6 +253,7 @@ World::World(const RobotSpec &spec, const urdf::ModelInterface &model)
             geom.link = static_cast<int>(l);
             geom.local = to_isometry(collision->origin);
             geom.object = std::make_unique<fcl::CollisionObjectd>(shape);
+            geom.classify();
             robot_.push_back(std::move(geom));
         }
     }
@@ -386,8 +387,8 @@ void World::add_obstacle(rust::Str name, const ShapeSpec &shape)
         g.owner = std::string(name);
         g.local = to_isometry(shape.pose);
         g.object = std::make_unique<fcl::CollisionObjectd>(shape_geometry(shape));
-        g.object->setTransform(g.local);
-        g.object->computeAABB();
+        g.classify();
+        g.set_pose(g.local);
         obstacles_.push_back(std::move(g));
         obstacle_allowed_.push_back(static_cast<char>(
             std::find(object_allowed_.begin(), object_allowed_.end(), obstacles_.back().owner) !=
@@ -413,6 +414,7 @@ void World::set_object(rust::Str name, rust::Slice<const ShapeSpec> shapes, rust
             g.owner = std::string(name);
             g.local = to_isometry(s.pose);
             g.object = std::make_unique<fcl::CollisionObjectd>(shape_geometry(s));
+            g.classify();
             geoms.push_back(std::move(g));
         }
         object_ = std::move(geoms);
@@ -458,8 +460,7 @@ void World::update_robot(const double *q)
     kin_.forward(q, poses_);
     for (auto &g : robot_)
     {
-        g.object->setTransform(poses_[g.link] * g.local);
-        g.object->computeAABB();
+        g.set_pose(poses_[g.link] * g.local);
     }
 }
 
@@ -468,15 +469,91 @@ void World::update_object()
     const Eigen::Isometry3d frame = attached_link_ >= 0 ? poses_[attached_link_] * object_pose_ : object_pose_;
     for (auto &g : object_)
     {
-        g.object->setTransform(frame * g.local);
-        g.object->computeAABB();
+        g.set_pose(frame * g.local);
     }
 }
 
+void Geom::classify()
+{
+    const auto &g = object->collisionGeometry();
+    if (g->getNodeType() == fcl::GEOM_SPHERE)
+        radius = static_cast<const fcl::Sphered &>(*g).radius;
+    else if (g->getNodeType() == fcl::GEOM_CAPSULE)
+    {
+        const auto &c = static_cast<const fcl::Capsuled &>(*g);
+        radius = c.radius;
+        half_length = 0.5 * c.lz;
+    }
+}
+
+void Geom::set_pose(const Eigen::Isometry3d &pose)
+{
+    object->setTransform(pose);
+    if (radius >= 0.0)
+    {
+        const Eigen::Vector3d axis = pose.linear().col(2) * half_length;
+        p0 = pose.translation() - axis;
+        p1 = pose.translation() + axis;
+        const Eigen::Vector3d r = Eigen::Vector3d::Constant(radius);
+        box = Eigen::AlignedBox3d(p0.cwiseMin(p1) - r, p0.cwiseMax(p1) + r);
+    }
+    else
+    {
+        object->computeAABB();
+        const auto &aabb = object->getAABB();
+        box = Eigen::AlignedBox3d(aabb.min_, aabb.max_);
+    }
+}
+
+namespace
+{
+// Squared distance between segments [p0, p1] and [q0, q1] (Ericson, Real-Time Collision Detection, 5.1.9).
+double segment_distance2(const Eigen::Vector3d &p0, const Eigen::Vector3d &p1, const Eigen::Vector3d &q0,
+                         const Eigen::Vector3d &q1)
+{
+    const Eigen::Vector3d d1 = p1 - p0, d2 = q1 - q0, r = p0 - q0;
+    const double a = d1.squaredNorm(), e = d2.squaredNorm(), f = d2.dot(r);
+    const double eps = 1e-12;
+    double s = 0.0, t = 0.0;
+    if (a <= eps && e <= eps)
+        return r.squaredNorm();
+    if (a <= eps)
+        t = std::clamp(f / e, 0.0, 1.0);
+    else
+    {
+        const double c = d1.dot(r);
+        if (e <= eps)
+            s = std::clamp(-c / a, 0.0, 1.0);
+        else
+        {
+            const double b = d1.dot(d2), denom = a * e - b * b;
+            s = denom > eps ? std::clamp((b * f - c * e) / denom, 0.0, 1.0) : 0.0;
+            t = (b * s + f) / e;
+            if (t < 0.0)
+            {
+                t = 0.0;
+                s = std::clamp(-c / a, 0.0, 1.0);
+            }
+            else if (t > 1.0)
+            {
+                t = 1.0;
+                s = std::clamp((b - c) / a, 0.0, 1.0);
+            }
+        }
+    }
+    return ((p0 + d1 * s) - (q0 + d2 * t)).squaredNorm();
+}
+}  // namespace
+
 bool World::collide(Geom &a, Geom &b) const
 {
-    if (!a.object->getAABB().overlap(b.object->getAABB()))
+    if (!a.box.intersects(b.box))
         return false;
+    if (a.radius >= 0.0 && b.radius >= 0.0)
+    {
+        const double r = a.radius + b.radius;
+        return segment_distance2(a.p0, a.p1, b.p0, b.p1) < r * r;
+    }
     static thread_local const fcl::CollisionRequestd request = make_request();
     fcl::CollisionResultd result;
     return fcl::collide(a.object.get(), b.object.get(), request, result) > 0;

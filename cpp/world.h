@@ -28,6 +28,17 @@ struct Geom
     int link = -1;      // link index for robot geometry, -1 otherwise
     Eigen::Isometry3d local = Eigen::Isometry3d::Identity();  // pose in the owner's frame
     std::unique_ptr<fcl::CollisionObjectd> object;
+    // Spheres and capsules take an exact segment-distance test instead of FCL's GJK: radius >= 0
+    // marks them, and p0/p1 are the world end points of the core segment (equal for a sphere).
+    double radius = -1.0;
+    double half_length = 0.0;
+    Eigen::Vector3d p0 = Eigen::Vector3d::Zero(), p1 = Eigen::Vector3d::Zero();
+    Eigen::AlignedBox3d box;  // world-frame bounding box
+
+    /// Reads the shape kind from the FCL geometry (call once after `object` is set).
+    void classify();
+    /// Moves the geometry to `pose` (world frame of this shape) and refreshes its bounding box.
+    void set_pose(const Eigen::Isometry3d &pose);
 };
 
 class World

@@ -33,10 +33,8 @@ fn tucked_fetch_in_an_empty_world_is_valid() {
 
 #[test]
 fn initial_configuration_is_valid_in_every_scene() {
-    // The UR5 stands on a pedestal at (0.25, -0.3); the maze table of the Fetch layout starts at
-    // x = 0.22, so the UR5 maze task uses its own layout (see the task files).
     for robot in ["fetch", "ur5"] {
-        for scene in SCENES.iter().filter(|s| robot == "fetch" || **s != "navigate_maze") {
+        for scene in SCENES {
             let (r, mut w) = world(robot, Some(scene));
             let report = w.check_report(&r.srdf.initial).unwrap();
             assert_eq!(report.status, Validity::Valid, "{robot} in {scene}: {:?}", report.pairs);
