@@ -61,6 +61,27 @@ fn embed_data() {
             out.push_str(&format!("    ({name:?}, include_str!({:?})),\n", file.display().to_string()));
         }
     }
+    out.push_str("];\n/// (robot, task name, TOML) of each task under data/tasks/<robot>/.\n");
+    out.push_str("pub const TASKS: &[(&str, &str, &str)] = &[\n");
+    for dir in sorted(root.join("data/tasks")) {
+        let Some(robot) = dir.file_name().and_then(|n| n.to_str()).map(str::to_owned) else { continue };
+        for file in sorted(dir.clone()) {
+            if file.extension().is_some_and(|x| x == "toml") {
+                let name = file.file_stem().and_then(|n| n.to_str()).unwrap_or_default().to_owned();
+                println!("cargo:rerun-if-changed={}", file.display());
+                out.push_str(&format!("    ({robot:?}, {name:?}, include_str!({:?})),\n", file.display().to_string()));
+            }
+        }
+    }
+    out.push_str("];\n/// (name, JSON) of each GMM under data/gmm/.\n");
+    out.push_str("pub const GMMS: &[(&str, &str)] = &[\n");
+    for file in sorted(root.join("data/gmm")) {
+        if file.extension().is_some_and(|x| x == "json") {
+            let name = file.file_stem().and_then(|n| n.to_str()).unwrap_or_default().to_owned();
+            println!("cargo:rerun-if-changed={}", file.display());
+            out.push_str(&format!("    ({name:?}, include_str!({:?})),\n", file.display().to_string()));
+        }
+    }
     out.push_str("];\n");
     let dest = PathBuf::from(std::env::var("OUT_DIR").expect("cargo sets OUT_DIR")).join("embedded.rs");
     std::fs::write(dest, out).expect("cannot write embedded.rs");

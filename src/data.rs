@@ -1,4 +1,4 @@
-//! The data shipped under `data/` (robots, scenes), embedded at build time by `build.rs` so that the
+//! The data shipped under `data/` (robots, scenes, tasks, GMMs), embedded at build time by `build.rs` so that the
 //! library and the binary work from any directory.
 
 mod embedded {
@@ -23,4 +23,33 @@ pub fn scene_names() -> Vec<&'static str> {
 /// TOML text of a shipped scene.
 pub fn scene(name: &str) -> Option<&'static str> {
     embedded::SCENES.iter().find(|s| s.0 == name).map(|s| s.1)
+}
+
+/// Names of the shipped tasks of a robot (`data/tasks/<robot>/<name>.toml`).
+pub fn task_names(robot: &str) -> Vec<&'static str> {
+    embedded::TASKS.iter().filter(|t| t.0 == robot).map(|t| t.1).collect()
+}
+
+/// TOML text of a shipped task.
+pub fn task(robot: &str, name: &str) -> Option<&'static str> {
+    embedded::TASKS.iter().find(|t| t.0 == robot && t.1 == name).map(|t| t.2)
+}
+
+/// Names of the shipped GMMs (`data/gmm/<robot>-k<K>.json`).
+pub fn gmm_names() -> Vec<&'static str> {
+    embedded::GMMS.iter().map(|g| g.0).collect()
+}
+
+/// JSON text of a shipped GMM.
+pub fn gmm(name: &str) -> Option<&'static str> {
+    embedded::GMMS.iter().find(|g| g.0 == name).map(|g| g.1)
+}
+
+/// The default GMM of a robot: the paper's Table I setting (Fetch K = 91, UR5 K = 127).
+pub fn default_gmm(robot: &str) -> Option<&'static str> {
+    match robot {
+        "fetch" => Some("fetch-k91"),
+        "ur5" => Some("ur5-k127"),
+        _ => None,
+    }
 }

@@ -131,6 +131,152 @@ pub(crate) mod bridge {
         fn check_report(self: Pin<&mut World>, q: &[f64]) -> Result<CheckReport>;
         fn ik(self: Pin<&mut World>, request: &IkRequest) -> Result<IkResult>;
     }
+
+    // ==== Motion planning in one manifold (owner: src/motion/, cpp/constraint.*, cpp/manifold_planner.*,
+    // cpp/guided_sampler.cpp). Paper Sec. III-A, V-A.3, V-B. ====
+
+    /// A pose constraint as `cpp/constraint.h` takes it (built from `motion::ConstraintSpec`).
+    #[derive(Debug, Clone, Copy, PartialEq)]
+    struct ConstraintData {
+        /// Index of the link holding the object.
+        link: usize,
+        /// The object's frame in the link's frame.
+        object_in_link: Pose,
+        /// Reference pose of the object in the root frame.
+        reference: Pose,
+        /// Position tolerance per reference-frame axis (m); infinity = free.
+        position_tolerance: [f64; 3],
+        /// Orientation tolerance per rotation-vector axis (rad); infinity = free.
+        orientation_tolerance: [f64; 3],
+        /// Projection tolerance on |F| (row units).
+        tolerance: f64,
+        /// Newton iterations of one projection.
+        max_iterations: u32,
+    }
+
+    /// Which constrained state space plans.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+    enum SpaceKind {
+        /// OMPL's ProjectedStateSpace.
+        Projected,
+        /// OMPL's AtlasStateSpace.
+        Atlas,
+    }
+
+    /// Outcome codes of `plan_in_manifold`.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+    enum PlanStatus {
+        Solved,
+        Timeout,
+        PathRejected,
+        BadRequest,
+        StartInvalid,
+        GoalInvalid,
+        StartOffManifold,
+        GoalOffManifold,
+        DegenerateChart,
+    }
+
+    /// Parameters of OMPL's AtlasStateSpace.
+    #[derive(Debug, Clone, Copy, PartialEq)]
+    struct AtlasParams {
+        epsilon: f64,
+        rho: f64,
+        alpha: f64,
+        exploration: f64,
+        max_charts_per_extension: u32,
+        separate: bool,
+    }
+
+    /// One planning query in one manifold.
+    #[derive(Debug, Clone)]
+    struct PlanRequest {
+        /// Whether `constraint` applies (false: plain joint space).
+        constrained: bool,
+        constraint: ConstraintData,
+        space: SpaceKind,
+        start: Vec<f64>,
+        /// Goal configurations, stride dof.
+        goals: Vec<f64>,
+        /// Guidance chart origins, stride dof.
+        chart_origins: Vec<f64>,
+        time_limit: f64,
+        seed: u64,
+        /// RRT-Connect range (0 = OMPL's default).
+        range: f64,
+        /// Step of the constrained space's geodesics.
+        delta: f64,
+        /// Largest joint change between returned waypoints of a constrained path (rad).
+        waypoint_step: f64,
+        /// Largest joint change between checked states of the dense re-check (rad).
+        check_step: f64,
+        simplify: bool,
+        atlas: AtlasParams,
+        /// Records to reserve room for.
+        record_capacity: usize,
+    }
+
+    /// What `plan_in_manifold` found.
+    #[derive(Debug, Clone)]
+    struct PlanReply {
+        status: PlanStatus,
+        /// Why (for every status but Solved).
+        message: String,
+        /// The offending goal for GoalInvalid / GoalOffManifold, the reached goal for Solved.
+        index: usize,
+        /// Waypoints, stride dof.
+        path: Vec<f64>,
+        time_s: f64,
+        /// Validity of the start/goal for StartInvalid/GoalInvalid (Valid otherwise).
+        validity: Validity,
+        /// Distance |F| for StartOffManifold/GoalOffManifold.
+        violation: f64,
+        /// Sample records: configurations, stride dof.
+        record_q: Vec<f64>,
+        /// Sample records: stage * 8 + status (see `motion::SampleStatus`).
+        record_tag: Vec<u8>,
+        /// Guidance charts that could be used, per chart origin (1) or were skipped (0).
+        charts_usable: Vec<u8>,
+        /// Charts of the atlas at the end (0 for the projected space).
+        atlas_charts: usize,
+    }
+
+    extern "Rust" {
+        /// The Rust guidance of one query (`motion::GuidedSampler`).
+        type GuidedSampler;
+        /// One raw sample: -1 = a configuration written into `q`, i >= 0 = a tangent point of chart i
+        /// written into `u`, -2 = the buffers do not fit.
+        fn draw(self: &mut GuidedSampler, q: &mut [f64], u: &mut [f64]) -> i64;
+        /// Which guidance charts exist on the C++ side, and the radius of their tangent balls.
+        fn set_charts(self: &mut GuidedSampler, usable: &[u8], rho_s: f64);
+    }
+
+    unsafe extern "C++" {
+        include!("foliated/cpp/constraint.h");
+        include!("foliated/cpp/manifold_planner.h");
+
+        fn constraint_codimension(data: &ConstraintData) -> Result<usize>;
+        fn constraint_evaluate(
+            world: &World,
+            data: &ConstraintData,
+            q: &[f64],
+            values: &mut [f64],
+            jacobian: &mut [f64],
+        ) -> Result<()>;
+        fn constraint_project(
+            world: &World,
+            data: &ConstraintData,
+            q: &mut [f64],
+            ok: &mut [u8],
+        ) -> Result<()>;
+        fn plan_in_manifold(
+            world: Pin<&mut World>,
+            request: &PlanRequest,
+            sampler: &mut GuidedSampler,
+        ) -> Result<PlanReply>;
+    }
 }
 
 pub(crate) use bridge::*;
+// The Rust side of the motion-planning bridge (extern "Rust" types resolve in this module's scope).
+use crate::motion::GuidedSampler;

@@ -9,13 +9,25 @@
 //!
 //! - [`world`]: robots (URDF + SRDF), scenes, forward kinematics, Jacobians, validity checks, IK.
 //! - [`data`]: the robots and scenes shipped under `data/`, embedded in the library.
+//! - [`foliation`]: foliations, manifolds, intersections, problems, similarity.
+//! - [`gmm`]: the Dirichlet-process GMM of the self-collision-free space.
+//! - [`tasks`]: task files and problem generation (the seven paper tasks).
+//! - [`repmap`]: the FoliatedRepMap graph, weights (Eq. 1), leads, guidance (Alg. 1), dynamic roadmap.
+//! - [`planners`]: the six task planners and the shared attempt loop.
+//! - [`motion`]: planning inside one manifold (pose constraints, guided sampling, sample records).
 #![deny(unsafe_code)]
 #![warn(missing_docs)]
 
 pub mod data;
 mod error;
+pub mod foliation;
+pub mod gmm;
 #[allow(unsafe_code)]
 mod ffi;
+pub mod motion;
+pub mod planners;
+pub mod repmap;
+pub mod tasks;
 pub mod world;
 
 pub use error::Error;

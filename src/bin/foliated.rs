@@ -28,6 +28,346 @@ enum Command {
     },
     /// The main job on the embedded defaults.
     Demo(DemoArgs),
+    /// Plans one motion inside one manifold (free, or under a pose constraint) and prints the
+    /// verified path, its length, the sample counts per status and the time.
+    Motion(MotionArgs),
+    /// The GMM of the self-collision-free space: fit one from training paths, inspect one.
+    Gmm {
+        #[command(subcommand)]
+        command: GmmCommand,
+    },
+    /// Solves one start/goal query of a task with one task planner.
+    Plan(PlanArgs),
+    /// Task definitions: show a task's foliations, generate its problem.
+    Task {
+        #[command(subcommand)]
+        command: TaskCommand,
+    },
+}
+
+#[derive(Args, Clone)]
+struct PlanArgs {
+    /// `fetch` or `ur5`.
+    #[arg(long)]
+    robot: String,
+    /// A shipped task or a task file.
+    #[arg(long)]
+    task: String,
+    /// mtg, alef, repmap, repmap-dynamic, repmap-atlas or repmap-atlas-dynamic.
+    #[arg(long, default_value = "repmap-atlas-dynamic")]
+    planner: String,
+    /// Which start/goal pair of the problem (0-based).
+    #[arg(long, default_value_t = 0)]
+    trial: usize,
+    /// Seed of the problem generation and of the planner.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// A GMM file or a shipped GMM name (default: the robot's Table I model).
+    #[arg(long)]
+    gmm: Option<String>,
+    /// Attempts (leads) per query.
+    #[arg(long, default_value_t = 50)]
+    attempts: usize,
+    /// Time limit of one motion task (s).
+    #[arg(long, default_value_t = 1.0)]
+    motion_time: f64,
+    /// Write the result (JSON) here.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Print JSON.
+    #[arg(long)]
+    json: bool,
+}
+
+/// Loads a GMM by shipped name or path, or the robot's default.
+fn load_gmm(robot: &str, arg: Option<&str>) -> Result<foliated::gmm::Gmm> {
+    let name = match arg {
+        Some(a) => a.to_owned(),
+        None => foliated::data::default_gmm(robot).with_context(|| format!("no default GMM for robot `{robot}` (pass --gmm FILE)"))?.to_owned(),
+    };
+    if let Some(text) = foliated::data::gmm(&name) {
+        return Ok(foliated::gmm::from_str(text, &format!("data/gmm/{name}.json"))?);
+    }
+    Ok(foliated::gmm::load(&name)?)
+}
+
+fn plan(args: PlanArgs) -> Result<()> {
+    use foliated::planners::{by_name, solve, verify_solution, SolveOptions};
+    let robot = Robot::resolve(&args.robot, None)?;
+    let source = foliated::tasks::TaskSource::resolve(&robot.name, &args.task)?;
+    let (problem, _) = foliated::tasks::load_problem(&robot, &source, args.seed, true)?;
+    let (start, goal) = problem
+        .start_goal
+        .get(args.trial)
+        .with_context(|| format!("--trial: {} is out of range (the problem has {} start/goal pairs)", args.trial, problem.start_goal.len()))?
+        .clone();
+    let gmm = if args.planner.starts_with("repmap") { Some(load_gmm(&robot.name, args.gmm.as_deref())?) } else { None };
+    if let Some(g) = &gmm {
+        if g.joints != problem.joints {
+            bail!("--gmm: the GMM is for `{}` with joints {:?}, the problem's joints are {:?}", g.robot, g.joints, problem.joints);
+        }
+    }
+    let params = foliated::repmap::RepMapParams::for_robot(&robot.name);
+    let built = std::time::Instant::now();
+    let mut planner = by_name(&args.planner, &problem, gmm.as_ref(), &params)?;
+    let build_s = built.elapsed().as_secs_f64();
+    let mut world = World::new(&robot)?;
+    let spec = source.spec()?;
+    world.set_scene(&source.scene(&spec)?)?;
+    let opts = SolveOptions { max_attempts: args.attempts, motion_time: args.motion_time, seed: args.seed ^ (args.trial as u64), ..Default::default() };
+    let result = solve(&mut world, &problem, planner.as_mut(), &start, &goal, &opts, false);
+    let verified = if result.success {
+        verify_solution(&mut world, &problem, &start, &goal, &result.segments, 1e-3, 0.02).err()
+    } else {
+        None
+    };
+    let segments: Vec<Value> = result
+        .segments
+        .iter()
+        .map(|s| {
+            json!({
+                "manifold": {"foliation": problem.foliation(s.manifold.foliation).name, "co_parameter": s.manifold.co_parameter},
+                "constraint": s.constraint,
+                "waypoints": s.waypoints,
+            })
+        })
+        .collect();
+    let value = json!({
+        "robot": robot.name,
+        "task": problem.task,
+        "planner": args.planner,
+        "trial": args.trial,
+        "seed": args.seed,
+        "success": result.success,
+        "verified": result.success && verified.is_none(),
+        "verification_error": verified,
+        "planning_time_s": result.planning_time_s + build_s,
+        "roadmap_build_s": build_s,
+        "solution_length": result.solution_length,
+        "attempts": result.attempts,
+        "motion_tasks": result.motion_tasks,
+        "time": result.time,
+        "roadmap_used": result.roadmap_used,
+        "roadmap_total": result.roadmap_total,
+        "samples": result.samples,
+        "failure": result.failure,
+        "joints": problem.joints,
+        "segments": segments,
+    });
+    if let Some(path) = &args.out {
+        std::fs::write(path, serde_json::to_string_pretty(&value)?).with_context(|| format!("{}: cannot write", path.display()))?;
+    }
+    if let Some(e) = &verified {
+        bail!("the solution failed the independent check: {e}");
+    }
+    print(args.json, &value, || {
+        let mut s = format!(
+            "{} on {} with {} (trial {}): {} in {:.3} s, {} attempt(s), {} motion task(s), length {:.3}\n  time: lead {:.3} s, motion {:.3} s, update {:.3} s; roadmap {}/{} nodes",
+            problem.task,
+            robot.name,
+            args.planner,
+            args.trial,
+            if result.success { "solved" } else { "failed" },
+            result.planning_time_s + build_s,
+            result.attempts,
+            result.motion_tasks,
+            result.solution_length,
+            result.time.lead_s,
+            result.time.motion_s,
+            result.time.update_s,
+            result.roadmap_used,
+            result.roadmap_total
+        );
+        for seg in &result.segments {
+            s += &format!(
+                "\n  {:>20} #{:<4} {:4} waypoints{}",
+                problem.foliation(seg.manifold.foliation).name,
+                seg.manifold.co_parameter,
+                seg.waypoints.len(),
+                if seg.constraint.is_some() { " (constrained)" } else { "" }
+            );
+        }
+        if let Some(f) = &result.failure {
+            s += &format!("\n  failure: {f}");
+        }
+        s
+    });
+    Ok(())
+}
+
+#[derive(Subcommand)]
+enum GmmCommand {
+    /// Plans training paths in an empty world and fits a Dirichlet-process GMM to their waypoints.
+    Fit {
+        /// `fetch`, `ur5`, or a path to a URDF file.
+        #[arg(long)]
+        robot: String,
+        /// Number of training paths (the paper used 10,000); every 10th is held out.
+        #[arg(long, default_value_t = 10_000)]
+        paths: usize,
+        /// Components K (the truncation level of the Dirichlet process).
+        #[arg(long, default_value_t = 91)]
+        components: usize,
+        /// Seed of the endpoints and of the fit.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Output file.
+        #[arg(long)]
+        out: PathBuf,
+        /// `dp` (variational Dirichlet process) or `em` (maximum likelihood, fixed K).
+        #[arg(long, default_value = "dp")]
+        method: String,
+        /// Joint-space spacing of the waypoints (rad).
+        #[arg(long, default_value_t = 0.1)]
+        resolution: f64,
+        /// Restarts of the fit (the best lower bound is kept).
+        #[arg(long, default_value_t = 4)]
+        restarts: usize,
+        /// Worker threads for the paths (0 = one per core; 1 makes the paths repeatable).
+        #[arg(long, default_value_t = 0)]
+        threads: usize,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Components, effective components, edges and held-out log-likelihood of a GMM file.
+    Info {
+        /// The GMM file.
+        file: PathBuf,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+fn gmm_json(g: &foliated::gmm::Gmm) -> Value {
+    json!({
+        "robot": g.robot,
+        "joints": g.joints,
+        "components": g.components.len(),
+        "effective_components": g.effective_components(1e-3),
+        "edges": g.edges.len(),
+        "connected_components": foliated::gmm::connected_component_count(g, 1e-3),
+        "heldout_loglik": g.meta.heldout_loglik,
+        "meta": g.meta,
+    })
+}
+
+fn gmm_command(cmd: GmmCommand) -> Result<()> {
+    use foliated::gmm::{self, FitMethod, FitOptions, PathOptions};
+    match cmd {
+        GmmCommand::Info { file, json: as_json } => {
+            let g = gmm::load(&file)?;
+            let v = gmm_json(&g);
+            print(as_json, &v, || {
+                format!(
+                    "{}: {} ({} joints), K = {}, {} effective (weight > 1e-3), {} edges, {} connected part(s), held-out log-likelihood {}",
+                    file.display(),
+                    g.robot,
+                    g.joints.len(),
+                    g.components.len(),
+                    v["effective_components"],
+                    g.edges.len(),
+                    v["connected_components"],
+                    g.meta.heldout_loglik.map_or("not measured".to_owned(), |x| format!("{x:.3}"))
+                )
+            });
+        }
+        GmmCommand::Fit { robot, paths, components, seed, out, method, resolution, restarts, threads, json: as_json } => {
+            let method = match method.as_str() {
+                "dp" => FitMethod::Dp,
+                "em" => FitMethod::Em,
+                other => bail!("--method: `{other}` is not a method (expected dp or em)"),
+            };
+            if !(resolution > 0.0) {
+                bail!("--resolution: expected a positive spacing in radians");
+            }
+            if paths < 10 {
+                bail!("--paths: expected at least 10 (every 10th path is held out)");
+            }
+            let r = Robot::resolve(&robot, None)?;
+            let started = std::time::Instant::now();
+            let bar = indicatif::ProgressBar::new(paths as u64);
+            bar.set_style(
+                indicatif::ProgressStyle::with_template("training paths {bar:40} {pos}/{len} [{elapsed_precise} < {eta}]")
+                    .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+            );
+            let opts = PathOptions { paths, resolution, seed, threads, ..Default::default() };
+            let (all, failed) = gmm::training_paths(&r, &opts, &|_| bar.inc(1))?;
+            bar.finish_and_clear();
+            let path_time = started.elapsed().as_secs_f64();
+            let (train, heldout): (Vec<_>, Vec<_>) = all.into_iter().enumerate().partition(|(i, _)| i % 10 != 0);
+            let train: Vec<Vec<Vec<f64>>> = train.into_iter().map(|(_, p)| p).collect();
+            let heldout: Vec<f64> = heldout.into_iter().flat_map(|(_, p)| p.into_iter().flatten()).collect();
+            let data: Vec<f64> = train.iter().flatten().flatten().copied().collect();
+            let dof = r.srdf.group_joints.len();
+            eprintln!(
+                "fitting K = {components} ({}) to {} waypoints of {} paths ({failed} queries failed; paths took {path_time:.1} s)",
+                method.as_str(),
+                data.len() / dof,
+                train.len()
+            );
+            let options = FitOptions { components, method, seed, n_init: restarts, ..Default::default() };
+            let result = gmm::fit(&data, dof, &options)?;
+            let mut g = result.into_gmm(r.name.clone(), r.srdf.group_joints.clone())?;
+            g.edges = gmm::edges_from_paths(&g, &train)?;
+            g.meta.paths = train.len();
+            g.meta.resolution = resolution;
+            g.meta.heldout_waypoints = heldout.len() / dof;
+            g.meta.heldout_loglik = Some(g.mean_log_likelihood(&heldout)?);
+            g.meta.time_s = Some(started.elapsed().as_secs_f64());
+            gmm::save(&g, &out)?;
+            let v = gmm_json(&g);
+            print(as_json, &v, || {
+                format!(
+                    "wrote {}: K = {}, {} effective, {} edges, held-out log-likelihood {:.3}, {:.1} s",
+                    out.display(),
+                    g.components.len(),
+                    v["effective_components"],
+                    g.edges.len(),
+                    g.meta.heldout_loglik.unwrap_or(f64::NAN),
+                    started.elapsed().as_secs_f64()
+                )
+            });
+        }
+    }
+    Ok(())
+}
+
+#[derive(Args, Clone)]
+struct TaskArg {
+    /// `fetch`, `ur5`, or a path to a URDF file.
+    #[arg(long)]
+    robot: String,
+    /// A shipped task (slide_cup, pour_water, ...) or a path to a task file.
+    #[arg(long)]
+    task: String,
+    /// Seed of the problem generation.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Regenerate even when the problem is cached.
+    #[arg(long)]
+    no_cache: bool,
+    /// Print JSON.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Subcommand)]
+enum TaskCommand {
+    /// Foliations, manifold and intersection counts, and the start/goal set of a task.
+    Show {
+        #[command(flatten)]
+        task: TaskArg,
+    },
+    /// Generates (or reads from the cache) a task's problem and optionally writes it out.
+    Generate {
+        #[command(flatten)]
+        task: TaskArg,
+        /// Write the problem (JSON) here.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
 }
 
 #[derive(Args, Clone)]
@@ -84,6 +424,37 @@ enum RobotCommand {
         #[arg(long, default_value_t = 0)]
         seed: u64,
     },
+}
+
+#[derive(Args)]
+struct MotionArgs {
+    #[command(flatten)]
+    robot: RobotArg,
+    /// A shipped scene name or a scene file (empty world when omitted).
+    #[arg(long)]
+    scene: Option<String>,
+    /// Pose-constraint JSON file (DESIGN.md shape); the robot is free when omitted. With a scene
+    /// object, the object is held by the constraint's link with `object_in_link`.
+    #[arg(long)]
+    constraint: Option<PathBuf>,
+    /// Start configuration q1,...,qn.
+    #[arg(long, allow_hyphen_values = true)]
+    start: String,
+    /// Goal configuration q1,...,qn; repeat for several goals (the first reached ends the search).
+    #[arg(long, allow_hyphen_values = true, required = true)]
+    goal: Vec<String>,
+    /// Constrained state space: `projected` or `atlas`.
+    #[arg(long, default_value = "projected")]
+    space: String,
+    /// Time limit of the search (s).
+    #[arg(long, default_value_t = 1.0)]
+    time: f64,
+    /// Seed of the sampler.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Require that the scene's object is held (fails unless --constraint and a scene object are given).
+    #[arg(long)]
+    hold: bool,
 }
 
 #[derive(Args)]
@@ -203,6 +574,68 @@ fn robot_command(cmd: RobotCommand) -> Result<()> {
     Ok(())
 }
 
+fn task_command(cmd: TaskCommand) -> Result<()> {
+    let (arg, out) = match cmd {
+        TaskCommand::Show { task } => (task, None),
+        TaskCommand::Generate { task, out } => (task, out),
+    };
+    let robot = Robot::resolve(&arg.robot, None)?;
+    let source = foliated::tasks::TaskSource::resolve(&robot.name, &arg.task)?;
+    let (problem, cached) = foliated::tasks::load_problem(&robot, &source, arg.seed, !arg.no_cache)?;
+    if let Some(path) = &out {
+        std::fs::write(path, problem.to_json()).with_context(|| format!("{}: cannot write", path.display()))?;
+    }
+    let mut pairs: BTreeMap<String, usize> = BTreeMap::new();
+    for x in &problem.intersections {
+        let (a, b) = (&problem.foliation(x.a.foliation).name, &problem.foliation(x.b.foliation).name);
+        *pairs.entry(format!("{a} x {b}")).or_default() += 1;
+    }
+    let value = json!({
+        "robot": problem.robot,
+        "task": problem.task,
+        "scene": problem.scene,
+        "seed": problem.seed,
+        "key": problem.key,
+        "cached": cached,
+        "foliations": problem.foliations.iter().map(|f| json!({
+            "name": f.name,
+            "kind": f.kind,
+            "co_parameters": f.len(),
+        })).collect::<Vec<_>>(),
+        "manifolds": problem.manifold_count(),
+        "intersections": problem.intersections.len(),
+        "intersections_by_pair": pairs,
+        "generation": problem.stats,
+        "start_goal_pairs": problem.start_goal.len(),
+        "start_goal": problem.start_goal.iter().map(|(s, g)| [s.manifold.co_parameter, g.manifold.co_parameter]).collect::<Vec<_>>(),
+        "out": out.map(|p| p.display().to_string()),
+    });
+    print(arg.json, &value, || {
+        let mut s = format!(
+            "{} on {} (scene {}, seed {}{})\n",
+            problem.task,
+            problem.robot,
+            problem.scene,
+            problem.seed,
+            if cached { ", cached" } else { "" }
+        );
+        for f in &problem.foliations {
+            s += &format!("  foliation {:16} {:9} {:4} manifolds\n", f.name, format!("{:?}", f.kind).to_lowercase(), f.len());
+        }
+        for x in &problem.stats.intersections {
+            s += &format!("  intersections {} x {}: {} found / {} attempts\n", x.between[0], x.between[1], x.found, x.attempts);
+        }
+        s += &format!(
+            "  {} start/goal pairs; generated in {:.2} s ({} placements dropped)",
+            problem.start_goal.len(),
+            problem.stats.time_s,
+            problem.stats.placements_dropped
+        );
+        s
+    });
+    Ok(())
+}
+
 fn demo(args: DemoArgs) -> Result<()> {
     // Until the task planners exist, the demo runs the world check of the paper's scenes.
     let robot = Robot::resolve("fetch", None)?;
@@ -248,11 +681,100 @@ fn demo(args: DemoArgs) -> Result<()> {
     Ok(())
 }
 
+fn motion(args: MotionArgs) -> Result<()> {
+    use foliated::motion::{
+        plan_in_manifold, ConstraintSpec, MotionRequest, Outcome, SampleCounts, SpaceKind,
+    };
+
+    let (_, mut w) = load(&args.robot)?;
+    let scene = args.scene.as_deref().map(Scene::resolve).transpose()?;
+    if let Some(s) = &scene {
+        w.set_scene(s)?;
+    }
+    let constraint = match &args.constraint {
+        Some(path) => {
+            let text = std::fs::read_to_string(path)
+                .with_context(|| format!("--constraint: cannot read `{}`", path.display()))?;
+            Some(ConstraintSpec::from_json(&path.display().to_string(), &text)?)
+        }
+        None => None,
+    };
+    let held = match (&constraint, scene.as_ref().and_then(|s| s.object.as_ref())) {
+        (Some(c), Some(_)) => {
+            c.hold_object(&mut w)?;
+            true
+        }
+        _ => false,
+    };
+    if args.hold && !held {
+        bail!("--hold: needs --constraint (the grasp) and a --scene with an object");
+    }
+    let space = match args.space.as_str() {
+        "projected" => SpaceKind::Projected,
+        "atlas" => SpaceKind::Atlas,
+        other => bail!("--space: `{other}` is not a state space (expected projected or atlas)"),
+    };
+    if !(args.time.is_finite() && args.time > 0.0) {
+        bail!("--time: {} is not a positive number of seconds", args.time);
+    }
+    let start = parse_numbers("start", &args.start)?;
+    let goals = args.goal.iter().map(|g| parse_numbers("goal", g)).collect::<Result<Vec<_>>>()?;
+    let mut request = MotionRequest::new(constraint, start, goals[0].clone());
+    request.goals = goals;
+    request.space = space;
+    request.time_limit = args.time;
+    request.seed = args.seed;
+    let r = plan_in_manifold(&mut w, &request)?;
+    let counts = r.samples.counts();
+    let reason = match &r.outcome {
+        Outcome::PathRejected { reason } => Some(reason.clone()),
+        _ => None,
+    };
+    let outcome = serde_json::to_value(&r.outcome).unwrap_or(Value::Null);
+    let value = json!({
+        "success": r.solved(),
+        "outcome": outcome["outcome"],
+        "reason": reason,
+        "joints": w.joint_names(),
+        "waypoints": r.path,
+        "length": r.length,
+        "time_s": r.time_s,
+        "goal_index": r.goal_index,
+        "samples": SampleCounts::to_map(&counts.last),
+        "sample_stages": {
+            "before_projection": SampleCounts::to_map(&counts.before),
+            "after_projection": SampleCounts::to_map(&counts.after),
+        },
+        "space": space.as_str(),
+        "object_held": held,
+        "atlas_charts": r.atlas_charts,
+    });
+    print(args.robot.json, &value, || {
+        let mut s = match &r.outcome {
+            Outcome::Solved => format!(
+                "solved: {} waypoints, length {:.3} rad, {:.3} s",
+                r.path.len(),
+                r.length,
+                r.time_s
+            ),
+            Outcome::Timeout => format!("no path within {} s", args.time),
+            Outcome::PathRejected { reason } => format!("path rejected: {reason}"),
+        };
+        s += &format!("\nsamples: {} ({:?})", counts.samples(), SampleCounts::to_map(&counts.last));
+        s
+    });
+    Ok(())
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Robot { command } => robot_command(command),
         Command::Demo(args) => demo(args),
+        Command::Motion(args) => motion(args),
+        Command::Task { command } => task_command(command),
+        Command::Gmm { command } => gmm_command(command),
+        Command::Plan(args) => plan(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -479,3 +479,17 @@ impl World {
 pub fn rotation_vector(r: &UnitQuaternion<f64>) -> Vector3<f64> {
     r.scaled_axis()
 }
+
+// Crate-internal access to the C++ handle for the motion planner (`crate::motion`), which passes it
+// to its own bridged functions (added with the "Planning inside one manifold" issue).
+impl World {
+    /// The C++ world, for read-only bridged calls.
+    pub(crate) fn shim(&self) -> &ffi::World {
+        &self.inner
+    }
+
+    /// The C++ world, for bridged calls that update its buffers.
+    pub(crate) fn shim_mut(&mut self) -> std::pin::Pin<&mut ffi::World> {
+        self.inner.pin_mut()
+    }
+}

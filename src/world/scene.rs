@@ -72,6 +72,8 @@ pub enum Shape {
 /// A shape posed in its parent frame.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PosedShape {
+    /// The shape's `name` in the file ("" when it has none); grasp generators select by it.
+    pub name: String,
     /// The geometry.
     pub shape: Shape,
     /// Pose in the parent frame.
@@ -255,7 +257,11 @@ impl Ctx<'_> {
         if s.scale.is_some() && s.shape != "mesh" {
             return Err(self.err(&format!("{field}.scale"), format!("not used by a {}", s.shape)));
         }
-        Ok(PosedShape { shape, pose: self.pose(field, &s.position, &s.rpy, &s.quaternion)? })
+        Ok(PosedShape {
+            name: s.name.clone().unwrap_or_default(),
+            shape,
+            pose: self.pose(field, &s.position, &s.rpy, &s.quaternion)?,
+        })
     }
 }
 

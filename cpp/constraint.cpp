@@ -1,0 +1,336 @@
+// Eigen 3.4 trips -Wmaybe-uninitialized inside its triangular products (a false positive).
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+
+#include "constraint.h"
+
+#include <ompl/base/spaces/constraint/ConstrainedStateSpace.h>
+
+#include <Eigen/LU>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <string>
+
+#include "foliated/src/ffi.rs.h"
+#include "guard.h"
+#include "world.h"
+
+namespace foliated
+{
+namespace
+{
+constexpr double kPi = 3.14159265358979323846;
+
+Eigen::Isometry3d isometry_of(const Pose &p)
+{
+    Eigen::Matrix3d r;
+    for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j) r(i, j) = p.rotation[3 * i + j];
+    Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+    // Re-orthonormalise through a quaternion: the Rust side validates the matrix, this removes rounding.
+    t.linear() = Eigen::Quaterniond(r).normalized().toRotationMatrix();
+    t.translation() = Eigen::Vector3d(p.translation[0], p.translation[1], p.translation[2]);
+    return t;
+}
+
+Eigen::Matrix3d skew(const Eigen::Vector3d &v)
+{
+    Eigen::Matrix3d m;
+    m << 0.0, -v.z(), v.y(), v.z(), 0.0, -v.x(), -v.y(), v.x(), 0.0;
+    return m;
+}
+
+// Rotation vector (axis * angle, angle in [0, pi]) of a rotation matrix, accurate near the identity.
+Eigen::Vector3d rotation_vector(const Eigen::Matrix3d &r)
+{
+    Eigen::Quaterniond q(r);
+    if (q.w() < 0.0)
+        q.coeffs() *= -1.0;
+    const Eigen::Vector3d v = q.vec();
+    const double s = v.norm();
+    if (s < 1e-12)
+        return 2.0 * v / q.w();
+    return (2.0 * std::atan2(s, q.w()) / s) * v;
+}
+
+// Inverse of the left Jacobian of SO(3) at phi: Jl^-1 = I - [phi]x / 2 + c [phi]x^2 with
+// c = 1/theta^2 - (1 + cos theta) / (2 theta sin theta), whose series near 0 is 1/12 + theta^2/720.
+Eigen::Matrix3d inverse_left_jacobian(const Eigen::Vector3d &phi)
+{
+    const double theta = phi.norm();
+    const Eigen::Matrix3d k = skew(phi);
+    double c;
+    if (theta < 1e-4)
+        c = 1.0 / 12.0 + theta * theta / 720.0;
+    else
+        c = 1.0 / (theta * theta) - (1.0 + std::cos(theta)) / (2.0 * theta * std::sin(theta));
+    return Eigen::Matrix3d::Identity() - 0.5 * k + c * k * k;
+}
+
+void require_tolerance(double t, const char *what, int axis)
+{
+    if (std::isnan(t) || t < 0.0)
+        throw std::invalid_argument(std::string(what) + " tolerance of axis " + "xyz"[axis] +
+                                    " must be non-negative (or infinite for a free axis)");
+}
+}  // namespace
+
+std::vector<ConstraintRow> PoseConstraint::rows_for(const std::array<double, 3> &position_tolerance,
+                                                    const std::array<double, 3> &orientation_tolerance)
+{
+    std::vector<ConstraintRow> rows;
+    for (int a = 0; a < 3; ++a)
+    {
+        const double t = position_tolerance[a];
+        require_tolerance(t, "position", a);
+        if (!(t < kFreePosition))
+            continue;  // free (infinite, null or large)
+        rows.push_back(ConstraintRow{a, t < kEqualityPosition ? 0.0 : t});
+    }
+    for (int a = 0; a < 3; ++a)
+    {
+        const double t = orientation_tolerance[a];
+        require_tolerance(t, "orientation", a);
+        if (!(t < kPi))
+            continue;  // free
+        rows.push_back(ConstraintRow{3 + a, t});
+    }
+    return rows;
+}
+
+PoseConstraint::PoseConstraint(const Kinematics &kinematics, std::size_t link,
+                               const Eigen::Isometry3d &object_in_link, const Eigen::Isometry3d &reference,
+                               const std::vector<ConstraintRow> &rows, double tolerance,
+                               unsigned int max_iterations)
+    : ompl::base::Constraint(static_cast<unsigned int>(kinematics.dof()),
+                             static_cast<unsigned int>(rows.size()), tolerance),
+      kin_(kinematics),
+      link_(link),
+      object_in_link_(object_in_link),
+      reference_(reference),
+      reference_rt_(reference.linear().transpose()),
+      rows_(rows),
+      poses_(kinematics.num_links()),
+      link_jac_(6, kinematics.dof()),
+      f_(rows.size()),
+      step_(kinematics.dof()),
+      tmp_(rows.size()),
+      j_(rows.size(), kinematics.dof()),
+      svd_(static_cast<Eigen::Index>(rows.size()), static_cast<Eigen::Index>(kinematics.dof()),
+           Eigen::ComputeThinU | Eigen::ComputeThinV),
+      jjt_(static_cast<Eigen::Index>(rows.size()), static_cast<Eigen::Index>(rows.size())),
+      llt_(static_cast<Eigen::Index>(rows.size())),
+      continuous_(kinematics.dof(), 0)
+{
+    for (std::size_t l = 0; l < kinematics.num_links(); ++l)
+    {
+        const KinLink &k = kinematics.link(l);
+        if (k.q_index >= 0 && k.kind == JointKind::Continuous)
+            continuous_[static_cast<std::size_t>(k.q_index)] = 1;
+    }
+    if (rows.empty())
+        throw std::invalid_argument(
+            "PoseConstraint: every axis is free (no rows); plan in the joint space instead");
+    if (link >= kinematics.num_links())
+        throw std::invalid_argument("PoseConstraint: link index " + std::to_string(link) + " out of range");
+    setMaxIterations(max_iterations);
+}
+
+std::shared_ptr<PoseConstraint> PoseConstraint::from_data(const Kinematics &kinematics,
+                                                          const ConstraintData &data)
+{
+    const auto rows = rows_for(data.position_tolerance, data.orientation_tolerance);
+    if (rows.size() >= kinematics.dof())
+        throw std::invalid_argument("the constraint has " + std::to_string(rows.size()) +
+                                    " rows but the robot only " + std::to_string(kinematics.dof()) +
+                                    " joints: the manifold would have no dimension");
+    if (!(data.tolerance > 0.0))
+        throw std::invalid_argument("projection tolerance must be positive");
+    if (data.max_iterations == 0)
+        throw std::invalid_argument("max_iterations must be positive");
+    return std::make_shared<PoseConstraint>(kinematics, data.link, isometry_of(data.object_in_link),
+                                            isometry_of(data.reference), rows, data.tolerance,
+                                            data.max_iterations);
+}
+
+void PoseConstraint::object_pose(const double *q) const
+{
+    kin_.forward(q, poses_);
+    object_ = poses_[link_] * object_in_link_;
+}
+
+void PoseConstraint::errors(const double *q, Eigen::Matrix<double, 6, 1> &out) const
+{
+    object_pose(q);
+    out.head<3>() = reference_rt_ * (object_.translation() - reference_.translation());
+    out.tail<3>() = rotation_vector(reference_rt_ * object_.linear());
+}
+
+void PoseConstraint::function(const Eigen::Ref<const Eigen::VectorXd> &x,
+                              Eigen::Ref<Eigen::VectorXd> out) const
+{
+    errors(x.data(), err_);
+    for (std::size_t r = 0; r < rows_.size(); ++r)
+    {
+        const double e = err_[rows_[r].axis];
+        const double b = rows_[r].band;
+        out[r] = e > b ? e - b : (e < -b ? e + b : 0.0);
+    }
+}
+
+void PoseConstraint::jacobian(const Eigen::Ref<const Eigen::VectorXd> &x,
+                              Eigen::Ref<Eigen::MatrixXd> out) const
+{
+    errors(x.data(), err_);  // also computes poses_ for x
+    kin_.jacobian(x.data(), poses_, link_, link_jac_);
+    const Eigen::Vector3d r = poses_[link_].linear() * object_in_link_.translation();
+    const Eigen::Matrix3d orient = inverse_left_jacobian(err_.tail<3>()) * reference_rt_;  // Jl^-1 R_ref^T
+    const Eigen::Index n = static_cast<Eigen::Index>(kin_.dof());
+    for (std::size_t row = 0; row < rows_.size(); ++row)
+    {
+        const int a = rows_[row].axis;
+        const Eigen::Index i = static_cast<Eigen::Index>(row);
+        if (a < 3)
+        {
+            // Row a of J_p = R_ref^T (J_v - [r]x J_w); [r]x J_w column j = r x J_w,j.
+            const Eigen::RowVector3d m = reference_rt_.row(a);
+            for (Eigen::Index j = 0; j < n; ++j)
+                out(i, j) = m.dot(link_jac_.block<3, 1>(0, j) - r.cross(link_jac_.block<3, 1>(3, j)));
+        }
+        else
+        {
+            // Row of J_o = Jl^-1(e_o) R_ref^T J_w.
+            const Eigen::RowVector3d m = orient.row(a - 3);
+            for (Eigen::Index j = 0; j < n; ++j) out(i, j) = m.dot(link_jac_.block<3, 1>(3, j));
+        }
+    }
+}
+
+bool PoseConstraint::project(Eigen::Ref<Eigen::VectorXd> x) const
+{
+    const double tol2 = tolerance_ * tolerance_;
+    function(x, f_);
+    double norm2 = f_.squaredNorm();
+    unsigned int iter = 0;
+    while (!(norm2 <= tol2) && iter++ < maxIterations_)  // a NaN never counts as converged
+    {
+        jacobian(x, j_);
+        // Minimum-norm Newton step J^+ F: by Cholesky of J J^T when it is well conditioned, else by SVD.
+        jjt_.noalias() = j_ * j_.transpose();
+        llt_.compute(jjt_);
+        if (llt_.info() == Eigen::Success && llt_.rcond() > 1e-8)
+        {
+            tmp_ = llt_.solve(f_);
+            step_.noalias() = j_.transpose() * tmp_;
+        }
+        else
+        {
+            svd_.compute(j_);
+            tmp_.noalias() = svd_.matrixU().transpose() * f_;
+            const auto &s = svd_.singularValues();
+            const double cutoff = s.size() > 0 ? s[0] * 1e-12 : 0.0;
+            for (Eigen::Index i = 0; i < tmp_.size(); ++i) tmp_[i] = s[i] > cutoff ? tmp_[i] / s[i] : 0.0;
+            step_.noalias() = svd_.matrixV() * tmp_;
+        }
+        x -= step_;
+        if (!x.allFinite())
+            return false;
+        function(x, f_);
+        norm2 = f_.squaredNorm();
+    }
+    if (!(norm2 <= tol2) || !x.allFinite())
+        return false;
+    for (std::size_t j = 0; j < continuous_.size(); ++j)
+        if (continuous_[j] && std::abs(x[static_cast<Eigen::Index>(j)]) > kPi)
+            x[static_cast<Eigen::Index>(j)] = std::remainder(x[static_cast<Eigen::Index>(j)], 2.0 * kPi);
+    return true;
+}
+
+bool PoseConstraint::project(ompl::base::State *state) const
+{
+    return project(*state->as<ompl::base::ConstrainedStateSpace::StateType>());
+}
+
+double PoseConstraint::distance(const Eigen::Ref<const Eigen::VectorXd> &x) const
+{
+    function(x, f_);
+    return f_.norm();
+}
+
+bool PoseConstraint::isSatisfied(const Eigen::Ref<const Eigen::VectorXd> &x) const
+{
+    function(x, f_);
+    return f_.allFinite() && f_.squaredNorm() <= tolerance_ * tolerance_;
+}
+
+double PoseConstraint::violation(const double *q) const
+{
+    const Eigen::Map<const Eigen::VectorXd> x(q, static_cast<Eigen::Index>(kin_.dof()));
+    function(x, f_);
+    return f_.allFinite() ? f_.norm() : std::numeric_limits<double>::infinity();
+}
+
+bool PoseConstraint::full_rank(const double *q) const
+{
+    const Eigen::Map<const Eigen::VectorXd> x(q, static_cast<Eigen::Index>(kin_.dof()));
+    jacobian(x, j_);
+    // AtlasChart's constructor only asks FullPivLU whether J is surjective, with a threshold relative to J's
+    // largest pivot, so a Jacobian that is zero up to rounding passes. Require an absolute margin too: the
+    // smallest singular value of J (m or rad per rad) must exceed kMinSingularValue.
+    svd_.compute(j_);
+    const auto &s = svd_.singularValues();
+    return j_.fullPivLu().isSurjective() && s.size() == static_cast<Eigen::Index>(rows_.size()) &&
+           s.minCoeff() > kMinSingularValue;
+}
+
+std::size_t constraint_codimension(const ConstraintData &data)
+{
+    return guarded(
+        "constraint_codimension",
+        [&] { return PoseConstraint::rows_for(data.position_tolerance, data.orientation_tolerance).size(); });
+}
+
+void constraint_evaluate(const World &world, const ConstraintData &data, rust::Slice<const double> q,
+                         rust::Slice<double> values, rust::Slice<double> jacobian)
+{
+    guarded("constraint_evaluate",
+            [&]
+            {
+                const auto &kin = world.kinematics();
+                const auto c = PoseConstraint::from_data(kin, data);
+                const std::size_t n = kin.dof(), m = c->getCoDimension();
+                if (q.size() != n)
+                    throw std::invalid_argument("configuration has " + std::to_string(q.size()) +
+                                                " values, expected " + std::to_string(n));
+                if (values.size() != m || jacobian.size() != m * n)
+                    throw std::invalid_argument("output buffers must hold codim and codim x dof values");
+                const Eigen::Map<const Eigen::VectorXd> x(q.data(), static_cast<Eigen::Index>(n));
+                Eigen::Map<Eigen::VectorXd> f(values.data(), static_cast<Eigen::Index>(m));
+                Eigen::MatrixXd j(m, n);
+                c->function(x, f);
+                c->jacobian(x, j);
+                Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
+                    jacobian.data(), static_cast<Eigen::Index>(m), static_cast<Eigen::Index>(n)) = j;
+            });
+}
+
+void constraint_project(const World &world, const ConstraintData &data, rust::Slice<double> q,
+                        rust::Slice<std::uint8_t> ok)
+{
+    guarded(
+        "constraint_project",
+        [&]
+        {
+            const auto &kin = world.kinematics();
+            const auto c = PoseConstraint::from_data(kin, data);
+            const std::size_t n = kin.dof();
+            if (q.size() != ok.size() * n)
+                throw std::invalid_argument("configurations buffer must hold dof values per entry of `ok`");
+            for (std::size_t i = 0; i < ok.size(); ++i)
+            {
+                Eigen::Map<Eigen::VectorXd> x(q.data() + i * n, static_cast<Eigen::Index>(n));
+                ok[i] = c->project(x) ? 1 : 0;
+            }
+        });
+}
+}  // namespace foliated

@@ -1,0 +1,134 @@
+// The pose constraint of a grasp manifold (paper Sec. III-A, "Constraint semantics" in DESIGN.md): the
+// pose of the held object, x(q) = FK(q, link) * T_object_in_link, compared with a reference pose per axis.
+#pragma once
+
+#include <ompl/base/Constraint.h>
+#include <rust/cxx.h>
+
+#include <Eigen/Cholesky>
+#include <Eigen/SVD>
+#include <array>
+#include <cstddef>
+#include <vector>
+
+#include "kinematics.h"
+
+namespace foliated
+{
+struct ConstraintData;
+class World;
+
+/// One constrained row of F(q).
+struct ConstraintRow
+{
+    int axis = 0;       // 0..2 position x, y, z (reference frame); 3..5 rotation-vector x, y, z
+    double band = 0.0;  // half-width of the dead zone; 0 = equality row
+};
+
+/// \brief Pose constraint with per-axis tolerances, as an ompl::base::Constraint.
+///
+/// Errors, in the reference frame:
+///   e_p = R_ref^T (p(q) - p_ref)                  position of the object frame
+///   e_o = log(R_ref^T R(q))                       rotation vector
+/// Each axis is classified from its tolerance t:
+///   position:    t < 1e-3 -> equality row F = e;  1e-3 <= t < 10 m -> dead-zone row;  otherwise free (no
+///   row) orientation: t >= pi -> free;  otherwise dead-zone row (t = 0 is an equality row)
+/// A dead-zone row is F = 0 inside [-t, t] and e -/+ t outside. The co-dimension is the number of rows.
+///
+/// Jacobian (analytic, from the link's geometric Jacobian [J_v; J_w] at the link origin, root frame):
+///   J_p = R_ref^T (J_v - [R_link t_obj]x J_w)
+///   J_o = Jl^-1(e_o) R_ref^T J_w                  Jl^-1: inverse left Jacobian of SO(3)
+/// Inside a dead band the row of F is locally constant, but jacobian() still returns the row of the un-banded
+/// error e. This is deliberate: OMPL's AtlasChart computes the tangent space as the kernel of the Jacobian
+/// and throws ("Cannot compute full-rank tangent space") when its rank is below the co-dimension, and Newton
+/// steps stay unchanged because a zero row of F contributes a zero right-hand side. The manifold is thereby
+/// treated as having dimension n - rows everywhere, which is exact at the band edges and conservative inside.
+///
+/// Allocation-free after construction (FK poses, Jacobian and SVD work buffers are sized here); not
+/// thread-safe: one constraint per planning thread. project() is OMPL's Newton iteration x -= J^+ F(x) with
+/// the minimum-norm step, computed as J^T (J J^T)^-1 F through a Cholesky factorisation when J J^T is well
+/// conditioned (the same step as the SVD pseudo-inverse for a full-rank J, several times cheaper) and through
+/// the SVD otherwise, with an early exit on non-finite values. A converged projection maps continuous joints
+/// back into [-pi, pi] (the same configuration; the joint space's bounds are [-pi, pi] for them).
+class PoseConstraint : public ompl::base::Constraint
+{
+public:
+    /// Position tolerances at or above this are free (m).
+    static constexpr double kFreePosition = 10.0;
+    /// Position tolerances below this are equality rows (m).
+    static constexpr double kEqualityPosition = 1e-3;
+
+    /// Rows implied by the tolerances (order: position x, y, z, then rotation x, y, z). Throws
+    /// std::invalid_argument on a negative or NaN tolerance.
+    static std::vector<ConstraintRow> rows_for(const std::array<double, 3> &position_tolerance,
+                                               const std::array<double, 3> &orientation_tolerance);
+
+    /// `tolerance` is OMPL's projection tolerance on |F| (row units), `max_iterations` its Newton limit.
+    PoseConstraint(const Kinematics &kinematics, std::size_t link, const Eigen::Isometry3d &object_in_link,
+                   const Eigen::Isometry3d &reference, const std::vector<ConstraintRow> &rows,
+                   double tolerance, unsigned int max_iterations);
+
+    /// Builds the constraint from the bridge's description (throws std::runtime_error on a bad one).
+    static std::shared_ptr<PoseConstraint> from_data(const Kinematics &kinematics,
+                                                     const ConstraintData &data);
+
+    using ompl::base::Constraint::distance;
+    using ompl::base::Constraint::function;
+    using ompl::base::Constraint::isSatisfied;
+    using ompl::base::Constraint::jacobian;
+
+    void function(const Eigen::Ref<const Eigen::VectorXd> &x, Eigen::Ref<Eigen::VectorXd> out) const override;
+    void jacobian(const Eigen::Ref<const Eigen::VectorXd> &x, Eigen::Ref<Eigen::MatrixXd> out) const override;
+    bool project(Eigen::Ref<Eigen::VectorXd> x) const override;
+    bool project(ompl::base::State *state) const override;
+    double distance(const Eigen::Ref<const Eigen::VectorXd> &x) const override;
+    bool isSatisfied(const Eigen::Ref<const Eigen::VectorXd> &x) const override;
+
+    /// The six raw errors (e_p, e_o) at q.
+    void errors(const double *q, Eigen::Matrix<double, 6, 1> &out) const;
+    /// |F(q)|, the distance OMPL compares with the tolerance.
+    double violation(const double *q) const;
+    /// Smallest singular value of the Jacobian for which full_rank() holds.
+    static constexpr double kMinSingularValue = 1e-6;
+    /// Whether the Jacobian at q has full row rank with its smallest singular value above kMinSingularValue
+    /// (an atlas chart can be built there).
+    bool full_rank(const double *q) const;
+    const std::vector<ConstraintRow> &rows() const { return rows_; }
+
+private:
+    void object_pose(const double *q) const;
+
+    const Kinematics &kin_;
+    const std::size_t link_;
+    const Eigen::Isometry3d object_in_link_;
+    const Eigen::Isometry3d reference_;
+    const Eigen::Matrix3d reference_rt_;  // R_ref^T
+    const std::vector<ConstraintRow> rows_;
+
+    // Work buffers, sized in the constructor.
+    mutable std::vector<Eigen::Isometry3d> poses_;
+    mutable Eigen::Matrix<double, 6, Eigen::Dynamic> link_jac_;
+    mutable Eigen::Isometry3d object_;
+    mutable Eigen::Matrix<double, 6, 1> err_;
+    mutable Eigen::VectorXd f_;
+    mutable Eigen::VectorXd step_;
+    mutable Eigen::VectorXd tmp_;
+    mutable Eigen::MatrixXd j_;
+    mutable Eigen::JacobiSVD<Eigen::MatrixXd> svd_;
+    using Small = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 6, 6>;
+    mutable Small jjt_;
+    mutable Eigen::LLT<Small> llt_;
+    std::vector<char> continuous_;  // per joint: continuous (periodic) joint
+};
+
+// Bridged entry points (src/ffi.rs), for tests and benchmarks of the constraint alone.
+
+/// Number of rows of the constraint (its co-dimension).
+std::size_t constraint_codimension(const ConstraintData &data);
+/// F(q) into `values` (codim) and its Jacobian into `jacobian` (codim x dof, row-major).
+void constraint_evaluate(const World &world, const ConstraintData &data, rust::Slice<const double> q,
+                         rust::Slice<double> values, rust::Slice<double> jacobian);
+/// Projects each configuration of `q` (stride dof) in place; `ok[i]` = 1 when projection i converged.
+void constraint_project(const World &world, const ConstraintData &data, rust::Slice<double> q,
+                        rust::Slice<std::uint8_t> ok);
+}  // namespace foliated

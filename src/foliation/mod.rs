@@ -1,0 +1,134 @@
+//! The problem model: foliations, co-parameters, manifolds, intersections and problems
+//! (paper Sec. III-B and IV).
+//!
+//! A [`Foliation`] is a family of manifolds sharing one constraint form; each co-parameter θ
+//! selects one manifold M⟨Ξ, θ⟩ ([`ManifoldId`]). Placement foliations have object placements as
+//! co-parameters (the robot moves freely, the object rests in the scene); grasp foliations have
+//! grasps (the gripper's pose in the object frame) and constrain the held object's pose. An
+//! [`Intersection`] is a configuration valid in two manifolds of different foliations. A
+//! [`Problem`] gathers them with the start/goal pairs of a task.
+
+pub mod similarity;
+
+use nalgebra::Isometry3;
+use serde::{Deserialize, Serialize};
+
+pub use similarity::{Similarity, SimilarityKind};
+
+/// Index of a foliation in its [`Problem`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+pub struct FoliationId(pub usize);
+
+/// A manifold M⟨Ξ, θ⟩: a foliation and one of its co-parameters.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+pub struct ManifoldId {
+    /// The foliation Ξ.
+    pub foliation: FoliationId,
+    /// Index θ into the foliation's co-parameters.
+    pub co_parameter: usize,
+}
+
+/// The two constraint forms of the paper's tasks.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FoliationKind {
+    /// The object rests at a placement; the robot is free (the un-grasp / re-grasp foliation).
+    Placement,
+    /// The object is held with a grasp; its pose is constrained.
+    Grasp,
+}
+
+/// Per-axis tolerances of the held object's pose about a reference pose (DESIGN.md,
+/// "Constraint semantics"): position in the reference frame (m), orientation as rotation-vector
+/// axes (rad); `None` = free.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PoseTolerance {
+    /// Reference pose of the object in the robot's root frame.
+    pub reference: Isometry3<f64>,
+    /// Position tolerance per axis; `None` = free.
+    pub position: [Option<f64>; 3],
+    /// Orientation tolerance per axis; `None` = free.
+    pub orientation: [Option<f64>; 3],
+}
+
+impl PoseTolerance {
+    /// Largest violation (m or rad beyond the tolerance band; 0 inside) of an object pose.
+    pub fn violation(&self, object: &Isometry3<f64>) -> f64 {
+        let rel = self.reference.inverse() * object;
+        let ep = rel.translation.vector;
+        let eo = rel.rotation.scaled_axis();
+        let band = |e: f64, tol: Option<f64>| match tol {
+            None => 0.0,
+            Some(t) => (e.abs() - t).max(0.0),
+        };
+        (0..3)
+            .map(|i| band(ep[i], self.position[i]).max(band(eo[i], self.orientation[i])))
+            .fold(0.0, f64::max)
+    }
+}
+
+/// A foliation Ξ: a constraint form and its co-parameters Θ.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Foliation {
+    /// Name from the task file, e.g. `slide`.
+    pub name: String,
+    /// Placement or grasp.
+    pub kind: FoliationKind,
+    /// Placement: object poses in the root frame. Grasp: gripper poses in the object frame.
+    pub co_parameters: Vec<Isometry3<f64>>,
+    /// Grasp foliations: the constraint on the held object. `None` for placements.
+    pub tolerance: Option<PoseTolerance>,
+    /// s(θ, θ') over the co-parameters.
+    pub similarity: Similarity,
+}
+
+impl Foliation {
+    /// Number of manifolds in this foliation.
+    pub fn len(&self) -> usize {
+        self.co_parameters.len()
+    }
+
+    /// Whether the foliation has no co-parameters.
+    pub fn is_empty(&self) -> bool {
+        self.co_parameters.is_empty()
+    }
+}
+
+/// What crossing an intersection means physically.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Action {
+    /// Between a placement and a grasp manifold: close (or, reversed, open) the gripper.
+    GraspRelease,
+    /// Between two grasp foliations with the same grasp: the constraint changes, the grasp stays.
+    Handover,
+}
+
+/// A configuration valid in two manifolds of different foliations.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Intersection {
+    /// One side.
+    pub a: ManifoldId,
+    /// The other side.
+    pub b: ManifoldId,
+    /// The configuration, in the robot's joint order.
+    pub q: Vec<f64>,
+    /// What crossing it means.
+    pub action: Action,
+    /// Grasp/release intersections: the pre-grasp configuration, `approach` metres back along the
+    /// gripper's approach axis; the straight joint-space segment from it to `q` is collision-free.
+    #[serde(default)]
+    pub pre_grasp: Option<Vec<f64>>,
+}
+
+/// A configuration in a manifold: a start or a goal.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Endpoint {
+    /// The manifold.
+    pub manifold: ManifoldId,
+    /// The configuration.
+    pub q: Vec<f64>,
+}
+
+mod problem;
+pub use problem::{GenerationStats, IntersectionStats, Problem};

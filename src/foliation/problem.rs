@@ -1,0 +1,173 @@
+//! A foliated-manifold planning problem (paper Sec. IV): foliations, intersections and the
+//! start/goal pairs of a task, with the facts needed to plan in any of its manifolds.
+
+use nalgebra::Isometry3;
+use serde::{Deserialize, Serialize};
+
+use super::{Endpoint, Foliation, FoliationId, FoliationKind, Intersection, ManifoldId, PoseTolerance, Similarity};
+use crate::motion::{ConstraintSpec, Frame};
+use crate::world::{World, WorldError};
+
+/// How one `[[intersection]]` entry of a task file fared.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct IntersectionStats {
+    /// The two foliations.
+    pub between: [String; 2],
+    /// Intersections found.
+    pub found: usize,
+    /// Attempts made.
+    pub attempts: usize,
+}
+
+/// What generating the problem cost.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct GenerationStats {
+    /// One entry per `[[intersection]]` of the task file.
+    pub intersections: Vec<IntersectionStats>,
+    /// Placements dropped because the object collides there.
+    pub placements_dropped: usize,
+    /// Wall-clock generation time (s).
+    pub time_s: f64,
+}
+
+/// A generated problem: everything every planner of a benchmark sees (the paper's fairness rule:
+/// all planners plan on the same pre-generated set).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Problem {
+    /// Task name.
+    pub task: String,
+    /// Robot name.
+    pub robot: String,
+    /// Scene name or file.
+    pub scene: String,
+    /// The link that holds the object (SRDF end effector).
+    pub end_effector: String,
+    /// Joint names in configuration order.
+    pub joints: Vec<String>,
+    /// The foliations, indexed by [`FoliationId`].
+    #[serde(with = "foliations_serde")]
+    pub foliations: Vec<Foliation>,
+    /// All intersections.
+    pub intersections: Vec<Intersection>,
+    /// Start/goal pairs (one per trial).
+    pub start_goal: Vec<(Endpoint, Endpoint)>,
+    /// Seed the problem was generated with.
+    pub seed: u64,
+    /// Cache key: hash of the task file, robot model, scene and seed.
+    pub key: String,
+    /// Generation figures.
+    pub stats: GenerationStats,
+}
+
+impl Problem {
+    /// The foliation of an id.
+    pub fn foliation(&self, id: FoliationId) -> &Foliation {
+        &self.foliations[id.0]
+    }
+
+    /// Number of manifolds over all foliations.
+    pub fn manifold_count(&self) -> usize {
+        self.foliations.iter().map(Foliation::len).sum()
+    }
+
+    /// The pose constraint of a manifold: `None` for a placement manifold (robot free), the held
+    /// object's constraint for a grasp manifold (grasp = gripper pose in the object frame, so
+    /// `object_in_link` = grasp⁻¹).
+    pub fn constraint(&self, m: ManifoldId) -> Option<ConstraintSpec> {
+        let f = self.foliation(m.foliation);
+        let tol = f.tolerance.as_ref()?;
+        let grasp = f.co_parameters[m.co_parameter];
+        let axes = |t: &[Option<f64>; 3]| Some(*t);
+        Some(ConstraintSpec {
+            link: self.end_effector.clone(),
+            object_in_link: Frame::from_isometry(&grasp.inverse()),
+            reference: Frame::from_isometry(&tol.reference),
+            position_tolerance: axes(&tol.position),
+            orientation_tolerance: axes(&tol.orientation),
+        })
+    }
+
+    /// Puts the world in the state of manifold `m`: the object placed at the placement, or held
+    /// with the grasp by the end effector. The world must hold the problem's scene.
+    pub fn prepare_world(&self, world: &mut World, m: ManifoldId) -> Result<(), WorldError> {
+        let f = self.foliation(m.foliation);
+        let c = f.co_parameters[m.co_parameter];
+        match f.kind {
+            FoliationKind::Placement => {
+                world.place_object(&c);
+                Ok(())
+            }
+            FoliationKind::Grasp => {
+                let link = world.link_index(&self.end_effector)?;
+                world.attach_object(link, &c.inverse())
+            }
+        }
+    }
+
+    /// Intersections touching manifold `m`, each with the manifold on the other side.
+    pub fn intersections_of(&self, m: ManifoldId) -> impl Iterator<Item = (usize, ManifoldId)> + '_ {
+        self.intersections.iter().enumerate().filter_map(move |(i, x)| {
+            if x.a == m {
+                Some((i, x.b))
+            } else if x.b == m {
+                Some((i, x.a))
+            } else {
+                None
+            }
+        })
+    }
+
+    /// Writes the problem as JSON.
+    pub fn to_json(&self) -> String {
+        serde_json::to_string(self).unwrap_or_default()
+    }
+
+    /// Reads a problem written by [`Problem::to_json`]; `file` names it in errors.
+    pub fn from_json(file: &str, text: &str) -> Result<Problem, String> {
+        serde_json::from_str(text).map_err(|e| format!("{file}: not a problem file: {e}"))
+    }
+}
+
+/// Serialised form of a foliation (the similarity is recomputed on load).
+#[derive(Serialize, Deserialize)]
+struct FoliationFile {
+    name: String,
+    kind: FoliationKind,
+    co_parameters: Vec<Isometry3<f64>>,
+    tolerance: Option<PoseTolerance>,
+}
+
+impl Foliation {
+    /// Builds a foliation, computing its similarity (identity for placements, the grasp kernel
+    /// for grasps).
+    pub fn new(name: String, kind: FoliationKind, co_parameters: Vec<Isometry3<f64>>, tolerance: Option<PoseTolerance>) -> Foliation {
+        let similarity = match kind {
+            FoliationKind::Placement => Similarity::identity(co_parameters.len()),
+            FoliationKind::Grasp => Similarity::grasp_kernel(&co_parameters, super::similarity::GRASP_SIGMA),
+        };
+        Foliation { name, kind, co_parameters, tolerance, similarity }
+    }
+}
+
+mod foliations_serde {
+    use super::*;
+    use serde::{Deserializer, Serializer};
+
+    pub fn serialize<S: Serializer>(f: &[Foliation], s: S) -> Result<S::Ok, S::Error> {
+        let files: Vec<FoliationFile> = f
+            .iter()
+            .map(|f| FoliationFile {
+                name: f.name.clone(),
+                kind: f.kind,
+                co_parameters: f.co_parameters.clone(),
+                tolerance: f.tolerance.clone(),
+            })
+            .collect();
+        files.serialize(s)
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<Foliation>, D::Error> {
+        let files = Vec::<FoliationFile>::deserialize(d)?;
+        Ok(files.into_iter().map(|f| Foliation::new(f.name, f.kind, f.co_parameters, f.tolerance)).collect())
+    }
+}

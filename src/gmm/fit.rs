@@ -1,0 +1,1453 @@
+//! Fitting a GMM to joint-space points (paper Sec. V-A.1(a)).
+//!
+//! Two methods, chosen by [`FitOptions::method`]:
+//! * [`FitMethod::Dp`] — variational Bayesian GMM with a truncated stick-breaking
+//!   Dirichlet-process prior and Normal-Wishart priors on the full covariances, exactly the
+//!   updates of `reference/dpgmm.md` (Blei & Jordan 2006; Bishop PRML §10.2). This is the
+//!   model of scikit-learn's `BayesianGaussianMixture(weight_concentration_prior_type=
+//!   "dirichlet_process", covariance_type="full")`, which the paper's authors used.
+//! * [`FitMethod::Em`] — maximum-likelihood EM with K fixed components.
+//!
+//! Both start the same way: k-means++ seeding plus a few Lloyd iterations give hard labels,
+//! an M-step turns them into parameters, then E- and M-steps alternate until the change of
+//! the lower bound per sample is below [`FitOptions::tol`] or [`FitOptions::max_iter`] is
+//! reached. [`FitOptions::n_init`] restarts are run and the best bound is kept.
+//!
+//! # Data layout
+//! Points are one flat row-major `&[f64]`: `n` rows of `dof` values (one waypoint per row,
+//! joints in the robot's order). [`fit_rows`] accepts `&[Vec<f64>]` and flattens it.
+//!
+//! # Performance
+//! The E-step and the sufficient statistics run in one pass over fixed chunks of
+//! [`CHUNK_ROWS`] points, in parallel with rayon. Each point is expanded to the features
+//! `[1, x, vech(x xᵀ)]` (`D = 1 + d + d(d+1)/2`), so that all `log ρ_nk` of a chunk are one
+//! matrix product `Θ (K × D) · F (D × n)`, and the statistics `Σ_n r_nk [1, x, vech(x xᵀ)]`
+//! another (`R (K × n) · Fᵀ`); both go to nalgebra's blocked GEMM. Coordinates are centred
+//! on the data mean first so that the one-pass scatter `Σ r x xᵀ / N_k − x̄ x̄ᵀ` keeps its
+//! precision. Chunk results are summed in chunk order, so a fit is bit-for-bit the same for
+//! a seed whatever the number of threads.
+//!
+//! # Numerical guards
+//! `N_k` gets `10 ε` added (as scikit-learn does) so an empty component has well-defined
+//! updates; every matrix that must be positive definite is factorised with increasing
+//! diagonal jitter if needed; the prior scale `W0⁻¹` gets `reg_covar` on its diagonal so a
+//! constant column cannot make it singular.
+
+use nalgebra::{DMatrix, DMatrixView};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+
+use super::special::{digamma, ln_gamma, ln_multigamma};
+use super::{
+    cholesky_jitter, lower_inverse, Component, FitMeta, FitMethod, Gmm, GmmError, LN_2PI, MAX_DOF,
+};
+
+/// Points per work item of the parallel passes. Fixed (never derived from the thread count)
+/// so that results do not depend on the number of threads.
+pub const CHUNK_ROWS: usize = 4096;
+
+/// Settings of [`fit()`]. `impl Default` is the one place the defaults are written.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct FitOptions {
+    /// Number of components K (the truncation level for `Dp`). Default 91: the paper's
+    /// choice for Fetch (Sec. VI, "91 distributions"; also 112 / 262 / 1310 in the appendix).
+    pub components: usize,
+    /// Fitting method. Default [`FitMethod::Dp`], the paper's Dirichlet-process fit.
+    pub method: FitMethod,
+    /// Maximum E/M iterations per restart, ≥ 1. Default 100 (scikit-learn's default).
+    pub max_iter: usize,
+    /// Convergence tolerance on the change of the lower bound per sample (nats), > 0.
+    /// Default 1e-3 (scikit-learn; `reference/dpgmm.md`). The DP prior switches off a
+    /// cluster that k-means split in two only slowly, so 1e-3 may stop while a duplicate
+    /// still holds weight; 1e-5 removed them in our tests (`tests/gmm_fit.rs`).
+    pub tol: f64,
+    /// Number of restarts (different k-means++ seeds), the best bound is kept; ≥ 1.
+    /// Default 4 (the authors' `n_init`, `reference/implementation-facts.md`).
+    pub n_init: usize,
+    /// Added to the diagonal of every component scatter S_k (and of the prior scale W0⁻¹),
+    /// in squared joint units; ≥ 0. Default 1e-6 (scikit-learn; `reference/dpgmm.md`).
+    pub reg_covar: f64,
+    /// Seed of the k-means++ initialisation; restart `r` uses ChaCha8 stream `r`.
+    /// Default 0.
+    pub seed: u64,
+    /// Stick-breaking concentration γ0 of the DP prior (`Dp` only), > 0. `None` = 1/K
+    /// (scikit-learn's default; `reference/dpgmm.md`). Larger values keep more components.
+    pub weight_concentration_prior: Option<f64>,
+    /// Lloyd iterations after k-means++ seeding (stops early when no label changes).
+    /// Default 10 ("a few"; scikit-learn runs k-means to convergence).
+    pub kmeans_iter: usize,
+}
+
+impl Default for FitOptions {
+    fn default() -> Self {
+        FitOptions {
+            components: 91,
+            method: FitMethod::Dp,
+            max_iter: 100,
+            tol: 1e-3,
+            n_init: 4,
+            reg_covar: 1e-6,
+            seed: 0,
+            weight_concentration_prior: None,
+            kmeans_iter: 10,
+        }
+    }
+}
+
+/// What [`fit()`] returns: the point-estimate components and how the fit went.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FitResult {
+    /// The K components of the kept restart (weights sum to 1; for `Dp` many are ~0).
+    /// Point estimates: `E[π_k]`, `μ_k = m_k`, `Σ_k = W_k⁻¹ / ν_k` (`reference/dpgmm.md`).
+    pub components: Vec<Component>,
+    /// Method, options and outcome; `paths` and `resolution` are left 0 for the caller.
+    pub meta: FitMeta,
+    /// Lower bound per sample at each iteration of the kept restart, evaluated at the
+    /// iteration's E-step (ELBO for `Dp`, mean log-likelihood for `Em`). Non-decreasing up
+    /// to round-off; the last entry is `meta.lower_bound`.
+    pub lower_bounds: Vec<f64>,
+    /// Final lower bound per sample of every restart, in restart order.
+    pub restart_bounds: Vec<f64>,
+}
+
+impl FitResult {
+    /// Wraps the components into a [`Gmm`] for `robot` with joint names `joints` (in data
+    /// column order) and no edges (add them with [`super::edges_from_paths`]).
+    ///
+    /// # Returns
+    /// [`GmmError::Model`] when `joints.len()` differs from the fitted dimension.
+    pub fn into_gmm(self, robot: impl Into<String>, joints: Vec<String>) -> Result<Gmm, GmmError> {
+        Gmm::new(robot, joints, self.components, Vec::new(), self.meta)
+    }
+}
+
+/// Fits a GMM to `data` (row-major, `dof` columns) as set by `options`.
+///
+/// # Behavior
+/// Runs `options.n_init` restarts of [`FitState`] (k-means++ init, M-step, then E/M until
+/// the per-sample bound changes by less than `tol`, at most `max_iter` times) and keeps the
+/// restart with the highest final bound (the earliest on ties). Parallel over rayon's
+/// current pool (use `ThreadPool::install` to choose one); on a given machine the result
+/// depends only on the data and the options, not on the number of threads (bit-for-bit;
+/// across CPUs the last bits may differ, as GEMM kernels and `libm` are chosen per CPU).
+///
+/// # Arguments
+/// * `data` – `n × dof` values, row-major, all finite; `n ≥ options.components`.
+/// * `dof` – columns, `1 ..= MAX_DOF`.
+///
+/// # Returns
+/// [`GmmError::Data`] for NaN/∞, a length not a multiple of `dof`, or too few rows;
+/// [`GmmError::Options`] for out-of-range options. Not converging within `max_iter` is not
+/// an error: see `meta.converged`.
+///
+/// # Performance
+/// One iteration costs about `2 n K D` multiply-adds (`D = 1 + d + d(d+1)/2`) plus `n K`
+/// exponentials; see `benchmarks/gmm.rs`.
+///
+/// # Example
+/// ```
+/// use foliated::gmm::{fit, FitOptions};
+/// // Two clusters on a line.
+/// let data: Vec<f64> = (0..200).map(|i| if i < 100 { 0.01 * i as f64 } else { 5.0 + 0.01 * i as f64 }).collect();
+/// let opts = FitOptions { components: 4, n_init: 1, ..FitOptions::default() };
+/// let result = fit(&data, 1, &opts).unwrap();
+/// assert_eq!(result.components.len(), 4);
+/// ```
+pub fn fit(data: &[f64], dof: usize, options: &FitOptions) -> Result<FitResult, GmmError> {
+    validate_options(options)?;
+    validate_data(data, dof, options.components)?;
+    let mut best: Option<(FitState<'_>, bool, usize)> = None;
+    let mut restart_bounds = Vec::with_capacity(options.n_init);
+    for restart in 0..options.n_init {
+        let mut state = FitState::new(data, dof, options, restart)?;
+        let mut converged = false;
+        let mut prev = f64::NEG_INFINITY;
+        for _ in 0..options.max_iter {
+            let bound = state.step();
+            if (bound - prev).abs() < options.tol {
+                converged = true;
+                break;
+            }
+            prev = bound;
+        }
+        let bound = state.lower_bound();
+        restart_bounds.push(bound);
+        let better = match &best {
+            None => true,
+            Some((b, _, _)) => bound > b.lower_bound(),
+        };
+        if better {
+            best = Some((state, converged, restart));
+        }
+    }
+    let (state, converged, best_restart) = best.ok_or(GmmError::Options {
+        field: "n_init",
+        expected: "at least 1 restart",
+        found: "0".into(),
+    })?;
+    let components = state.components()?;
+    let meta = FitMeta {
+        method: options.method,
+        components_requested: options.components,
+        seed: options.seed,
+        paths: 0,
+        waypoints: state.n,
+        resolution: 0.0,
+        iterations: state.bounds.len(),
+        lower_bound: state.lower_bound(),
+        restarts: options.n_init,
+        best_restart,
+        converged,
+        tol: options.tol,
+        reg_covar: options.reg_covar,
+        weight_concentration_prior: match options.method {
+            FitMethod::Dp => Some(state.prior.gamma0),
+            FitMethod::Em => None,
+        },
+        heldout_loglik: None,
+        heldout_waypoints: 0,
+        time_s: None,
+    };
+    Ok(FitResult {
+        components,
+        meta,
+        lower_bounds: state.bounds,
+        restart_bounds,
+    })
+}
+
+/// [`fit()`] for points given as rows (`rows[i]` = one configuration; all the same length).
+///
+/// # Returns
+/// [`GmmError::Data`] naming the first row whose length differs from `rows[0]`, or for an
+/// empty input; otherwise as [`fit()`].
+pub fn fit_rows(rows: &[Vec<f64>], options: &FitOptions) -> Result<FitResult, GmmError> {
+    let dof = rows.first().map(Vec::len).ok_or_else(|| GmmError::Data {
+        context: "fit data",
+        field: "rows".into(),
+        expected: "at least one row".into(),
+        found: "no rows".into(),
+    })?;
+    let mut flat = Vec::with_capacity(rows.len() * dof);
+    for (i, r) in rows.iter().enumerate() {
+        if r.len() != dof {
+            return Err(GmmError::Data {
+                context: "fit data",
+                field: format!("rows[{i}]"),
+                expected: format!("{dof} values like rows[0]"),
+                found: format!("{} values", r.len()),
+            });
+        }
+        flat.extend_from_slice(r);
+    }
+    fit(&flat, dof, options)
+}
+
+/// One restart of the fit, advanced an iteration at a time; what [`fit()`] runs.
+///
+/// Exposed for benchmarks and diagnostics (timing one E+M iteration, watching the bound).
+///
+/// # Example outline
+/// ```text
+/// let mut s = FitState::new(&data, 7, &opts, 0)?;   // k-means++ init + first M-step
+/// for _ in 0..10 { let bound = s.step(); }          // E-step + M-step each
+/// let components = s.components()?;
+/// ```
+#[derive(Clone)]
+pub struct FitState<'a> {
+    data: &'a [f64],
+    d: usize,
+    n: usize,
+    reg_covar: f64,
+    /// Data mean; all parameters below live in coordinates centred on it.
+    shift: Vec<f64>,
+    prior: Prior,
+    params: Params,
+    bounds: Vec<f64>,
+}
+
+impl std::fmt::Debug for FitState<'_> {
+    /// A summary (not the data, which may be millions of values).
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let (method, k) = match &self.params {
+            Params::Vb(c) => ("dp", c.len()),
+            Params::Em(c) => ("em", c.len()),
+        };
+        f.debug_struct("FitState")
+            .field("method", &method)
+            .field("points", &self.n)
+            .field("dof", &self.d)
+            .field("components", &k)
+            .field("iterations", &self.bounds.len())
+            .field("lower_bound", &self.lower_bound())
+            .finish()
+    }
+}
+
+impl<'a> FitState<'a> {
+    /// Validates the input, seeds k-means++ with ChaCha8 (`options.seed`, stream
+    /// `restart`), runs `options.kmeans_iter` Lloyd iterations and the first M-step from the
+    /// hard labels. Errors as [`fit()`].
+    pub fn new(
+        data: &'a [f64],
+        dof: usize,
+        options: &FitOptions,
+        restart: usize,
+    ) -> Result<Self, GmmError> {
+        validate_options(options)?;
+        validate_data(data, dof, options.components)?;
+        let d = dof;
+        let n = data.len() / d;
+        let k = options.components;
+        let (shift, cov) = data_moments(data, d);
+        let prior = Prior::new(cov, d, k, options);
+        let mut rng = ChaCha8Rng::seed_from_u64(options.seed);
+        rng.set_stream(restart as u64);
+        let (centres, labels) = kmeans(data, d, k, options.kmeans_iter, &mut rng);
+        let stats = label_stats(data, d, &shift, &labels, k);
+        let params = match options.method {
+            FitMethod::Dp => Params::Vb(vb_m_step(&stats, &prior, options.reg_covar, d)),
+            FitMethod::Em => {
+                // Fallback for a component that k-means left empty: its centre, prior scale.
+                let fallback: Vec<EmComp> = (0..k)
+                    .map(|j| {
+                        let mean: Vec<f64> =
+                            (0..d).map(|i| centres[j * d + i] - shift[i]).collect();
+                        EmComp::new(1.0 / k as f64, mean, prior.w0_inv.clone(), d)
+                    })
+                    .collect();
+                Params::Em(em_m_step(&stats, options.reg_covar, d, &fallback))
+            }
+        };
+        Ok(FitState {
+            data,
+            d,
+            n,
+            reg_covar: options.reg_covar,
+            shift,
+            prior,
+            params,
+            bounds: Vec::new(),
+        })
+    }
+
+    /// One iteration: E-step with the current parameters (responsibilities and sufficient
+    /// statistics in one parallel pass), the lower bound at that point, then the M-step.
+    ///
+    /// # Returns
+    /// The lower bound per sample of the parameters the E-step used (also appended to
+    /// [`FitState::lower_bounds`]).
+    pub fn step(&mut self) -> f64 {
+        let theta = match &self.params {
+            Params::Vb(c) => vb_theta(c, self.d),
+            Params::Em(c) => em_theta(c, self.d),
+        };
+        let (lse_sum, stats) = e_pass(self.data, self.d, &self.shift, &theta);
+        // L = Σ_n log Σ_k ρ_nk − Σ_k KL(q(v_k)‖p(v_k)) − Σ_k KL(q(μ_k,Λ_k)‖p(μ_k,Λ_k))
+        // (r_nk optimal ⇒ Σ_k r_nk (log ρ_nk − log r_nk) = log Σ_k ρ_nk); EM: log-likelihood.
+        let bound = match &self.params {
+            Params::Vb(c) => (lse_sum - vb_kl(c, &self.prior, self.d)) / self.n as f64,
+            Params::Em(_) => lse_sum / self.n as f64,
+        };
+        self.params = match &self.params {
+            Params::Vb(_) => Params::Vb(vb_m_step(&stats, &self.prior, self.reg_covar, self.d)),
+            Params::Em(prev) => Params::Em(em_m_step(&stats, self.reg_covar, self.d, prev)),
+        };
+        self.bounds.push(bound);
+        bound
+    }
+
+    /// The per-sample lower bound of every [`FitState::step`] so far.
+    pub fn lower_bounds(&self) -> &[f64] {
+        &self.bounds
+    }
+
+    /// The last per-sample bound, `-inf` before the first step.
+    pub fn lower_bound(&self) -> f64 {
+        self.bounds.last().copied().unwrap_or(f64::NEG_INFINITY)
+    }
+
+    /// Number of points being fitted.
+    pub fn points(&self) -> usize {
+        self.n
+    }
+
+    /// Point-estimate components of the current parameters (weights normalised to sum 1).
+    ///
+    /// `Dp`: `E[π_k] = a_k/(a_k+b_k) Π_{j<k} b_j/(a_j+b_j)`, `μ_k = m_k`,
+    /// `Σ_k = W_k⁻¹ / ν_k`. `Em`: the ML estimates.
+    pub fn components(&self) -> Result<Vec<Component>, GmmError> {
+        let d = self.d;
+        let (weights, means, covs): (Vec<f64>, Vec<Vec<f64>>, Vec<Vec<f64>>) = match &self.params {
+            Params::Vb(c) => {
+                let mut w = Vec::with_capacity(c.len());
+                let mut rest = 1.0;
+                for comp in c {
+                    // E[π_k] = a_k/(a_k+b_k) · Π_{j<k} b_j/(a_j+b_j)
+                    w.push(rest * comp.a / (comp.a + comp.b));
+                    rest *= comp.b / (comp.a + comp.b);
+                }
+                let covs = c
+                    .iter()
+                    .map(|comp| comp.w_inv.iter().map(|v| v / comp.nu).collect()) // Σ_k = W_k⁻¹/ν_k
+                    .collect();
+                let means = c.iter().map(|comp| comp.m.clone()).collect();
+                (w, means, covs)
+            }
+            Params::Em(c) => (
+                c.iter().map(|comp| comp.weight).collect(),
+                c.iter().map(|comp| comp.mean.clone()).collect(),
+                c.iter().map(|comp| comp.cov.clone()).collect(),
+            ),
+        };
+        let total: f64 = weights.iter().sum();
+        weights
+            .into_iter()
+            .zip(means)
+            .zip(covs)
+            .map(|((w, m), cov)| {
+                let mean = m.iter().zip(&self.shift).map(|(a, s)| a + s).collect();
+                Component::new(w / total, mean, symmetrise(cov, d))
+            })
+            .collect()
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// Validation
+
+fn validate_options(o: &FitOptions) -> Result<(), GmmError> {
+    let bad = |field, expected, found: String| {
+        Err(GmmError::Options {
+            field,
+            expected,
+            found,
+        })
+    };
+    if o.components == 0 {
+        return bad("components", "at least 1", "0".into());
+    }
+    if o.max_iter == 0 {
+        return bad("max_iter", "at least 1", "0".into());
+    }
+    if !(o.tol > 0.0 && o.tol.is_finite()) {
+        return bad("tol", "a finite number > 0", o.tol.to_string());
+    }
+    if o.n_init == 0 {
+        return bad("n_init", "at least 1", "0".into());
+    }
+    if !(o.reg_covar >= 0.0 && o.reg_covar.is_finite()) {
+        return bad("reg_covar", "a finite number >= 0", o.reg_covar.to_string());
+    }
+    if let Some(g) = o.weight_concentration_prior {
+        if !(g > 0.0 && g.is_finite()) {
+            return bad(
+                "weight_concentration_prior",
+                "a finite number > 0, or None for 1/components",
+                g.to_string(),
+            );
+        }
+    }
+    Ok(())
+}
+
+fn validate_data(data: &[f64], dof: usize, k: usize) -> Result<(), GmmError> {
+    let err = |field: String, expected: String, found: String| GmmError::Data {
+        context: "fit data",
+        field,
+        expected,
+        found,
+    };
+    if dof == 0 || dof > MAX_DOF {
+        return Err(err(
+            "dof".into(),
+            format!("between 1 and {MAX_DOF} columns"),
+            dof.to_string(),
+        ));
+    }
+    if data.len() % dof != 0 {
+        return Err(err(
+            "data".into(),
+            format!("a multiple of dof = {dof} values (row-major rows)"),
+            format!("{} values", data.len()),
+        ));
+    }
+    let n = data.len() / dof;
+    if n < k {
+        return Err(err(
+            "data".into(),
+            format!("at least as many rows as components ({k})"),
+            format!("{n} rows"),
+        ));
+    }
+    if let Some(i) = data.par_iter().position_first(|v| !v.is_finite()) {
+        return Err(err(
+            format!("data[{}][{}]", i / dof, i % dof),
+            "a finite number".into(),
+            data[i].to_string(),
+        ));
+    }
+    Ok(())
+}
+
+// ---------------------------------------------------------------------------------------
+// Priors and parameters
+
+/// Normal-Wishart and stick-breaking hyper-parameters, in centred coordinates (m0 = 0).
+#[derive(Debug, Clone)]
+struct Prior {
+    /// β0 = 1.
+    beta0: f64,
+    /// ν0 = d.
+    nu0: f64,
+    /// γ0 = 1/K unless set.
+    gamma0: f64,
+    /// W0⁻¹ = data covariance + reg I (row-major d × d).
+    w0_inv: Vec<f64>,
+    /// ln |W0⁻¹|.
+    ln_det_w0_inv: f64,
+}
+
+impl Prior {
+    fn new(mut cov: Vec<f64>, d: usize, k: usize, o: &FitOptions) -> Prior {
+        for i in 0..d {
+            cov[i * d + i] += o.reg_covar;
+        }
+        let chol = cholesky_jitter(&cov, d, o.reg_covar);
+        Prior {
+            beta0: 1.0,
+            nu0: d as f64,
+            gamma0: o.weight_concentration_prior.unwrap_or(1.0 / k as f64),
+            ln_det_w0_inv: 2.0 * (0..d).map(|i| chol[i * d + i].ln()).sum::<f64>(),
+            w0_inv: cov,
+        }
+    }
+}
+
+/// Variational posterior of one component: q(v_k) = Beta(a, b), q(μ_k, Λ_k) = NW(m, β, W, ν).
+#[derive(Debug, Clone)]
+struct VbComp {
+    a: f64,
+    b: f64,
+    beta: f64,
+    nu: f64,
+    m: Vec<f64>,
+    /// W_k⁻¹ (row-major d × d).
+    w_inv: Vec<f64>,
+    /// Lower Cholesky factor of W_k⁻¹.
+    chol: Vec<f64>,
+}
+
+/// Maximum-likelihood parameters of one component.
+#[derive(Debug, Clone)]
+struct EmComp {
+    weight: f64,
+    mean: Vec<f64>,
+    cov: Vec<f64>,
+    chol: Vec<f64>,
+}
+
+impl EmComp {
+    fn new(weight: f64, mean: Vec<f64>, cov: Vec<f64>, d: usize) -> EmComp {
+        let chol = cholesky_jitter(&cov, d, 1e-12);
+        EmComp {
+            weight,
+            mean,
+            cov,
+            chol,
+        }
+    }
+}
+
+#[derive(Debug, Clone)]
+enum Params {
+    Vb(Vec<VbComp>),
+    Em(Vec<EmComp>),
+}
+
+// ---------------------------------------------------------------------------------------
+// Features and the parallel passes
+
+fn n_features(d: usize) -> usize {
+    1 + d + d * (d + 1) / 2
+}
+
+/// Writes `[1, x − shift, vech((x − shift)(x − shift)ᵀ)]` (upper triangle, row by row) for
+/// each row of `rows` into consecutive columns of `ft` (column-major `D × n`).
+fn fill_features(rows: &[f64], d: usize, shift: &[f64], ft: &mut [f64]) {
+    let nf = n_features(d);
+    let mut xs = [0.0; MAX_DOF];
+    for (x, col) in rows.chunks_exact(d).zip(ft.chunks_exact_mut(nf)) {
+        col[0] = 1.0;
+        for i in 0..d {
+            xs[i] = x[i] - shift[i];
+            col[1 + i] = xs[i];
+        }
+        let mut p = 1 + d;
+        for i in 0..d {
+            for j in i..d {
+                col[p] = xs[i] * xs[j];
+                p += 1;
+            }
+        }
+    }
+}
+
+/// One E-step pass: `log ρ = Θ F` per chunk, responsibilities by a stable softmax, and the
+/// statistics `R Fᵀ` (`[N_k, Σ r x, Σ r vech(x xᵀ)]` per row k).
+///
+/// Returns `(Σ_n logsumexp_k log ρ_nk, statistics K × D)`.
+fn e_pass(data: &[f64], d: usize, shift: &[f64], theta: &DMatrix<f64>) -> (f64, DMatrix<f64>) {
+    let k = theta.nrows();
+    let nf = theta.ncols();
+    let parts: Vec<(f64, DMatrix<f64>)> = data
+        .par_chunks(CHUNK_ROWS * d)
+        .map_init(
+            // Scratch reused across the chunks of one rayon job (fully overwritten per chunk).
+            || {
+                (
+                    DMatrix::<f64>::zeros(nf, CHUNK_ROWS),
+                    DMatrix::<f64>::zeros(k, CHUNK_ROWS),
+                )
+            },
+            |(ft_buf, resp_buf), rows| {
+                let nc = rows.len() / d;
+                if ft_buf.ncols() != nc {
+                    *ft_buf = DMatrix::<f64>::zeros(nf, nc);
+                    *resp_buf = DMatrix::<f64>::zeros(k, nc);
+                }
+                fill_features(rows, d, shift, ft_buf.as_mut_slice());
+                resp_buf.gemm(1.0, theta, ft_buf, 0.0); // log ρ_nk, one column per point
+                let mut lse_sum = 0.0;
+                for col in resp_buf.as_mut_slice().chunks_exact_mut(k) {
+                    lse_sum += softmax_in_place(col);
+                }
+                let f = DMatrixView::from_slice_with_strides(ft_buf.as_slice(), nc, nf, nf, 1);
+                (lse_sum, &*resp_buf * f)
+            },
+        )
+        .collect();
+    let mut stats = DMatrix::<f64>::zeros(k, nf);
+    let mut lse = 0.0;
+    for (l, s) in parts {
+        lse += l;
+        stats += s;
+    }
+    (lse, stats)
+}
+
+/// Log-ratio to the row's largest term below which a responsibility is set to 0:
+/// `e^-36 ≈ 2.3e-16`, below the round-off of the row's sum (which contains a term equal to
+/// 1). The per-sample bound then differs from the exact one by less than `K · 2.3e-16`, far
+/// inside the tests' monotonicity tolerance, and the fast `exp` needs only cover
+/// `[-36, 0]`.
+pub const SOFTMAX_CUTOFF: f64 = -36.0;
+
+/// Replaces the log-weights `col` by `exp(col − logsumexp(col))` and returns the
+/// log-sum-exp; entries more than [`SOFTMAX_CUTOFF`] below the maximum become 0.
+///
+/// Written so the compiler vectorises it: the max and the sum use four fixed partial
+/// accumulators (a fixed order, so still deterministic) and `exp` is [`exp_reduced`].
+#[inline]
+fn softmax_in_place(col: &mut [f64]) -> f64 {
+    let mut m4 = [f64::NEG_INFINITY; 4];
+    let mut chunks = col.chunks_exact(4);
+    for c in &mut chunks {
+        for (m, v) in m4.iter_mut().zip(c) {
+            *m = m.max(*v);
+        }
+    }
+    let max = chunks
+        .remainder()
+        .iter()
+        .fold(m4[0].max(m4[1]).max(m4[2].max(m4[3])), |a, &v| a.max(v));
+    for v in col.iter_mut() {
+        let t = *v - max;
+        let e = exp_reduced(t.max(SOFTMAX_CUTOFF));
+        *v = if t > SOFTMAX_CUTOFF { e } else { 0.0 };
+    }
+    let mut s4 = [0.0; 4];
+    let mut chunks = col.chunks_exact(4);
+    for c in &mut chunks {
+        for (s, v) in s4.iter_mut().zip(c) {
+            *s += v;
+        }
+    }
+    let s = chunks
+        .remainder()
+        .iter()
+        .fold((s4[0] + s4[1]) + (s4[2] + s4[3]), |a, v| a + v);
+    // r_nk = exp(log ρ_nk − logsumexp_j log ρ_nj)
+    let inv = 1.0 / s;
+    for v in col.iter_mut() {
+        *v *= inv;
+    }
+    max + s.ln()
+}
+
+/// `e^x` for `x` in `[-700, 0]`, within 2 ulp of `f64::exp`, branch-free so that loops over
+/// it vectorise. `x = k ln 2 + r` with `|r| ≤ ln 2 / 2` (Cody–Waite, two-part ln 2), `e^r`
+/// by its Taylor series to `r¹³/13!` (truncation < 5e-18 relative), `2^k` by building the
+/// exponent bits.
+#[inline(always)]
+fn exp_reduced(x: f64) -> f64 {
+    const LN2_HI: f64 = 6.931_471_803_691_238_e-1; // 32 significant bits: k · LN2_HI is exact
+    const LN2_LO: f64 = 1.908_214_929_270_587_7e-10;
+    const SHIFT: f64 = 6_755_399_441_055_744.0; // 1.5 · 2^52: t = x/ln2 + SHIFT rounds to k
+    let t = x * std::f64::consts::LOG2_E + SHIFT;
+    let k = t - SHIFT;
+    let r = (x - k * LN2_HI) - k * LN2_LO;
+    let mut p = 1.0 / 6_227_020_800.0; // 1/13!
+    for c in [
+        1.0 / 479_001_600.0,
+        1.0 / 39_916_800.0,
+        1.0 / 3_628_800.0,
+        1.0 / 362_880.0,
+        1.0 / 40_320.0,
+        1.0 / 5_040.0,
+        1.0 / 720.0,
+        1.0 / 120.0,
+        1.0 / 24.0,
+        1.0 / 6.0,
+        0.5,
+        1.0,
+        1.0,
+    ] {
+        p = p * r + c;
+    }
+    // 2^k: k sits in the low bits of t (its ulp is 1); add the exponent bias and shift.
+    let k_bits = t.to_bits().wrapping_sub(SHIFT.to_bits());
+    p * f64::from_bits(k_bits.wrapping_add(1023) << 52)
+}
+
+/// Statistics of hard labels (the k-means initialisation), same layout as [`e_pass`].
+fn label_stats(data: &[f64], d: usize, shift: &[f64], labels: &[u32], k: usize) -> DMatrix<f64> {
+    let nf = n_features(d);
+    let parts: Vec<DMatrix<f64>> = data
+        .par_chunks(CHUNK_ROWS * d)
+        .zip(labels.par_chunks(CHUNK_ROWS))
+        .map(|(rows, labs)| {
+            let mut stats = DMatrix::<f64>::zeros(k, nf);
+            let mut feat = vec![0.0; nf];
+            for (x, &l) in rows.chunks_exact(d).zip(labs) {
+                fill_features(x, d, shift, &mut feat);
+                let l = l as usize;
+                for (j, f) in feat.iter().enumerate() {
+                    stats[(l, j)] += f;
+                }
+            }
+            stats
+        })
+        .collect();
+    let mut stats = DMatrix::<f64>::zeros(k, nf);
+    for s in parts {
+        stats += s;
+    }
+    stats
+}
+
+/// Per-component statistics unpacked: `(N_k, Σ r x, Σ r x xᵀ as full d × d)`.
+fn unpack(stats: &DMatrix<f64>, k: usize, d: usize) -> (f64, Vec<f64>, Vec<f64>) {
+    let n = stats[(k, 0)];
+    let s1: Vec<f64> = (0..d).map(|i| stats[(k, 1 + i)]).collect();
+    let mut s2 = vec![0.0; d * d];
+    let mut p = 1 + d;
+    for i in 0..d {
+        for j in i..d {
+            s2[i * d + j] = stats[(k, p)];
+            s2[j * d + i] = stats[(k, p)];
+            p += 1;
+        }
+    }
+    (n, s1, s2)
+}
+
+/// Mean and covariance (denominator n − 1, as `np.cov`) of the rows, in two ordered passes.
+fn data_moments(data: &[f64], d: usize) -> (Vec<f64>, Vec<f64>) {
+    let n = data.len() / d;
+    let sums: Vec<Vec<f64>> = data
+        .par_chunks(CHUNK_ROWS * d)
+        .map(|rows| {
+            let mut s = vec![0.0; d];
+            for x in rows.chunks_exact(d) {
+                for i in 0..d {
+                    s[i] += x[i];
+                }
+            }
+            s
+        })
+        .collect();
+    let mut mean = vec![0.0; d];
+    for s in &sums {
+        for i in 0..d {
+            mean[i] += s[i];
+        }
+    }
+    for m in mean.iter_mut() {
+        *m /= n as f64;
+    }
+    let scat: Vec<Vec<f64>> = data
+        .par_chunks(CHUNK_ROWS * d)
+        .map(|rows| {
+            let mut s = vec![0.0; d * d];
+            for x in rows.chunks_exact(d) {
+                for i in 0..d {
+                    let xi = x[i] - mean[i];
+                    for j in i..d {
+                        s[i * d + j] += xi * (x[j] - mean[j]);
+                    }
+                }
+            }
+            s
+        })
+        .collect();
+    let mut cov = vec![0.0; d * d];
+    for s in &scat {
+        for (c, v) in cov.iter_mut().zip(s) {
+            *c += v;
+        }
+    }
+    let denom = (n.max(2) - 1) as f64;
+    for i in 0..d {
+        for j in i..d {
+            let v = cov[i * d + j] / denom;
+            cov[i * d + j] = v;
+            cov[j * d + i] = v;
+        }
+    }
+    (mean, cov)
+}
+
+// ---------------------------------------------------------------------------------------
+// k-means++ and Lloyd
+
+fn sq_dist(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum()
+}
+
+/// k-means++ seeding (D² sampling) then up to `iters` Lloyd iterations.
+/// Returns `(centres K × d, labels)`; labels come from the last assignment step.
+fn kmeans(
+    data: &[f64],
+    d: usize,
+    k: usize,
+    iters: usize,
+    rng: &mut ChaCha8Rng,
+) -> (Vec<f64>, Vec<u32>) {
+    let n = data.len() / d;
+    let mut centres = Vec::with_capacity(k * d);
+    let first = rng.gen_range(0..n);
+    centres.extend_from_slice(&data[first * d..(first + 1) * d]);
+    let mut d2 = vec![0.0; n];
+    d2.par_chunks_mut(CHUNK_ROWS)
+        .zip(data.par_chunks(CHUNK_ROWS * d))
+        .for_each(|(dc, xc)| {
+            for (v, x) in dc.iter_mut().zip(xc.chunks_exact(d)) {
+                *v = sq_dist(x, &centres[..d]);
+            }
+        });
+    for _ in 1..k {
+        let sums: Vec<f64> = d2.par_chunks(CHUNK_ROWS).map(|c| c.iter().sum()).collect();
+        let total: f64 = sums.iter().sum();
+        let idx = if total > 0.0 && total.is_finite() {
+            let target = rng.gen::<f64>() * total;
+            pick_weighted(&d2, &sums, target)
+        } else {
+            rng.gen_range(0..n) // all points coincide with a centre: any point will do
+        };
+        let c: Vec<f64> = data[idx * d..(idx + 1) * d].to_vec();
+        d2.par_chunks_mut(CHUNK_ROWS)
+            .zip(data.par_chunks(CHUNK_ROWS * d))
+            .for_each(|(dc, xc)| {
+                for (v, x) in dc.iter_mut().zip(xc.chunks_exact(d)) {
+                    let e = sq_dist(x, &c);
+                    if e < *v {
+                        *v = e;
+                    }
+                }
+            });
+        centres.extend_from_slice(&c);
+    }
+
+    let mut labels = vec![u32::MAX; n];
+    for _ in 0..iters.max(1) {
+        let parts: Vec<(Vec<f64>, Vec<f64>, usize)> = data
+            .par_chunks(CHUNK_ROWS * d)
+            .zip(labels.par_chunks_mut(CHUNK_ROWS))
+            .map(|(xc, lc)| {
+                let mut sums = vec![0.0; k * d];
+                let mut counts = vec![0.0; k];
+                let mut changed = 0;
+                for (x, l) in xc.chunks_exact(d).zip(lc.iter_mut()) {
+                    let mut best = 0;
+                    let mut best_d = f64::INFINITY;
+                    for (j, c) in centres.chunks_exact(d).enumerate() {
+                        let e = sq_dist(x, c);
+                        if e < best_d {
+                            best_d = e;
+                            best = j;
+                        }
+                    }
+                    if *l != best as u32 {
+                        *l = best as u32;
+                        changed += 1;
+                    }
+                    counts[best] += 1.0;
+                    for i in 0..d {
+                        sums[best * d + i] += x[i];
+                    }
+                }
+                (sums, counts, changed)
+            })
+            .collect();
+        let mut sums = vec![0.0; k * d];
+        let mut counts = vec![0.0; k];
+        let mut changed = 0;
+        for (s, c, ch) in parts {
+            for (a, b) in sums.iter_mut().zip(&s) {
+                *a += b;
+            }
+            for (a, b) in counts.iter_mut().zip(&c) {
+                *a += b;
+            }
+            changed += ch;
+        }
+        if changed == 0 {
+            break;
+        }
+        for j in 0..k {
+            if counts[j] > 0.0 {
+                for i in 0..d {
+                    centres[j * d + i] = sums[j * d + i] / counts[j];
+                }
+            } // an empty cluster keeps its centre
+        }
+    }
+    (centres, labels)
+}
+
+/// Index `i` with cumulative weight first exceeding `target`, skipping zero weights.
+fn pick_weighted(w: &[f64], chunk_sums: &[f64], target: f64) -> usize {
+    let mut acc = 0.0;
+    for (c, &s) in chunk_sums.iter().enumerate() {
+        if acc + s > target {
+            let start = c * CHUNK_ROWS;
+            let end = (start + CHUNK_ROWS).min(w.len());
+            for (i, &v) in w[start..end].iter().enumerate() {
+                acc += v;
+                if acc > target && v > 0.0 {
+                    return start + i;
+                }
+            }
+        } else {
+            acc += s;
+        }
+    }
+    // Round-off at the very end: the last point with positive weight.
+    w.iter().rposition(|&v| v > 0.0).unwrap_or(0)
+}
+
+// ---------------------------------------------------------------------------------------
+// Variational Bayes (reference/dpgmm.md)
+
+fn symmetrise(mut a: Vec<f64>, d: usize) -> Vec<f64> {
+    for i in 0..d {
+        for j in 0..i {
+            let v = 0.5 * (a[i * d + j] + a[j * d + i]);
+            a[i * d + j] = v;
+            a[j * d + i] = v;
+        }
+    }
+    a
+}
+
+/// M-step of the variational fit from statistics `[N_k, Σ r x, Σ r x xᵀ]`.
+fn vb_m_step(stats: &DMatrix<f64>, prior: &Prior, reg: f64, d: usize) -> Vec<VbComp> {
+    let k = stats.nrows();
+    // N_k = Σ_n r_nk (+10 ε so an empty component stays well defined)
+    let nk: Vec<f64> = (0..k)
+        .map(|j| stats[(j, 0)] + 10.0 * f64::EPSILON)
+        .collect();
+    let mut tail = vec![0.0; k]; // Σ_{j>k} N_j
+    for j in (0..k.saturating_sub(1)).rev() {
+        tail[j] = tail[j + 1] + nk[j + 1];
+    }
+    (0..k)
+        .map(|j| {
+            let (_, s1, s2) = unpack(stats, j, d);
+            let n = nk[j];
+            let xbar: Vec<f64> = s1.iter().map(|v| v / n).collect(); // x̄_k = Σ r x / N_k
+            let mut w_inv = prior.w0_inv.clone();
+            let shrink = prior.beta0 * n / (prior.beta0 + n);
+            for r in 0..d {
+                for c in 0..d {
+                    // S_k = Σ r (x − x̄)(x − x̄)ᵀ / N_k + reg I
+                    let mut s = s2[r * d + c] / n - xbar[r] * xbar[c];
+                    if r == c {
+                        s += reg;
+                    }
+                    // W_k⁻¹ = W0⁻¹ + N_k S_k + β0 N_k/(β0 + N_k) (x̄ − m0)(x̄ − m0)ᵀ, m0 = 0
+                    w_inv[r * d + c] += n * s + shrink * xbar[r] * xbar[c];
+                }
+            }
+            let w_inv = symmetrise(w_inv, d);
+            let chol = cholesky_jitter(&w_inv, d, reg.max(1e-12));
+            let beta = prior.beta0 + n; // β_k = β0 + N_k
+            VbComp {
+                a: 1.0 + n,                // a_k = 1 + N_k
+                b: prior.gamma0 + tail[j], // b_k = γ0 + Σ_{j>k} N_j
+                beta,
+                nu: prior.nu0 + n,                              // ν_k = ν0 + N_k
+                m: xbar.iter().map(|x| n * x / beta).collect(), // m_k = (β0 m0 + N_k x̄_k)/β_k
+                w_inv,
+                chol,
+            }
+        })
+        .collect()
+}
+
+/// `W = L⁻ᵀ L⁻¹` from the Cholesky factor L of W⁻¹, and `ln |W| = −2 Σ ln L_ii`.
+fn w_from_chol(chol: &[f64], d: usize) -> (Vec<f64>, f64) {
+    let linv = lower_inverse(chol, d);
+    let mut w = vec![0.0; d * d];
+    for i in 0..d {
+        for j in 0..=i {
+            let mut s = 0.0;
+            for p in i..d {
+                s += linv[p * d + i] * linv[p * d + j];
+            }
+            w[i * d + j] = s;
+            w[j * d + i] = s;
+        }
+    }
+    let ln_det = -2.0 * (0..d).map(|i| chol[i * d + i].ln()).sum::<f64>();
+    (w, ln_det)
+}
+
+/// E[log π_k] for every k: E[log v_k] + Σ_{j<k} E[log(1 − v_j)].
+fn vb_elog_pi(c: &[VbComp]) -> Vec<f64> {
+    let mut out = Vec::with_capacity(c.len());
+    let mut acc = 0.0;
+    for comp in c {
+        let dab = digamma(comp.a + comp.b);
+        out.push(digamma(comp.a) - dab + acc); // E[log v_k] = ψ(a_k) − ψ(a_k + b_k)
+        acc += digamma(comp.b) - dab; // E[log(1 − v_k)] = ψ(b_k) − ψ(a_k + b_k)
+    }
+    out
+}
+
+/// E[log |Λ_k|] = Σ_{i=1..d} ψ((ν_k + 1 − i)/2) + d log 2 + log |W_k|.
+fn vb_elog_det(nu: f64, ln_det_w: f64, d: usize) -> f64 {
+    (1..=d)
+        .map(|i| digamma((nu + 1.0 - i as f64) / 2.0))
+        .sum::<f64>()
+        + d as f64 * std::f64::consts::LN_2
+        + ln_det_w
+}
+
+/// Writes the coefficients of `log ρ_nk = θ_k · [1, x, vech(x xᵀ)]` for a Gaussian term
+/// `c0 − ½ (x − m)ᵀ P (x − m)` into row `k` of `theta`.
+fn quad_coefficients(theta: &mut DMatrix<f64>, k: usize, c0: f64, m: &[f64], p: &[f64], d: usize) {
+    let pm: Vec<f64> = (0..d)
+        .map(|i| (0..d).map(|j| p[i * d + j] * m[j]).sum())
+        .collect();
+    let mpm: f64 = m.iter().zip(&pm).map(|(a, b)| a * b).sum();
+    theta[(k, 0)] = c0 - 0.5 * mpm;
+    for i in 0..d {
+        theta[(k, 1 + i)] = pm[i];
+    }
+    let mut q = 1 + d;
+    for i in 0..d {
+        for j in i..d {
+            theta[(k, q)] = if i == j {
+                -0.5 * p[i * d + i]
+            } else {
+                -p[i * d + j]
+            };
+            q += 1;
+        }
+    }
+}
+
+/// E-step coefficients of the variational fit:
+/// log ρ_nk = E[log π_k] + ½ E[log |Λ_k|] − (d/2) log 2π − ½ (d/β_k + ν_k (x − m_k)ᵀ W_k (x − m_k)).
+fn vb_theta(c: &[VbComp], d: usize) -> DMatrix<f64> {
+    let elog_pi = vb_elog_pi(c);
+    let mut theta = DMatrix::<f64>::zeros(c.len(), n_features(d));
+    for (k, comp) in c.iter().enumerate() {
+        let (w, ln_det_w) = w_from_chol(&comp.chol, d);
+        let elog_det = vb_elog_det(comp.nu, ln_det_w, d);
+        let p: Vec<f64> = w.iter().map(|v| comp.nu * v).collect(); // ν_k W_k
+        let c0 = elog_pi[k] + 0.5 * elog_det - 0.5 * d as f64 * LN_2PI - 0.5 * d as f64 / comp.beta;
+        quad_coefficients(&mut theta, k, c0, &comp.m, &p, d);
+    }
+    theta
+}
+
+/// ln B(x, y) = ln Γ(x) + ln Γ(y) − ln Γ(x + y).
+fn ln_beta(x: f64, y: f64) -> f64 {
+    ln_gamma(x) + ln_gamma(y) - ln_gamma(x + y)
+}
+
+/// Wishart log-normaliser ln B(W, ν) = −(ν/2) ln |W| − (ν d/2) ln 2 − ln Γ_d(ν/2).
+fn ln_wishart_norm(ln_det_w: f64, nu: f64, d: usize) -> f64 {
+    -0.5 * nu * ln_det_w - 0.5 * nu * d as f64 * std::f64::consts::LN_2 - ln_multigamma(0.5 * nu, d)
+}
+
+/// Σ_k KL(q(v_k) ‖ Beta(1, γ0)) + KL(q(μ_k, Λ_k) ‖ NW(m0, β0, W0, ν0)).
+fn vb_kl(c: &[VbComp], prior: &Prior, d: usize) -> f64 {
+    let df = d as f64;
+    let g0 = prior.gamma0;
+    let ln_b0 = ln_wishart_norm(-prior.ln_det_w0_inv, prior.nu0, d);
+    let mut kl = 0.0;
+    for comp in c {
+        let (a, b) = (comp.a, comp.b);
+        let dab = digamma(a + b);
+        // KL(Beta(a,b) ‖ Beta(1,γ0)) = ln B(1,γ0) − ln B(a,b) + (a−1)ψ(a) + (b−γ0)ψ(b) + (1+γ0−a−b)ψ(a+b)
+        kl += ln_beta(1.0, g0) - ln_beta(a, b)
+            + (a - 1.0) * digamma(a)
+            + (b - g0) * digamma(b)
+            + (1.0 + g0 - a - b) * dab;
+        let (w, ln_det_w) = w_from_chol(&comp.chol, d);
+        let elog_det = vb_elog_det(comp.nu, ln_det_w, d);
+        let tr: f64 = prior.w0_inv.iter().zip(&w).map(|(x, y)| x * y).sum(); // tr(W0⁻¹ W_k)
+                                                                             // KL(W(W_k,ν_k) ‖ W(W0,ν0)) = ln B(W_k,ν_k) − ln B(W0,ν0) + (ν_k−ν0)/2 E[ln|Λ_k|] − ν_k d/2 + ν_k/2 tr(W0⁻¹W_k)
+        kl += ln_wishart_norm(ln_det_w, comp.nu, d) - ln_b0
+            + 0.5 * (comp.nu - prior.nu0) * elog_det
+            - 0.5 * comp.nu * df
+            + 0.5 * comp.nu * tr;
+        let mwm: f64 = (0..d)
+            .map(|i| {
+                (0..d)
+                    .map(|j| comp.m[i] * w[i * d + j] * comp.m[j])
+                    .sum::<f64>()
+            })
+            .sum();
+        // E_Λ KL(N(m_k,(β_kΛ)⁻¹) ‖ N(m0,(β0Λ)⁻¹)) = ½ [d β0/β_k − d + β0 ν_k (m_k−m0)ᵀW_k(m_k−m0) + d ln(β_k/β0)]
+        kl += 0.5
+            * (df * prior.beta0 / comp.beta - df
+                + prior.beta0 * comp.nu * mwm
+                + df * (comp.beta / prior.beta0).ln());
+    }
+    kl
+}
+
+// ---------------------------------------------------------------------------------------
+// Maximum-likelihood EM
+
+/// M-step of EM: π_k = N_k/N, μ_k = x̄_k, Σ_k = S_k + reg I. A component with
+/// `N_k < 1e-10` keeps `prev`'s mean and covariance (only its weight shrinks), so an empty
+/// component cannot collapse onto the data mean.
+fn em_m_step(stats: &DMatrix<f64>, reg: f64, d: usize, prev: &[EmComp]) -> Vec<EmComp> {
+    let k = stats.nrows();
+    let nk: Vec<f64> = (0..k)
+        .map(|j| stats[(j, 0)] + 10.0 * f64::EPSILON)
+        .collect();
+    let total: f64 = nk.iter().sum();
+    (0..k)
+        .map(|j| {
+            let (raw, s1, s2) = unpack(stats, j, d);
+            let weight = nk[j] / total; // π_k = N_k / N
+            if raw < 1e-10 {
+                let p = &prev[j];
+                return EmComp {
+                    weight,
+                    mean: p.mean.clone(),
+                    cov: p.cov.clone(),
+                    chol: p.chol.clone(),
+                };
+            }
+            let n = nk[j];
+            let mean: Vec<f64> = s1.iter().map(|v| v / n).collect(); // μ_k = Σ r x / N_k
+            let mut cov = vec![0.0; d * d];
+            for r in 0..d {
+                for c in 0..d {
+                    // Σ_k = Σ r (x − μ)(x − μ)ᵀ / N_k + reg I
+                    cov[r * d + c] = s2[r * d + c] / n - mean[r] * mean[c];
+                }
+                cov[r * d + r] += reg;
+            }
+            let cov = symmetrise(cov, d);
+            let chol = cholesky_jitter(&cov, d, reg.max(1e-12));
+            EmComp {
+                weight,
+                mean,
+                cov,
+                chol,
+            }
+        })
+        .collect()
+}
+
+/// E-step coefficients of EM: log p_nk = log π_k − ½ (d log 2π + log |Σ_k|) − ½ (x − μ_k)ᵀ Σ_k⁻¹ (x − μ_k).
+fn em_theta(c: &[EmComp], d: usize) -> DMatrix<f64> {
+    let mut theta = DMatrix::<f64>::zeros(c.len(), n_features(d));
+    for (k, comp) in c.iter().enumerate() {
+        // Σ⁻¹ = L⁻ᵀ L⁻¹ with L L ᵀ = Σ; ln |Σ| = −ln |Σ⁻¹|
+        let (p, ln_det_p) = w_from_chol(&comp.chol, d);
+        let c0 = comp.weight.ln() - 0.5 * (d as f64 * LN_2PI - ln_det_p);
+        quad_coefficients(&mut theta, k, c0, &comp.mean, &p, d);
+    }
+    theta
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn features_and_theta_reproduce_a_quadratic_form() {
+        let d = 3;
+        let m = [0.3, -0.2, 0.5];
+        let p = [2.0, 0.3, 0.1, 0.3, 1.5, -0.2, 0.1, -0.2, 1.0];
+        let mut theta = DMatrix::<f64>::zeros(1, n_features(d));
+        quad_coefficients(&mut theta, 0, 0.7, &m, &p, d);
+        let x = [1.0, 2.0, -0.5];
+        let mut f = vec![0.0; n_features(d)];
+        fill_features(&x, d, &[0.0; 3], &mut f);
+        let got: f64 = (0..f.len()).map(|j| theta[(0, j)] * f[j]).sum();
+        let mut q = 0.0;
+        for i in 0..d {
+            for j in 0..d {
+                q += (x[i] - m[i]) * p[i * d + j] * (x[j] - m[j]);
+            }
+        }
+        assert!((got - (0.7 - 0.5 * q)).abs() < 1e-12, "{got}");
+    }
+
+    #[test]
+    fn exp_reduced_matches_std_exp() {
+        let mut worst: f64 = 0.0;
+        for i in 0..=200_000 {
+            let x = -700.0 * i as f64 / 200_000.0;
+            let (a, b) = (exp_reduced(x), x.exp());
+            worst = worst.max(((a - b) / b).abs());
+        }
+        for &x in &[
+            0.0,
+            -1e-300,
+            -0.5 * std::f64::consts::LN_2,
+            -1.0,
+            -36.0,
+            -699.9,
+        ] {
+            let (a, b) = (exp_reduced(x), f64::exp(x));
+            worst = worst.max(((a - b) / b).abs());
+        }
+        assert!(
+            worst <= 4.0 * f64::EPSILON,
+            "worst relative error {worst:e}"
+        );
+        assert_eq!(exp_reduced(0.0), 1.0);
+    }
+
+    #[test]
+    fn softmax_matches_direct_formula() {
+        let col0: Vec<f64> = (0..91)
+            .map(|i| -0.37 * i as f64 + (i as f64).sin())
+            .collect();
+        let mut col = col0.clone();
+        let lse = softmax_in_place(&mut col);
+        let max = col0.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let direct = max + col0.iter().map(|v| (v - max).exp()).sum::<f64>().ln();
+        assert!((lse - direct).abs() < 1e-13);
+        for (r, v) in col.iter().zip(&col0) {
+            let expect = if v - max > SOFTMAX_CUTOFF {
+                (v - direct).exp()
+            } else {
+                0.0
+            };
+            assert!((r - expect).abs() < 1e-14, "{r} vs {expect}");
+        }
+    }
+
+    #[test]
+    fn pick_weighted_skips_zero_weights() {
+        let w = vec![0.0, 1.0, 0.0, 2.0];
+        let sums = vec![3.0];
+        assert_eq!(pick_weighted(&w, &sums, 0.0), 1);
+        assert_eq!(pick_weighted(&w, &sums, 0.99), 1);
+        assert_eq!(pick_weighted(&w, &sums, 1.0), 3);
+        assert_eq!(pick_weighted(&w, &sums, 2.999), 3);
+        assert_eq!(pick_weighted(&w, &sums, 3.0), 3);
+    }
+
+    #[test]
+    fn kl_of_posterior_equal_to_prior_is_zero() {
+        let d = 2;
+        let o = FitOptions {
+            components: 1,
+            ..FitOptions::default()
+        };
+        let prior = Prior::new(vec![1.0, 0.2, 0.2, 0.5], d, 1, &o);
+        let chol = cholesky_jitter(&prior.w0_inv, d, 0.0);
+        let c = VbComp {
+            a: 1.0,
+            b: prior.gamma0,
+            beta: prior.beta0,
+            nu: prior.nu0,
+            m: vec![0.0; d],
+            w_inv: prior.w0_inv.clone(),
+            chol,
+        };
+        assert!(vb_kl(&[c], &prior, d).abs() < 1e-12);
+    }
+
+    #[test]
+    fn kl_is_positive_away_from_the_prior() {
+        let d = 3;
+        let o = FitOptions {
+            components: 5,
+            ..FitOptions::default()
+        };
+        let prior = Prior::new(vec![1.0, 0.2, 0.1, 0.2, 0.5, 0.0, 0.1, 0.0, 2.0], d, 5, &o);
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        for _ in 0..200 {
+            let a: Vec<f64> = (0..d * d).map(|_| rng.gen_range(-1.0..1.0)).collect();
+            let mut w_inv = vec![0.0; d * d];
+            for i in 0..d {
+                for j in 0..d {
+                    w_inv[i * d + j] = (0..d).map(|p| a[i * d + p] * a[j * d + p]).sum::<f64>()
+                        + if i == j { 0.1 } else { 0.0 };
+                }
+            }
+            let chol = cholesky_jitter(&w_inv, d, 0.0);
+            let c = VbComp {
+                a: rng.gen_range(0.1..50.0),
+                b: rng.gen_range(0.01..50.0),
+                beta: rng.gen_range(0.5..100.0),
+                nu: rng.gen_range(d as f64..100.0),
+                m: (0..d).map(|_| rng.gen_range(-2.0..2.0)).collect(),
+                w_inv,
+                chol,
+            };
+            let kl = vb_kl(std::slice::from_ref(&c), &prior, d);
+            assert!(kl > 0.0, "KL {kl} for {c:?}");
+        }
+    }
+
+    #[test]
+    fn one_component_bound_is_just_below_the_log_likelihood() {
+        // For K = 1 the ELBO is the Gaussian log-likelihood minus an O(log N / N) Occam
+        // term (≈ (#parameters / 2) ln N / N = 5/2 · ln 2000 / 2000 ≈ 0.0095 here).
+        let mut rng = ChaCha8Rng::seed_from_u64(4);
+        let data: Vec<f64> = (0..2000)
+            .flat_map(|_| {
+                let (u, v): (f64, f64) = (
+                    rng.sample(rand_distr::StandardNormal),
+                    rng.sample(rand_distr::StandardNormal),
+                );
+                [1.0 + 0.5 * u, -2.0 + 0.3 * u + 0.2 * v]
+            })
+            .collect();
+        let base = FitOptions {
+            components: 1,
+            n_init: 1,
+            max_iter: 20,
+            tol: 1e-12,
+            reg_covar: 0.0,
+            ..FitOptions::default()
+        };
+        let dp = fit(&data, 2, &base).unwrap();
+        let em = fit(
+            &data,
+            2,
+            &FitOptions {
+                method: FitMethod::Em,
+                ..base
+            },
+        )
+        .unwrap();
+        let gap = em.meta.lower_bound - dp.meta.lower_bound;
+        assert!(gap > 0.0 && gap < 0.02, "gap {gap}");
+    }
+
+    #[test]
+    fn one_component_bound_equals_the_exact_evidence() {
+        // With K = 1 the mean-field posterior is exact, so the ELBO equals the closed-form
+        // log evidence: Normal-Wishart marginal likelihood (Murphy 2007, "Conjugate
+        // Bayesian analysis of the Gaussian distribution", Eq. 266) plus the stick term
+        // ln B(1 + N, γ0) − ln B(1, γ0).
+        let d = 2;
+        let n = 500;
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let data: Vec<f64> = (0..n)
+            .flat_map(|_| {
+                let u: f64 = rng.sample(rand_distr::StandardNormal);
+                let v: f64 = rng.sample(rand_distr::StandardNormal);
+                [0.5 * u, 3.0 + 0.3 * u + 0.2 * v]
+            })
+            .collect();
+        let opts = FitOptions {
+            components: 1,
+            n_init: 1,
+            max_iter: 3,
+            tol: 1e-300,
+            reg_covar: 0.0,
+            ..FitOptions::default()
+        };
+        let r = fit(&data, d, &opts).unwrap();
+        let (_, cov) = data_moments(&data, d); // W0⁻¹ = T0 (sample covariance)
+        let nf = n as f64;
+        let scatter: Vec<f64> = cov.iter().map(|c| c * (nf - 1.0)).collect();
+        let tn: Vec<f64> = cov.iter().zip(&scatter).map(|(c, s)| c + s).collect(); // m0 = x̄
+        let ln_det = |m: &[f64]| (m[0] * m[3] - m[1] * m[2]).ln();
+        let (nu0, beta0, g0) = (d as f64, 1.0, 1.0);
+        let (nun, betan) = (nu0 + nf, beta0 + nf);
+        let evidence = -0.5 * nf * d as f64 * std::f64::consts::PI.ln()
+            + ln_multigamma(0.5 * nun, d)
+            - ln_multigamma(0.5 * nu0, d)
+            + 0.5 * nu0 * ln_det(&cov)
+            - 0.5 * nun * ln_det(&tn)
+            + 0.5 * d as f64 * (beta0 / betan).ln()
+            + ln_beta(1.0 + nf, g0)
+            - ln_beta(1.0, g0);
+        for &b in &r.lower_bounds[1..] {
+            assert!(
+                (b * nf - evidence).abs() < 1e-8 * evidence.abs(),
+                "{} vs {evidence}",
+                b * nf
+            );
+        }
+    }
+
+    #[test]
+    fn rejects_bad_options() {
+        let data = vec![0.0; 20];
+        for (o, field) in [
+            (
+                FitOptions {
+                    components: 0,
+                    ..FitOptions::default()
+                },
+                "components",
+            ),
+            (
+                FitOptions {
+                    tol: 0.0,
+                    ..FitOptions::default()
+                },
+                "tol",
+            ),
+            (
+                FitOptions {
+                    n_init: 0,
+                    ..FitOptions::default()
+                },
+                "n_init",
+            ),
+            (
+                FitOptions {
+                    weight_concentration_prior: Some(-1.0),
+                    ..FitOptions::default()
+                },
+                "weight_concentration_prior",
+            ),
+        ] {
+            let e = fit(&data, 2, &o).unwrap_err();
+            assert!(e.to_string().contains(field), "{e}");
+        }
+    }
+}

@@ -1,0 +1,116 @@
+//! Leads: the cheapest node sequence from the start node to the goal node (paper Sec. V-A.2,
+//! Fig. 8), cut into motion tasks at intersection edges.
+
+use std::cmp::Ordering;
+use std::collections::BinaryHeap;
+
+use super::graph::{Edge, TaskGraph};
+use super::weights::{NodeWeights, RepMapParams};
+
+#[derive(PartialEq)]
+struct Item(f64, usize);
+impl Eq for Item {}
+impl PartialOrd for Item {
+    fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
+        Some(self.cmp(o))
+    }
+}
+impl Ord for Item {
+    fn cmp(&self, o: &Self) -> Ordering {
+        o.0.total_cmp(&self.0).then(o.1.cmp(&self.1))
+    }
+}
+
+/// One step of a lead: a node and the intersection crossed to reach it (if any).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LeadStep {
+    /// Node id.
+    pub node: usize,
+    /// Intersection crossed from the previous node.
+    pub via: Option<usize>,
+}
+
+/// Cheapest lead from `start` to `goal`. Edge cost = w(u) + w(v) + the edge's base cost.
+/// Nodes with `allowed(n) == false` are skipped (dynamic sub-roadmap).
+///
+/// # Complexity
+/// O((|V| + |E|) log |V|) with |V| = manifolds × components; no weights are copied.
+pub fn shortest_lead(
+    g: &TaskGraph,
+    w: &NodeWeights,
+    p: &RepMapParams,
+    start: usize,
+    goal: usize,
+    allowed: &dyn Fn(usize) -> bool,
+) -> Option<(f64, Vec<LeadStep>)> {
+    let n = g.len();
+    let mut dist = vec![f64::INFINITY; n];
+    let mut prev: Vec<(u32, u32)> = vec![(u32::MAX, u32::MAX); n];
+    let mut heap = BinaryHeap::new();
+    dist[start] = 0.0;
+    heap.push(Item(0.0, start));
+    while let Some(Item(d, u)) = heap.pop() {
+        if u == goal {
+            break;
+        }
+        if d > dist[u] {
+            continue;
+        }
+        let wu = w.get(u);
+        g.for_each_neighbour(u, |v, e| {
+            if !allowed(v) {
+                return;
+            }
+            let (base, via) = match e {
+                Edge::Component { .. } => (p.within_cost, u32::MAX),
+                Edge::Intersection { index } => (p.intersection_cost, index as u32),
+            };
+            let nd = d + wu + w.get(v) + base;
+            if nd < dist[v] {
+                dist[v] = nd;
+                prev[v] = (u as u32, via);
+                heap.push(Item(nd, v));
+            }
+        });
+    }
+    if !dist[goal].is_finite() {
+        return None;
+    }
+    let mut steps = Vec::new();
+    let mut v = goal;
+    loop {
+        let (u, via) = prev[v];
+        steps.push(LeadStep { node: v, via: (via != u32::MAX).then_some(via as usize) });
+        if v == start {
+            break;
+        }
+        v = u as usize;
+    }
+    steps.reverse();
+    Some((dist[goal], steps))
+}
+
+/// Shortest distances from `source` over the graph with edge length ‖μ_i − μ_j‖ (0 across
+/// intersections): the Distance() of the dynamic roadmap's heuristic (Sec. V-C).
+pub fn distances(g: &TaskGraph, source: usize) -> Vec<f64> {
+    let mut dist = vec![f64::INFINITY; g.len()];
+    let mut heap = BinaryHeap::new();
+    dist[source] = 0.0;
+    heap.push(Item(0.0, source));
+    while let Some(Item(d, u)) = heap.pop() {
+        if d > dist[u] {
+            continue;
+        }
+        g.for_each_neighbour(u, |v, e| {
+            let len = match e {
+                Edge::Component { distance } => distance,
+                Edge::Intersection { .. } => 0.0,
+            };
+            if d + len < dist[v] {
+                dist[v] = d + len;
+                heap.push(Item(d + len, v));
+            }
+        });
+    }
+    dist
+}

@@ -1,0 +1,249 @@
+//! Node weights of FoliatedRepMap and their update from sample records (paper Eq. 1, and the
+//! Atlas variant's two-part weight, Sec. V-B.1(c)).
+
+use serde::{Deserialize, Serialize};
+
+use super::graph::TaskGraph;
+use crate::foliation::{ManifoldId, Problem};
+use crate::gmm::Gmm;
+use crate::motion::{MotionResult, SampleStatus, Stage};
+
+/// Tunables of the FoliatedRepMap planners. `impl Default` is the one place the numbers are
+/// written; each default's source is given.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RepMapParams {
+    /// Small penalty p⁻ of Eq. (1), per valid sample. Default 0.01 (reference code).
+    pub p_small: f64,
+    /// Large penalty p⁺ of Eq. (1), per invalid sample. Default 1.0 (reference code).
+    pub p_large: f64,
+    /// Base cost of an edge inside a manifold. Default 0.01 (reference code).
+    pub within_cost: f64,
+    /// Base cost of an intersection edge. Default 0.1 (reference code).
+    pub intersection_cost: f64,
+    /// Probability of sampling from the guidance. Default 0.95 (Fetch; the reference code used 0.7
+    /// for UR5, see [`RepMapParams::for_robot`]).
+    pub sample_ratio: f64,
+    /// Smallest similarity whose atlas is used by Alg. 1. Default 0.3 (reference code).
+    pub atlas_similarity: f64,
+    /// Valid projected samples kept per node and update. Default 100 (reference code).
+    pub atlas_per_update: usize,
+    /// Chart origins given to one motion task at most. Default 200.
+    pub max_charts: usize,
+    /// Lead cost above which the dynamic sub-roadmap grows. Default 25 (reference code).
+    pub dynamic_threshold: f64,
+    /// Growth factor of the dynamic radius. Default 1.25 (reference code).
+    pub dynamic_growth: f64,
+    /// Initial radius as a multiple of the shortest start-goal distance. Default 2 (paper).
+    pub dynamic_initial: f64,
+}
+
+impl Default for RepMapParams {
+    fn default() -> Self {
+        RepMapParams {
+            p_small: 0.01,
+            p_large: 1.0,
+            within_cost: 0.01,
+            intersection_cost: 0.1,
+            sample_ratio: 0.95,
+            atlas_similarity: 0.3,
+            atlas_per_update: 100,
+            max_charts: 200,
+            dynamic_threshold: 25.0,
+            dynamic_growth: 1.25,
+            dynamic_initial: 2.0,
+        }
+    }
+}
+
+impl RepMapParams {
+    /// The defaults for a robot: the sample ratio of the reference code (Fetch 0.95, UR5 0.7).
+    pub fn for_robot(robot: &str) -> RepMapParams {
+        RepMapParams { sample_ratio: if robot == "ur5" { 0.7 } else { 0.95 }, ..Default::default() }
+    }
+}
+
+/// Per-component sample counts of one motion task, for one stage.
+#[derive(Debug, Clone, Default)]
+pub struct StageCounts {
+    /// (component, [valid, env, object, constraint, projection failed]) for touched components.
+    pub by_component: Vec<(usize, [u32; 5])>,
+}
+
+impl StageCounts {
+    fn add(&mut self, d: usize, status: SampleStatus) {
+        match self.by_component.iter_mut().find(|(c, _)| *c == d) {
+            Some((_, n)) => n[status as usize] += 1,
+            None => {
+                let mut n = [0; 5];
+                n[status as usize] = 1;
+                self.by_component.push((d, n));
+            }
+        }
+    }
+
+    /// Total records.
+    pub fn total(&self) -> u32 {
+        self.by_component.iter().map(|(_, n)| n.iter().sum::<u32>()).sum()
+    }
+}
+
+/// Counts of a motion result per component, before and after projection.
+pub fn count_samples(gmm: &Gmm, result: &MotionResult) -> (StageCounts, StageCounts) {
+    let (mut before, mut after) = (StageCounts::default(), StageCounts::default());
+    for r in result.samples.iter() {
+        let Some(d) = gmm.try_predict(r.q) else { continue };
+        match r.stage {
+            Stage::Before => before.add(d.0, r.status),
+            Stage::After => after.add(d.0, r.status),
+        }
+    }
+    (before, after)
+}
+
+/// Node weights: dense arrays over all nodes, zero until touched. With the Atlas variant there are
+/// two parts and a β per node; the weight is (1 − β) w_before + β w_after.
+#[derive(Debug, Clone)]
+pub struct NodeWeights {
+    before: Vec<f64>,
+    after: Vec<f64>,
+    beta: Vec<f32>,
+    atlas: bool,
+}
+
+impl NodeWeights {
+    /// All-zero weights for `nodes` nodes.
+    pub fn new(nodes: usize, atlas: bool) -> NodeWeights {
+        NodeWeights {
+            before: vec![0.0; nodes],
+            after: if atlas { vec![0.0; nodes] } else { Vec::new() },
+            beta: if atlas { vec![0.0; nodes] } else { Vec::new() },
+            atlas,
+        }
+    }
+
+    /// w(n).
+    pub fn get(&self, n: usize) -> f64 {
+        if self.atlas {
+            let b = self.beta[n] as f64;
+            (1.0 - b) * self.before[n] + b * self.after[n] // Sec. V-B.1(c)
+        } else {
+            self.before[n]
+        }
+    }
+
+    /// β(n) (0 without the Atlas variant).
+    pub fn beta(&self, n: usize) -> f64 {
+        if self.atlas {
+            self.beta[n] as f64
+        } else {
+            0.0
+        }
+    }
+
+    /// Sets β(n).
+    pub fn set_beta(&mut self, n: usize, b: f64) {
+        if self.atlas {
+            self.beta[n] = b as f32;
+        }
+    }
+
+    /// Resets node `n` to weight 0 (a node newly added to a dynamic sub-roadmap).
+    pub fn clear(&mut self, n: usize) {
+        self.before[n] = 0.0;
+        if self.atlas {
+            self.after[n] = 0.0;
+        }
+    }
+}
+
+/// Adds the samples of one motion task to the node weights of its foliation.
+///
+/// Paper Eq. (1), Sec. V-A.3, applied incrementally. With θ' the manifold just planned in, for
+/// every co-parameter θ of the same foliation and every component d:
+/// ```text
+/// w⟨Ξ,θ,d⟩ += p⁺·C_RE⟨θ',d⟩ + s(θ,θ')·(p⁻·C_valid⟨θ',d⟩ + p⁺·(C_MO⟨θ',d⟩ + C_Const⟨θ',d⟩))
+/// ```
+/// `C_RE` (robot–environment collisions) is not scaled by similarity. Before-projection counts
+/// feed w_before, after-projection counts w_after (Atlas variant; a projection failure counts as
+/// C_Const). `include(node)` says whether a node is in the (dynamic) roadmap.
+pub fn apply_update(
+    w: &mut NodeWeights,
+    graph: &TaskGraph,
+    problem: &Problem,
+    planned: ManifoldId,
+    before: &StageCounts,
+    after: &StageCounts,
+    p: &RepMapParams,
+    include: &dyn Fn(usize) -> bool,
+) {
+    let f = problem.foliation(planned.foliation);
+    let score = |n: &[u32; 5], s: f64| {
+        let c = |x: SampleStatus| n[x as usize] as f64;
+        p.p_large * c(SampleStatus::EnvCollision)
+            + s * (p.p_small * c(SampleStatus::Valid)
+                + p.p_large
+                    * (c(SampleStatus::ObjectCollision) + c(SampleStatus::ConstraintViolated) + c(SampleStatus::ProjectionFailed)))
+    }; // Eq. (1)
+    for theta in 0..f.len() {
+        let s = f.similarity.get(theta, planned.co_parameter);
+        let m = ManifoldId { foliation: planned.foliation, co_parameter: theta };
+        for (d, n) in &before.by_component {
+            let node = graph.node(m, *d);
+            if include(node) {
+                w.before[node] += score(n, s);
+            }
+        }
+        if w.atlas {
+            for (d, n) in &after.by_component {
+                let node = graph.node(m, *d);
+                if include(node) {
+                    w.after[node] += score(n, s);
+                }
+            }
+        }
+    }
+}
+
+/// β of a node from its before-projection counts (Sec. V-B.1(b)): with samples and an atlas,
+/// invalid / all before projection; samples but no atlas → 0; an atlas but no samples → 1;
+/// neither → unchanged (`None`).
+pub fn beta_of(before: Option<&[u32; 5]>, has_atlas: bool) -> Option<f64> {
+    match before {
+        Some(n) if n.iter().sum::<u32>() > 0 => {
+            if !has_atlas {
+                return Some(0.0);
+            }
+            let all: u32 = n.iter().sum();
+            Some((all - n[SampleStatus::Valid as usize]) as f64 / all as f64)
+        }
+        _ if has_atlas => Some(1.0),
+        _ => None,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn beta_edge_cases() {
+        assert_eq!(beta_of(None, false), None);
+        assert_eq!(beta_of(None, true), Some(1.0));
+        assert_eq!(beta_of(Some(&[3, 1, 0, 4, 0]), false), Some(0.0));
+        assert_eq!(beta_of(Some(&[2, 1, 1, 4, 0]), true), Some(0.75));
+        assert_eq!(beta_of(Some(&[0; 5]), true), Some(1.0));
+    }
+
+    #[test]
+    fn two_part_weight_mixes_by_beta() {
+        let mut w = NodeWeights::new(2, true);
+        w.before[0] = 10.0;
+        w.after[0] = 2.0;
+        w.set_beta(0, 0.25);
+        assert!((w.get(0) - (0.75 * 10.0 + 0.25 * 2.0)).abs() < 1e-12);
+        w.clear(0);
+        assert_eq!(w.get(0), 0.0);
+        assert_eq!(w.get(1), 0.0);
+    }
+}

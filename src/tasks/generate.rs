@@ -1,0 +1,297 @@
+//! Generating a problem from a task (paper Sec. IV-A): grasps, intersections (IK with a
+//! collision-free straight approach), start/goal pairs. Deterministic for a seed, whatever the
+//! number of threads: every attempt draws from its own generator seeded by (seed, entry, attempt).
+
+use std::collections::BTreeMap;
+use std::time::Instant;
+
+use nalgebra::Isometry3;
+use rand::seq::SliceRandom;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+
+use super::format::{IntersectionSpec, TaskSpec};
+use super::{grasps, TaskError};
+use crate::foliation::{
+    Action, Endpoint, Foliation, FoliationId, FoliationKind, GenerationStats, Intersection, IntersectionStats, ManifoldId, Problem,
+};
+use crate::world::{IkOptions, Robot, Scene, Validity, World};
+
+/// Largest joint step of the approach and interpolation checks (rad).
+const CHECK_STEP: f64 = 0.01;
+
+fn rng_for(seed: u64, entry: u64, attempt: u64) -> ChaCha8Rng {
+    let mut r = ChaCha8Rng::seed_from_u64(seed);
+    r.set_stream(entry.wrapping_mul(0x9E37_79B9).wrapping_add(attempt));
+    r
+}
+
+/// Whether every state on the straight joint-space segment a → b is valid.
+pub fn segment_valid(world: &mut World, a: &[f64], b: &[f64]) -> bool {
+    let n = a.iter().zip(b).map(|(x, y)| ((x - y).abs() / CHECK_STEP).ceil() as usize).max().unwrap_or(0).max(1);
+    let mut q = vec![0.0; a.len()];
+    (0..=n).all(|k| {
+        let s = k as f64 / n as f64;
+        for (i, v) in q.iter_mut().enumerate() {
+            *v = a[i] + (b[i] - a[i]) * s;
+        }
+        matches!(world.check(&q), Ok(Validity::Valid))
+    })
+}
+
+struct Job {
+    entry: usize,
+    attempt: usize,
+    a: ManifoldId,
+    b: ManifoldId,
+    /// Object pose at the intersection (root frame).
+    object: Isometry3<f64>,
+    /// Grasp (gripper in the object frame).
+    grasp: Isometry3<f64>,
+    /// Whether the object rests (placement) or is held (handover) there.
+    placed: bool,
+}
+
+/// Generates the problem of `spec` for `robot` in `scene` with `seed`.
+pub fn generate(spec: &TaskSpec, robot: &Robot, scene: &Scene, seed: u64, key: String) -> Result<Problem, TaskError> {
+    let started = Instant::now();
+    let object = scene.object.as_ref().ok_or_else(|| TaskError::Field {
+        file: spec.name.clone(),
+        field: "scene".into(),
+        message: format!("scene `{}` has no [object] to manipulate", scene.name),
+    })?;
+    let mut world = World::new(robot)?;
+    world.set_scene(scene)?;
+    let initial = robot.srdf.initial.clone();
+    if initial.len() != world.dof() {
+        return Err(TaskError::Field {
+            file: robot.urdf_file.clone(),
+            field: "group_state initial".into(),
+            message: "the SRDF gives no initial configuration for the arm".into(),
+        });
+    }
+
+    // Grasp sets.
+    let mut sets = BTreeMap::new();
+    for (k, (name, g)) in spec.grasp_sets.iter().enumerate() {
+        let mut rng = rng_for(seed, 1000 + k as u64, 0);
+        let list = grasps::generate(g, object, &mut rng).ok_or_else(|| TaskError::Field {
+            file: spec.name.clone(),
+            field: format!("grasps.{name}.shape"),
+            message: format!("the object `{}` has no shape named `{}`", object.name, g.shape),
+        })?;
+        sets.insert(name.clone(), list);
+    }
+
+    // Foliations; placements where the object collides with the scene are dropped.
+    let mut stats = GenerationStats::default();
+    let mut foliations = Vec::new();
+    let mut kept: Vec<Vec<usize>> = Vec::new();
+    for f in &spec.foliations {
+        match f.kind {
+            FoliationKind::Placement => {
+                let mut cp = Vec::new();
+                let mut idx = Vec::new();
+                for (i, p) in f.placements.iter().enumerate() {
+                    world.place_object(p);
+                    if world.check(&initial)? == Validity::ObjectCollision {
+                        stats.placements_dropped += 1;
+                        continue;
+                    }
+                    cp.push(*p);
+                    idx.push(i);
+                }
+                foliations.push(Foliation::new(f.name.clone(), f.kind, cp, None));
+                kept.push(idx);
+            }
+            FoliationKind::Grasp => {
+                let g = sets[&f.grasps].clone();
+                kept.push((0..g.len()).collect());
+                foliations.push(Foliation::new(f.name.clone(), f.kind, g, f.tolerance.clone()));
+            }
+        }
+    }
+
+    // Intersection jobs, in a fixed order.
+    let mut jobs = Vec::new();
+    for (e, x) in spec.intersections.iter().enumerate() {
+        let mut rng = rng_for(seed, e as u64, u64::MAX);
+        let mut candidates = Vec::new();
+        match x {
+            IntersectionSpec::PlacementGrasp { placement, grasp, .. } => {
+                let (pf, gf) = (&foliations[*placement], &foliations[*grasp]);
+                let tol = gf.tolerance.as_ref();
+                for (pi, p) in pf.co_parameters.iter().enumerate() {
+                    if tol.is_some_and(|t| t.violation(p) > 1e-9) {
+                        continue;
+                    }
+                    for (gi, g) in gf.co_parameters.iter().enumerate() {
+                        candidates.push(Job {
+                            entry: e,
+                            attempt: 0,
+                            a: ManifoldId { foliation: FoliationId(*placement), co_parameter: pi },
+                            b: ManifoldId { foliation: FoliationId(*grasp), co_parameter: gi },
+                            object: *p,
+                            grasp: *g,
+                            placed: true,
+                        });
+                    }
+                }
+            }
+            IntersectionSpec::GraspGrasp { a, b, object_poses, .. } => {
+                for o in object_poses {
+                    for (gi, g) in foliations[*a].co_parameters.iter().enumerate() {
+                        candidates.push(Job {
+                            entry: e,
+                            attempt: 0,
+                            a: ManifoldId { foliation: FoliationId(*a), co_parameter: gi },
+                            b: ManifoldId { foliation: FoliationId(*b), co_parameter: gi },
+                            object: *o,
+                            grasp: *g,
+                            placed: false,
+                        });
+                    }
+                }
+            }
+        }
+        candidates.shuffle(&mut rng);
+        let attempts = match x {
+            IntersectionSpec::PlacementGrasp { attempts, .. } | IntersectionSpec::GraspGrasp { attempts, .. } => *attempts,
+        };
+        candidates.truncate(attempts);
+        let names = match x {
+            IntersectionSpec::PlacementGrasp { placement, grasp, .. } => [foliations[*placement].name.clone(), foliations[*grasp].name.clone()],
+            IntersectionSpec::GraspGrasp { a, b, .. } => [foliations[*a].name.clone(), foliations[*b].name.clone()],
+        };
+        stats.intersections.push(IntersectionStats { between: names, found: 0, attempts: candidates.len() });
+        for (k, mut j) in candidates.into_iter().enumerate() {
+            j.attempt = k;
+            jobs.push(j);
+        }
+    }
+
+    let ee_name = robot.srdf.end_effector.clone();
+    let ik_restarts = spec.ik_restarts;
+    let approach = spec.approach;
+    let results: Vec<Result<Option<Intersection>, TaskError>> = jobs
+        .par_iter()
+        .map_init(
+            || {
+                let mut w = World::new(robot).ok()?;
+                w.set_scene(scene).ok()?;
+                Some(w)
+            },
+            |w, job| {
+                let w = w.as_mut().ok_or_else(|| TaskError::Field {
+                    file: robot.urdf_file.clone(),
+                    field: "world".into(),
+                    message: "could not build a worker's world".into(),
+                })?;
+                intersection_attempt(w, job, &ee_name, seed, ik_restarts, approach)
+            },
+        )
+        .collect();
+    let mut intersections = Vec::new();
+    for (job, r) in jobs.iter().zip(results) {
+        if let Some(x) = r? {
+            stats.intersections[job.entry].found += 1;
+            intersections.push(x);
+        }
+    }
+
+    // Start/goal pairs: different placements, the arm at its initial configuration.
+    let sg = &spec.start_goal;
+    let remap = |i: usize| kept[sg.foliation].iter().position(|k| *k == i);
+    let starts: Vec<usize> = sg.start.iter().filter_map(|i| remap(*i)).collect();
+    let goals: Vec<usize> = sg.goal.iter().filter_map(|i| remap(*i)).collect();
+    let pf = FoliationId(sg.foliation);
+    let valid_at = |world: &mut World, i: usize| -> Result<bool, TaskError> {
+        world.place_object(&foliations[pf.0].co_parameters[i]);
+        Ok(world.check(&initial)? == Validity::Valid)
+    };
+    let mut ok_starts = Vec::new();
+    for s in starts {
+        if valid_at(&mut world, s)? {
+            ok_starts.push(s);
+        }
+    }
+    let mut ok_goals = Vec::new();
+    for g in goals {
+        if valid_at(&mut world, g)? {
+            ok_goals.push(g);
+        }
+    }
+    let mut rng = rng_for(seed, 2000, 0);
+    let mut start_goal = Vec::new();
+    let possible = ok_starts.iter().any(|s| ok_goals.iter().any(|g| g != s));
+    if !possible {
+        return Err(TaskError::Field {
+            file: spec.name.clone(),
+            field: "start_goal".into(),
+            message: "no pair of different, collision-free start and goal placements".into(),
+        });
+    }
+    while start_goal.len() < sg.pairs {
+        let s = ok_starts[rng.gen_range(0..ok_starts.len())];
+        let g = ok_goals[rng.gen_range(0..ok_goals.len())];
+        if s == g {
+            continue;
+        }
+        let end = |i| Endpoint { manifold: ManifoldId { foliation: pf, co_parameter: i }, q: initial.clone() };
+        start_goal.push((end(s), end(g)));
+    }
+    stats.time_s = started.elapsed().as_secs_f64();
+    Ok(Problem {
+        task: spec.name.clone(),
+        robot: robot.name.clone(),
+        scene: spec.scene.clone(),
+        end_effector: robot.srdf.end_effector.clone(),
+        joints: world.joint_names().to_vec(),
+        foliations,
+        intersections,
+        start_goal,
+        seed,
+        key,
+        stats,
+    })
+}
+
+/// One intersection attempt: IK for the gripper at object·grasp, collision-free, and (for a
+/// placement) a collision-free straight approach of `approach` m back along the gripper's x axis.
+fn intersection_attempt(
+    w: &mut World,
+    job: &Job,
+    ee_name: &str,
+    seed: u64,
+    restarts: u32,
+    approach: f64,
+) -> Result<Option<Intersection>, TaskError> {
+    let ee = w.link_index(ee_name)?;
+    let target = job.object * job.grasp;
+    if job.placed {
+        w.place_object(&job.object);
+    } else {
+        w.attach_object(ee, &job.grasp.inverse())?;
+    }
+    let ik_seed = rng_for(seed, job.entry as u64, job.attempt as u64).gen::<u64>();
+    let opts = IkOptions { seed: ik_seed, attempts: restarts, collision_free: true, ..Default::default() };
+    let Some(q) = w.ik(ee, &target, &opts)? else { return Ok(None) };
+    if job.placed {
+        // The grasp side of the intersection: the same configuration holding the object.
+        w.attach_object(ee, &job.grasp.inverse())?;
+        let held = w.check(&q)?;
+        w.place_object(&job.object);
+        if held != Validity::Valid {
+            return Ok(None);
+        }
+        let pre = target * Isometry3::translation(-approach, 0.0, 0.0);
+        let pre_opts = IkOptions { seed: ik_seed ^ 1, attempts: 1, collision_free: true, initial: Some(q.clone()), ..Default::default() };
+        let Some(qp) = w.ik(ee, &pre, &pre_opts)? else { return Ok(None) };
+        if !segment_valid(w, &qp, &q) {
+            return Ok(None);
+        }
+        return Ok(Some(Intersection { a: job.a, b: job.b, q, action: Action::GraspRelease, pre_grasp: Some(qp) }));
+    }
+    Ok(Some(Intersection { a: job.a, b: job.b, q, action: Action::Handover, pre_grasp: None }))
+}

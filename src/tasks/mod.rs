@@ -1,0 +1,180 @@
+//! Task files and problem generation (paper Sec. IV-A, VI-A, Appendix B).
+//!
+//! Entry points: [`TaskSpec::parse`] reads a task file (format in `data/tasks/README.md`);
+//! [`load_problem`] resolves a shipped task (`data/tasks/<robot>/<task>.toml`) or a path, and
+//! generates its [`Problem`] for a seed — or reads it from the cache, keyed by a hash of the task
+//! file, the robot model, the scene and the seed, so that every planner of a benchmark sees the
+//! same pre-generated problem (the paper's fairness rule).
+
+mod format;
+mod generate;
+mod grasps;
+
+use std::path::{Path, PathBuf};
+
+pub use format::{FoliationSpec, GraspGenerator, GraspSpec, IntersectionSpec, StartGoalSpec, TaskSpec};
+pub use generate::{generate, segment_valid};
+
+use crate::foliation::Problem;
+use crate::world::{Robot, Scene, WorldError};
+
+/// The seven paper tasks, in the order of the paper's Table I.
+pub const PAPER_TASKS: [&str; 7] =
+    ["slide_cup", "rearrange_shelf", "pour_water", "open_bottle", "open_door", "open_drawer", "navigate_maze"];
+
+/// Version of the generated problem format; part of the cache key.
+const PROBLEM_FORMAT: u32 = 1;
+
+/// Errors of task files and problem generation.
+#[derive(Debug, thiserror::Error)]
+pub enum TaskError {
+    /// The file is not valid TOML or has an unknown key. Fix: see `data/tasks/README.md`.
+    #[error("{file}: {message}")]
+    Toml {
+        /// The task file.
+        file: String,
+        /// The parser's message.
+        message: String,
+    },
+    /// A field is missing or inconsistent. Fix: correct the named field.
+    #[error("{file}: `{field}`: {message}")]
+    Field {
+        /// The task file (or task name).
+        file: String,
+        /// The offending key, e.g. `foliation[1].position_tolerance[2]`.
+        field: String,
+        /// What was expected.
+        message: String,
+    },
+    /// `--task` names neither a shipped task of the robot nor a file.
+    #[error("unknown task `{name}` for robot `{robot}` (expected one of {known}, or a path to a .toml task file)")]
+    Unknown {
+        /// What was asked for.
+        name: String,
+        /// The robot.
+        robot: String,
+        /// The shipped tasks of the robot.
+        known: String,
+    },
+    /// The robot or scene could not be loaded, or a world query failed.
+    #[error(transparent)]
+    World(#[from] WorldError),
+    /// A file could not be read or written.
+    #[error("{path}: {message}")]
+    Io {
+        /// The file.
+        path: String,
+        /// The OS error.
+        message: String,
+    },
+}
+
+/// A task file resolved: its text, where it came from, and its scene.
+#[derive(Debug, Clone)]
+pub struct TaskSource {
+    /// Name for messages (`data/tasks/fetch/slide_cup.toml` or the path).
+    pub file: String,
+    /// The file's stem.
+    pub name: String,
+    /// The TOML text.
+    pub text: String,
+    /// Directory scene paths are resolved against.
+    pub dir: PathBuf,
+}
+
+impl TaskSource {
+    /// A shipped task of `robot` by name, or a task file path.
+    pub fn resolve(robot: &str, arg: &str) -> Result<TaskSource, TaskError> {
+        if let Some(text) = crate::data::task(robot, arg) {
+            return Ok(TaskSource {
+                file: format!("data/tasks/{robot}/{arg}.toml"),
+                name: arg.to_owned(),
+                text: text.to_owned(),
+                dir: PathBuf::from(format!("data/tasks/{robot}")),
+            });
+        }
+        let path = Path::new(arg);
+        if path.is_file() {
+            let text = std::fs::read_to_string(path).map_err(|e| TaskError::Io { path: arg.to_owned(), message: e.to_string() })?;
+            return Ok(TaskSource {
+                file: arg.to_owned(),
+                name: path.file_stem().and_then(|s| s.to_str()).unwrap_or("task").to_owned(),
+                text,
+                dir: path.parent().map(Path::to_path_buf).unwrap_or_default(),
+            });
+        }
+        Err(TaskError::Unknown { name: arg.to_owned(), robot: robot.to_owned(), known: crate::data::task_names(robot).join(", ") })
+    }
+
+    /// Parses the task file.
+    pub fn spec(&self) -> Result<TaskSpec, TaskError> {
+        TaskSpec::parse(&self.file, &self.name, &self.text)
+    }
+
+    /// The task's scene: a shipped scene name, or a path relative to the task file.
+    pub fn scene(&self, spec: &TaskSpec) -> Result<Scene, TaskError> {
+        if crate::data::scene(&spec.scene).is_some() {
+            return Ok(Scene::resolve(&spec.scene)?);
+        }
+        let p = self.dir.join(&spec.scene);
+        Ok(Scene::resolve(p.to_str().unwrap_or(&spec.scene))?)
+    }
+}
+
+/// FNV-1a, 64 bit: a stable hash for cache keys (the same on every machine and release).
+fn fnv1a(parts: &[&[u8]]) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for p in parts {
+        for b in p.iter().chain(&[0xff]) {
+            h ^= *b as u64;
+            h = h.wrapping_mul(0x0100_0000_01b3);
+        }
+    }
+    h
+}
+
+/// The cache key of a problem: task text, robot model, scene, seed and format version.
+pub fn problem_key(task: &TaskSource, robot: &Robot, scene: &Scene, seed: u64) -> String {
+    let scene_text = format!("{scene:?}");
+    let h = fnv1a(&[
+        task.text.as_bytes(),
+        robot.urdf.as_bytes(),
+        format!("{:?}", robot.srdf).as_bytes(),
+        scene_text.as_bytes(),
+        &seed.to_le_bytes(),
+        &PROBLEM_FORMAT.to_le_bytes(),
+    ]);
+    format!("{h:016x}")
+}
+
+/// Where generated problems are cached: `$FOLIATED_CACHE`, else `.foliated-cache/` in the
+/// current directory.
+pub fn cache_dir() -> PathBuf {
+    std::env::var_os("FOLIATED_CACHE").map(PathBuf::from).unwrap_or_else(|| PathBuf::from(".foliated-cache"))
+}
+
+/// Generates (or reads from the cache) the problem of `task` for `robot` and `seed`.
+/// Returns the problem and whether it came from the cache.
+pub fn load_problem(robot: &Robot, task: &TaskSource, seed: u64, use_cache: bool) -> Result<(Problem, bool), TaskError> {
+    let spec = task.spec()?;
+    let scene = task.scene(&spec)?;
+    let key = problem_key(task, robot, &scene, seed);
+    let cached = cache_dir().join(format!("{}-{}-{key}.json", robot.name, spec.name));
+    if use_cache {
+        if let Ok(text) = std::fs::read_to_string(&cached) {
+            if let Ok(p) = Problem::from_json(&cached.display().to_string(), &text) {
+                if p.key == key {
+                    return Ok((p, true));
+                }
+            }
+        }
+    }
+    let problem = generate(&spec, robot, &scene, seed, key)?;
+    if use_cache {
+        // A cache that cannot be written only costs time later.
+        if std::fs::create_dir_all(cache_dir()).is_ok() {
+            let _ = std::fs::write(&cached, problem.to_json());
+        }
+    }
+    Ok((problem, false))
+}

@@ -1,0 +1,187 @@
+//! The seven paper tasks on both robots: every generated intersection re-checked independently,
+//! start → goal reachable through intersections, determinism, the problem file round trip, and
+//! malformed task files rejected with the field named.
+
+mod common;
+
+use std::collections::{HashSet, VecDeque};
+
+use foliated::foliation::{FoliationKind, ManifoldId, Problem};
+use foliated::tasks::{generate, load_problem, segment_valid, TaskSource, TaskSpec, PAPER_TASKS};
+use foliated::world::{Robot, Validity, World};
+
+fn problem(robot: &Robot, task: &str, seed: u64) -> Problem {
+    let source = TaskSource::resolve(&robot.name, task).unwrap();
+    load_problem(robot, &source, seed, false).unwrap().0
+}
+
+/// Re-checks every intersection: valid in both manifolds' worlds, the gripper where the grasp
+/// puts it, the object inside every grasp manifold's tolerance, the approach segment free.
+fn recheck(robot: &Robot, p: &Problem) {
+    let source = TaskSource::resolve(&robot.name, &p.task).unwrap();
+    let spec = source.spec().unwrap();
+    let mut w = World::new(robot).unwrap();
+    w.set_scene(&source.scene(&spec).unwrap()).unwrap();
+    let ee = w.link_index(&p.end_effector).unwrap();
+    for (i, x) in p.intersections.iter().enumerate() {
+        let gripper = w.link_pose(&x.q, ee).unwrap();
+        for m in [x.a, x.b] {
+            p.prepare_world(&mut w, m).unwrap();
+            let report = w.check_report(&x.q).unwrap();
+            assert_eq!(report.status, Validity::Valid, "{} intersection {i} invalid in {m:?}: {:?}", p.task, report.pairs);
+            let f = p.foliation(m.foliation);
+            if f.kind == FoliationKind::Grasp {
+                let object = gripper * f.co_parameters[m.co_parameter].inverse();
+                let v = f.tolerance.as_ref().unwrap().violation(&object);
+                assert!(v < 1e-4, "{} intersection {i}: object outside `{}` by {v}", p.task, f.name);
+            }
+        }
+        let (pl, gr) = if p.foliation(x.a.foliation).kind == FoliationKind::Placement { (x.a, x.b) } else { (x.b, x.a) };
+        if p.foliation(pl.foliation).kind == FoliationKind::Placement {
+            // The gripper is at placement * grasp.
+            let target = p.foliation(pl.foliation).co_parameters[pl.co_parameter] * p.foliation(gr.foliation).co_parameters[gr.co_parameter];
+            assert!(common::pose_distance(&gripper, &target) < 1e-4, "{} intersection {i}: gripper not at the grasp", p.task);
+            let pre = x.pre_grasp.as_ref().expect("grasp/release intersections carry their approach");
+            p.prepare_world(&mut w, pl).unwrap();
+            assert!(segment_valid(&mut w, pre, &x.q), "{} intersection {i}: approach collides", p.task);
+            let back = (w.link_pose(pre, ee).unwrap().translation.vector - gripper.translation.vector).norm();
+            assert!((back - 0.05).abs() < 1e-4, "{} intersection {i}: approach is {back} m", p.task);
+        }
+    }
+}
+
+/// Whether the goal manifold can be reached from the start manifold through intersections.
+fn reachable(p: &Problem, start: ManifoldId, goal: ManifoldId) -> bool {
+    let mut seen = HashSet::from([start]);
+    let mut queue = VecDeque::from([start]);
+    while let Some(m) = queue.pop_front() {
+        if m == goal {
+            return true;
+        }
+        for (_, n) in p.intersections_of(m) {
+            if seen.insert(n) {
+                queue.push_back(n);
+            }
+        }
+    }
+    false
+}
+
+fn check_all(robot_name: &str) {
+    let robot = Robot::resolve(robot_name, None).unwrap();
+    for task in PAPER_TASKS {
+        let p = problem(&robot, task, 0);
+        assert!(!p.intersections.is_empty(), "{robot_name} {task}: no intersections");
+        assert_eq!(p.start_goal.len(), 50);
+        recheck(&robot, &p);
+        let reach = p.start_goal.iter().filter(|(s, g)| reachable(&p, s.manifold, g.manifold)).count();
+        assert!(reach > 0, "{robot_name} {task}: no start/goal pair is connected through intersections");
+        for f in &p.foliations {
+            let s = &f.similarity;
+            for i in 0..f.len() {
+                assert_eq!(s.get(i, i), 1.0);
+                for j in 0..f.len() {
+                    assert_eq!(s.get(i, j), s.get(j, i));
+                    assert!((0.0..=1.0).contains(&s.get(i, j)));
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn fetch_tasks_generate_with_checked_intersections_and_connected_goals() {
+    check_all("fetch");
+}
+
+#[test]
+fn ur5_tasks_generate_with_checked_intersections_and_connected_goals() {
+    check_all("ur5");
+}
+
+#[test]
+fn generation_is_deterministic_and_the_problem_file_round_trips() {
+    let robot = Robot::resolve("fetch", None).unwrap();
+    // Everything but the wall-clock time must be equal.
+    let timeless = |mut p: Problem| {
+        p.stats.time_s = 0.0;
+        p
+    };
+    let a = timeless(problem(&robot, "open_drawer", 5));
+    let b = timeless(problem(&robot, "open_drawer", 5));
+    assert_eq!(a.to_json(), b.to_json());
+    let c = timeless(problem(&robot, "open_drawer", 6));
+    assert_ne!(a.key, c.key);
+    assert_ne!(a.to_json(), c.to_json());
+    let back = Problem::from_json("drawer.json", &a.to_json()).unwrap();
+    assert_eq!(back, a);
+}
+
+#[test]
+fn cached_problem_equals_generated_one() {
+    let dir = std::env::temp_dir().join(format!("foliated-cache-{}", std::process::id()));
+    std::env::set_var("FOLIATED_CACHE", &dir);
+    let robot = Robot::resolve("fetch", None).unwrap();
+    let source = TaskSource::resolve("fetch", "slide_cup").unwrap();
+    let (first, cached1) = load_problem(&robot, &source, 3, true).unwrap();
+    let (second, cached2) = load_problem(&robot, &source, 3, true).unwrap();
+    assert!(!cached1 && cached2);
+    assert_eq!(first, second);
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+fn rejected(text: &str, field: &str) {
+    let err = TaskSpec::parse("bad.toml", "bad", text).unwrap_err().to_string();
+    assert!(err.contains("bad.toml") && err.contains(field), "expected `{field}` in: {err}");
+}
+
+const GOOD: &str = r#"
+scene = "slide_cup"
+[grasps.side]
+generator = "around"
+count = 4
+[[foliation]]
+name = "un-grasp"
+kind = "placement"
+placements = [{ position = [0.68, -0.55, 0.78] }, { position = [0.68, -0.15, 0.78] }]
+[[foliation]]
+name = "slide"
+kind = "grasp"
+grasps = "side"
+reference = { position = [0.68, -0.55, 0.78] }
+position_tolerance = [inf, inf, 0.0008]
+orientation_tolerance = [0.01, 0.01, 0.01]
+[[intersection]]
+between = ["un-grasp", "slide"]
+[start_goal]
+foliation = "un-grasp"
+"#;
+
+#[test]
+fn a_minimal_task_file_parses_and_generates() {
+    let spec = TaskSpec::parse("good.toml", "good", GOOD).unwrap();
+    assert_eq!(spec.foliations.len(), 2);
+    let robot = Robot::resolve("fetch", None).unwrap();
+    let scene = foliated::world::Scene::resolve("slide_cup").unwrap();
+    let p = generate(&spec, &robot, &scene, 1, "k".into()).unwrap();
+    assert_eq!(p.foliations[1].len(), 4);
+}
+
+#[test]
+fn malformed_task_files_name_the_field() {
+    rejected(&GOOD.replace("between = [\"un-grasp\", \"slide\"]", "between = [\"un-grasp\", \"slid\"]"), "intersection[0].between[1]");
+    rejected(&GOOD.replace("[inf, inf, 0.0008]", "[inf, inf, -0.0008]"), "foliation[1].position_tolerance[2]");
+    rejected(&GOOD.replace("scene = \"slide_cup\"", ""), "`scene`");
+    rejected(&GOOD.replace("kind = \"grasp\"", "kind = \"hold\""), "foliation[1].kind");
+    rejected(&GOOD.replace("grasps = \"side\"", "grasps = \"top\""), "foliation[1].grasps");
+    rejected(&GOOD.replace("orientation_tolerance = [0.01, 0.01, 0.01]", ""), "foliation[1].orientation_tolerance");
+    rejected(&GOOD.replace("count = 4", "count = 4\ncolour = 1"), "colour");
+    rejected(&format!("{GOOD}start = [7]\n"), "start_goal.start");
+}
+
+#[test]
+fn unknown_task_lists_the_shipped_ones() {
+    let err = TaskSource::resolve("fetch", "juggle").unwrap_err().to_string();
+    assert!(err.contains("unknown task `juggle`") && err.contains("slide_cup"), "{err}");
+}
+
