@@ -18,6 +18,7 @@
 #include <Eigen/LU>
 #include <Eigen/QR>
 #include <chrono>
+#include <optional>
 #include <cmath>
 #include <functional>
 #include <limits>
@@ -133,14 +134,69 @@ public:
 
     bool isValid(const ob::State *state) const override
     {
+        // RRT-Connect's connect loop (`while (gsc == ADVANCED)`) does not look at the termination
+        // condition; on a constrained space it can advance for minutes. Past the deadline every state is
+        // invalid, so each extension is trapped and the search returns on time.
+        if (deadline_ && std::chrono::steady_clock::now() > *deadline_)
+            return false;
         const double *q = constrained_ ? state->as<ob::ConstrainedStateSpace::StateType>()->data()
                                        : state->as<ob::RealVectorStateSpace::StateType>()->values;
         return world_->validity(q, nullptr) == Validity::Valid;
     }
 
+    /// Makes every state invalid after `deadline` (during the search only); `std::nullopt` lifts it.
+    void setDeadline(std::optional<std::chrono::steady_clock::time_point> deadline) { deadline_ = deadline; }
+
 private:
     World *world_;
     bool constrained_;
+    std::optional<std::chrono::steady_clock::time_point> deadline_;
+};
+
+/// The constrained motion validator with two guards for the search (OMPL 1.5.2's RRT-Connect has no
+/// progress check): a motion of zero length is refused, so an extension that did not move (the projection
+/// could not step) counts as trapped instead of adding a duplicate state forever; and past the deadline every
+/// motion is refused, so the connect loop, which ignores the termination condition, ends on time.
+class GuardedMotionValidator : public ob::MotionValidator
+{
+public:
+    explicit GuardedMotionValidator(const ob::SpaceInformationPtr &si)
+        : ob::MotionValidator(si), inner_(std::make_shared<ob::ConstrainedMotionValidator>(si))
+    {
+    }
+
+    bool checkMotion(const ob::State *s1, const ob::State *s2) const override
+    {
+        if (searching_ && (expired() || si_->distance(s1, s2) <= 0.0))
+            return false;
+        return inner_->checkMotion(s1, s2);
+    }
+
+    bool checkMotion(const ob::State *s1, const ob::State *s2, std::pair<ob::State *, double> &last) const override
+    {
+        if (searching_ && (expired() || si_->distance(s1, s2) <= 0.0))
+        {
+            if (last.first != nullptr)
+                si_->copyState(last.first, s1);
+            last.second = 0.0;
+            return false;
+        }
+        return inner_->checkMotion(s1, s2, last);
+    }
+
+    /// Turns the guards on until `deadline`, or off with `std::nullopt`.
+    void setSearch(std::optional<std::chrono::steady_clock::time_point> deadline)
+    {
+        searching_ = deadline.has_value();
+        deadline_ = deadline.value_or(std::chrono::steady_clock::time_point{});
+    }
+
+private:
+    bool expired() const { return std::chrono::steady_clock::now() > deadline_; }
+
+    std::shared_ptr<ob::ConstrainedMotionValidator> inner_;
+    bool searching_ = false;
+    std::chrono::steady_clock::time_point deadline_{};
 };
 
 /// Classifies and records every sample (see manifold_planner.h for the mapping).
@@ -315,7 +371,8 @@ private:
         constrained_space_ = space_->as<ob::ConstrainedStateSpace>();
         constrained_space_->setDelta(req_.delta);
         si_ = std::make_shared<ob::ConstrainedSpaceInformation>(space_);
-        si_->setMotionValidator(std::make_shared<ob::ConstrainedMotionValidator>(si_));
+        motion_validator_ = std::make_shared<GuardedMotionValidator>(si_);
+        si_->setMotionValidator(motion_validator_);
     }
 
     double *values(ob::State *s) const
@@ -496,7 +553,8 @@ private:
         reply_.record_tag.reserve(req_.record_capacity);
 
         build_spaces();
-        si_->setStateValidityChecker(std::make_shared<WorldValidityChecker>(si_, world_, req_.constrained));
+        checker_ = std::make_shared<WorldValidityChecker>(si_, world_, req_.constrained);
+        si_->setStateValidityChecker(checker_);
         si_->setup();
 
         if (!check_endpoint(req_.start.data(), true, 0))
@@ -543,7 +601,16 @@ private:
             fail(PlanStatus::Timeout, "the time limit was spent before planning started (chart anchoring)");
             return;
         }
+        const auto deadline = std::chrono::steady_clock::now() +
+                              std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                  std::chrono::duration<double>(remaining));
+        checker_->setDeadline(deadline);
+        if (motion_validator_)
+            motion_validator_->setSearch(deadline);
         const ob::PlannerStatus status = planner_->solve(ob::timedPlannerTerminationCondition(remaining));
+        checker_->setDeadline(std::nullopt);
+        if (motion_validator_)
+            motion_validator_->setSearch(std::nullopt);
         if (atlas_ != nullptr)
             reply_.atlas_charts = atlas_->getChartCount();
         if (status == ob::PlannerStatus::TIMEOUT || status == ob::PlannerStatus::APPROXIMATE_SOLUTION)
@@ -758,6 +825,8 @@ private:
     ob::SpaceInformationPtr si_;
     ob::ProblemDefinitionPtr pdef_;
     std::shared_ptr<og::RRTConnect> planner_;
+    std::shared_ptr<WorldValidityChecker> checker_;
+    std::shared_ptr<GuardedMotionValidator> motion_validator_;
     std::vector<TangentChart> charts_;
 };
 }  // namespace

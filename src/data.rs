@@ -53,3 +53,20 @@ pub fn default_gmm(robot: &str) -> Option<&'static str> {
         _ => None,
     }
 }
+
+/// Loads a GMM: a shipped name (`fetch-k91`), a file path, or with `None` the robot's default.
+///
+/// # Errors
+/// [`crate::gmm::GmmError`] when the robot has no default, the file is missing or corrupt.
+pub fn load_gmm(robot: &str, arg: Option<&str>) -> Result<crate::gmm::Gmm, crate::gmm::GmmError> {
+    let name = match arg {
+        Some(a) => a.to_owned(),
+        None => default_gmm(robot)
+            .ok_or_else(|| crate::gmm::GmmError::Training(format!("no default GMM for robot `{robot}` (pass --gmm FILE)")))?
+            .to_owned(),
+    };
+    match gmm(&name) {
+        Some(text) => crate::gmm::from_str(text, &format!("data/gmm/{name}.json")),
+        None => crate::gmm::load(&name),
+    }
+}

@@ -15,9 +15,11 @@
 //! - [`repmap`]: the FoliatedRepMap graph, weights (Eq. 1), leads, guidance (Alg. 1), dynamic roadmap.
 //! - [`planners`]: the six task planners and the shared attempt loop.
 //! - [`motion`]: planning inside one manifold (pose constraints, guided sampling, sample records).
+//! - [`bench`]: the Table I harness: trial runner, metrics, reports (markdown, SVG, OMPL log).
 #![deny(unsafe_code)]
 #![warn(missing_docs)]
 
+pub mod bench;
 pub mod data;
 mod error;
 pub mod foliation;

@@ -38,6 +38,9 @@ enum Command {
     },
     /// Solves one start/goal query of a task with one task planner.
     Plan(PlanArgs),
+    /// Runs the Table I benchmark: robots x tasks x planners x trials; writes results.jsonl,
+    /// table.md, OMPL benchmark logs and SVG plots into --out.
+    Bench(BenchArgs),
     /// Task definitions: show a task's foliations, generate its problem.
     Task {
         #[command(subcommand)]
@@ -79,18 +82,6 @@ struct PlanArgs {
     json: bool,
 }
 
-/// Loads a GMM by shipped name or path, or the robot's default.
-fn load_gmm(robot: &str, arg: Option<&str>) -> Result<foliated::gmm::Gmm> {
-    let name = match arg {
-        Some(a) => a.to_owned(),
-        None => foliated::data::default_gmm(robot).with_context(|| format!("no default GMM for robot `{robot}` (pass --gmm FILE)"))?.to_owned(),
-    };
-    if let Some(text) = foliated::data::gmm(&name) {
-        return Ok(foliated::gmm::from_str(text, &format!("data/gmm/{name}.json"))?);
-    }
-    Ok(foliated::gmm::load(&name)?)
-}
-
 fn plan(args: PlanArgs) -> Result<()> {
     use foliated::planners::{by_name, solve, verify_solution, SolveOptions};
     let robot = Robot::resolve(&args.robot, None)?;
@@ -101,7 +92,7 @@ fn plan(args: PlanArgs) -> Result<()> {
         .get(args.trial)
         .with_context(|| format!("--trial: {} is out of range (the problem has {} start/goal pairs)", args.trial, problem.start_goal.len()))?
         .clone();
-    let gmm = if args.planner.starts_with("repmap") { Some(load_gmm(&robot.name, args.gmm.as_deref())?) } else { None };
+    let gmm = if args.planner.starts_with("repmap") { Some(foliated::data::load_gmm(&robot.name, args.gmm.as_deref())?) } else { None };
     if let Some(g) = &gmm {
         if g.joints != problem.joints {
             bail!("--gmm: the GMM is for `{}` with joints {:?}, the problem's joints are {:?}", g.robot, g.joints, problem.joints);
@@ -195,6 +186,114 @@ fn plan(args: PlanArgs) -> Result<()> {
     Ok(())
 }
 
+#[derive(Args, Clone)]
+struct BenchArgs {
+    /// `fetch`, `ur5` or `all`.
+    #[arg(long, default_value = "all")]
+    robot: String,
+    /// Comma-separated task names, or `all` (the seven paper tasks).
+    #[arg(long, default_value = "all")]
+    tasks: String,
+    /// Comma-separated planner names, or `all` (the six of Table I).
+    #[arg(long, default_value = "all")]
+    planners: String,
+    /// Trials (start/goal pairs 0..N) per planner and task (the paper ran 50).
+    #[arg(long, default_value_t = 50)]
+    trials: usize,
+    /// Seed of the problem generation (each query's seed is seed ^ trial).
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Output directory.
+    #[arg(long)]
+    out: PathBuf,
+    /// Time limit of one query (s). The paper had none; 30 s keeps MTG/ALEF failures (50+ s
+    /// otherwise) from dominating the run. 0 = none.
+    #[arg(long, default_value_t = foliated::bench::DEFAULT_QUERY_TIME)]
+    query_time: f64,
+    /// Time limit of one motion task (s).
+    #[arg(long, default_value_t = 1.0)]
+    motion_time: f64,
+    /// Attempts (leads) per query.
+    #[arg(long, default_value_t = 50)]
+    attempts: usize,
+    /// Print JSON.
+    #[arg(long)]
+    json: bool,
+}
+
+fn bench_list(arg: &str, all: &[&str], what: &str) -> Result<Vec<String>> {
+    if arg.trim() == "all" {
+        return Ok(all.iter().map(|s| (*s).to_owned()).collect());
+    }
+    let items: Vec<String> = arg.split(',').map(|s| s.trim().to_owned()).filter(|s| !s.is_empty()).collect();
+    if items.is_empty() {
+        bail!("--{what}: empty list (expected `all` or names separated by commas)");
+    }
+    Ok(items)
+}
+
+fn bench(args: BenchArgs) -> Result<()> {
+    use foliated::bench::{run_bench, BenchConfig};
+    use foliated::planners::{SolveOptions, PLANNERS};
+    let robots = bench_list(&args.robot, &["fetch", "ur5"], "robot")?;
+    let tasks = bench_list(&args.tasks, &foliated::tasks::PAPER_TASKS, "tasks")?;
+    let planners = bench_list(&args.planners, &PLANNERS, "planners")?;
+    for r in &robots {
+        if r != "fetch" && r != "ur5" {
+            bail!("--robot: `{r}` is not a robot (expected fetch, ur5 or all)");
+        }
+        for t in &tasks {
+            foliated::tasks::TaskSource::resolve(r, t).with_context(|| format!("--tasks: `{t}` for robot `{r}`"))?;
+        }
+    }
+    if let Some(p) = planners.iter().find(|p| !PLANNERS.contains(&p.as_str())) {
+        bail!("--planners: `{p}` is not a planner (expected all or some of {})", PLANNERS.join(", "));
+    }
+    if args.trials == 0 {
+        bail!("--trials: must be at least 1");
+    }
+    if !(args.query_time >= 0.0) || !(args.motion_time > 0.0) {
+        bail!("--query-time must be >= 0 and --motion-time > 0 (seconds)");
+    }
+    let solve = SolveOptions {
+        max_attempts: args.attempts,
+        motion_time: args.motion_time,
+        query_time: (args.query_time > 0.0).then_some(args.query_time),
+        ..Default::default()
+    };
+    let cfg = BenchConfig { robots, tasks, planners, trials: args.trials, seed: args.seed, solve };
+    let bar = indicatif::ProgressBar::with_draw_target(Some(cfg.total() as u64), indicatif::ProgressDrawTarget::stderr());
+    if let Ok(style) = indicatif::ProgressStyle::with_template("{elapsed_precise} [{bar:30}] {pos}/{len} eta {eta} {msg}") {
+        bar.set_style(style.progress_chars("=> "));
+    }
+    let outcome = run_bench(&cfg, &args.out, &bar)?;
+    bar.finish_and_clear();
+    let value = json!({
+        "out": args.out,
+        "trials": outcome.rows.len(),
+        "files": outcome.files,
+        "summaries": outcome.summaries,
+    });
+    print(args.json, &value, || {
+        let mut s = format!("{} trial(s); wrote {}", outcome.rows.len(), args.out.display());
+        for c in &outcome.summaries {
+            s += &format!(
+                "\n  {:>5} {:>16} {:>21}: {:5.1}% of {}, median time {}, median length {}{}",
+                c.robot,
+                c.task,
+                c.planner,
+                c.success_pct,
+                c.trials,
+                c.median_time_s.map_or("-".to_owned(), |t| format!("{t:.3} s")),
+                c.median_length.map_or("-".to_owned(), |l| format!("{l:.3}")),
+                if c.errors > 0 { format!(" ({} error row(s))", c.errors) } else { String::new() }
+            );
+        }
+        s
+    });
+    Ok(())
+}
+
 #[derive(Subcommand)]
 enum GmmCommand {
     /// Plans training paths in an empty world and fits a Dirichlet-process GMM to their waypoints.
@@ -226,6 +325,9 @@ enum GmmCommand {
         /// Worker threads for the paths (0 = one per core; 1 makes the paths repeatable).
         #[arg(long, default_value_t = 0)]
         threads: usize,
+        /// Time limit of one training query (s); a query that times out is skipped.
+        #[arg(long, default_value_t = 1.0)]
+        time: f64,
         /// Print JSON.
         #[arg(long)]
         json: bool,
@@ -273,7 +375,7 @@ fn gmm_command(cmd: GmmCommand) -> Result<()> {
                 )
             });
         }
-        GmmCommand::Fit { robot, paths, components, seed, out, method, resolution, restarts, threads, json: as_json } => {
+        GmmCommand::Fit { robot, paths, components, seed, out, method, resolution, restarts, threads, time, json: as_json } => {
             let method = match method.as_str() {
                 "dp" => FitMethod::Dp,
                 "em" => FitMethod::Em,
@@ -292,7 +394,10 @@ fn gmm_command(cmd: GmmCommand) -> Result<()> {
                 indicatif::ProgressStyle::with_template("training paths {bar:40} {pos}/{len} [{elapsed_precise} < {eta}]")
                     .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
             );
-            let opts = PathOptions { paths, resolution, seed, threads, ..Default::default() };
+            if !(time > 0.0) {
+                bail!("--time: expected a positive time limit in seconds");
+            }
+            let opts = PathOptions { paths, resolution, seed, threads, time_limit: time };
             let (all, failed) = gmm::training_paths(&r, &opts, &|_| bar.inc(1))?;
             bar.finish_and_clear();
             let path_time = started.elapsed().as_secs_f64();
@@ -492,11 +597,10 @@ fn load(robot: &RobotArg) -> Result<(Robot, World)> {
 }
 
 fn print(json_out: bool, value: &Value, text: impl FnOnce() -> String) {
-    if json_out {
-        println!("{}", serde_json::to_string_pretty(value).unwrap_or_default());
-    } else {
-        println!("{}", text());
-    }
+    use std::io::Write;
+    // A closed pipe (`foliated ... | head`) is not an error of ours.
+    let out = if json_out { serde_json::to_string_pretty(value).unwrap_or_default() } else { text() };
+    let _ = writeln!(std::io::stdout(), "{out}");
 }
 
 fn robot_command(cmd: RobotCommand) -> Result<()> {
@@ -775,6 +879,7 @@ fn main() -> ExitCode {
         Command::Task { command } => task_command(command),
         Command::Gmm { command } => gmm_command(command),
         Command::Plan(args) => plan(args),
+        Command::Bench(args) => bench(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

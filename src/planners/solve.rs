@@ -145,6 +145,9 @@ pub fn solve(
             let t = Instant::now();
             let r = plan_task(world, problem, task, opts, attempt, i);
             time.motion_s += t.elapsed().as_secs_f64();
+            if std::env::var_os("FOLIATED_TRACE").is_some() {
+                eprintln!("attempt {attempt} task {i} {:?}: {:?} in {:.3} s ({:.3} s wall), {} samples", task.manifold, r.outcome, r.time_s, t.elapsed().as_secs_f64(), r.samples.len());
+            }
             result.motion_tasks += 1;
             result.samples += r.samples.counts().samples();
             let t = Instant::now();

@@ -174,6 +174,32 @@ pub fn generate(spec: &TaskSpec, robot: &Robot, scene: &Scene, seed: u64, key: S
     let ee_name = robot.srdf.end_effector.clone();
     let ik_restarts = spec.ik_restarts;
     let approach = spec.approach;
+
+    // One IK seed per grasp: the arm holding the object at the first placement of the task with that
+    // grasp, found from the initial configuration. Every intersection of the grasp starts its IK there, so
+    // that the intersections of one grasp manifold share an IK branch and can be joined inside it.
+    let mut first_pose: BTreeMap<(usize, usize), Isometry3<f64>> = BTreeMap::new();
+    for j in &jobs {
+        first_pose.entry((j.b.foliation.0, j.b.co_parameter)).or_insert(j.object);
+    }
+    let seed_jobs: Vec<((usize, usize), Isometry3<f64>)> = first_pose.into_iter().collect();
+    let seeds: BTreeMap<(usize, usize), Vec<f64>> = seed_jobs
+        .par_iter()
+        .map_init(
+            || World::new(robot).ok(),
+            |w, ((f, g), object)| {
+                let w = w.as_mut()?;
+                let ee = w.link_index(&ee_name).ok()?;
+                let grasp = foliations[*f].co_parameters[*g];
+                let opts = IkOptions { seed: seed ^ (*g as u64), attempts: ik_restarts, initial: Some(initial.clone()), ..Default::default() };
+                w.ik(ee, &(object * grasp), &opts).ok().flatten().map(|q| ((*f, *g), q))
+            },
+        )
+        .flatten()
+        .collect::<Vec<_>>()
+        .into_iter()
+        .collect();
+
     let results: Vec<Result<Option<Intersection>, TaskError>> = jobs
         .par_iter()
         .map_init(
@@ -188,7 +214,8 @@ pub fn generate(spec: &TaskSpec, robot: &Robot, scene: &Scene, seed: u64, key: S
                     field: "world".into(),
                     message: "could not build a worker's world".into(),
                 })?;
-                intersection_attempt(w, job, &ee_name, seed, ik_restarts, approach)
+                let start = seeds.get(&(job.b.foliation.0, job.b.co_parameter)).unwrap_or(&initial);
+                intersection_attempt(w, job, start, &ee_name, seed, ik_restarts, approach)
             },
         )
         .collect();
@@ -259,9 +286,11 @@ pub fn generate(spec: &TaskSpec, robot: &Robot, scene: &Scene, seed: u64, key: S
 
 /// One intersection attempt: IK for the gripper at object·grasp, collision-free, and (for a
 /// placement) a collision-free straight approach of `approach` m back along the gripper's x axis.
+#[allow(clippy::too_many_arguments)]
 fn intersection_attempt(
     w: &mut World,
     job: &Job,
+    initial: &[f64],
     ee_name: &str,
     seed: u64,
     restarts: u32,
@@ -275,7 +304,8 @@ fn intersection_attempt(
         w.attach_object(ee, &job.grasp.inverse())?;
     }
     let ik_seed = rng_for(seed, job.entry as u64, job.attempt as u64).gen::<u64>();
-    let opts = IkOptions { seed: ik_seed, attempts: restarts, collision_free: true, ..Default::default() };
+    // The first restart starts from the grasp's seed configuration (see `generate`).
+    let opts = IkOptions { seed: ik_seed, attempts: restarts, collision_free: true, initial: Some(initial.to_vec()), ..Default::default() };
     let Some(q) = w.ik(ee, &target, &opts)? else { return Ok(None) };
     if job.placed {
         // The grasp side of the intersection: the same configuration holding the object.

@@ -1,0 +1,228 @@
+//! The Table I harness (paper Sec. VII): runs every (robot, task, planner, trial) once, writes one
+//! JSON line per trial as it goes, then the reports.
+//!
+//! Entry points: [`run_trial`] (one row, what `foliated plan` does), [`run_bench`] (the whole
+//! grid, what `foliated bench` does), [`summarize`] and [`median`] (the Table I figures), and the
+//! writers in `report`: [`table_markdown`], [`ompl_log`] (OMPL's benchmark log grammar, read by
+//! `ompl_benchmark_statistics`) and [`bar_chart_svg`].
+//!
+//! Outputs of [`run_bench`] in its directory: `results.jsonl`, `table.md`, `benchmark.log` (all
+//! experiments, one after another), `benchmark-<robot>-<task>.log` (one experiment each: the OMPL
+//! script reads only the first experiment of a file), `success.svg`, `time.svg`.
+
+mod metrics;
+mod report;
+mod runner;
+
+pub use metrics::{median, summarize, Summary};
+pub use report::{bar_chart_svg, ompl_log, paper_table, table_markdown, ExperimentInfo, PaperCell, PAPER_TABLE1_CSV, RUN_PROPERTIES};
+pub use runner::{run_prepared, run_trial, Prepared, TrialRecord, DEFAULT_QUERY_TIME};
+
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+use std::time::{Instant, SystemTime, UNIX_EPOCH};
+
+use crate::planners::SolveOptions;
+use crate::world::Robot;
+
+/// Errors of a bench run. Trials never fail the run (they become error rows); only files do.
+#[derive(Debug, thiserror::Error)]
+pub enum BenchError {
+    /// An output file could not be written. Fix: check `--out` is a writable directory.
+    #[error("{path}: cannot write ({message})")]
+    Io {
+        /// The file.
+        path: String,
+        /// The OS error.
+        message: String,
+    },
+}
+
+/// What to run: the grid of robots × tasks × planners × trials, and the limits of each query.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BenchConfig {
+    /// Robots (`fetch`, `ur5`).
+    pub robots: Vec<String>,
+    /// Task names (shipped tasks).
+    pub tasks: Vec<String>,
+    /// Planner names, in the order they are reported.
+    pub planners: Vec<String>,
+    /// Trials (start/goal pairs 0..trials) per planner.
+    pub trials: usize,
+    /// Seed of the problem generation (the query seed is `seed ^ trial`).
+    pub seed: u64,
+    /// Limits of one query. The bench sets `query_time` to [`DEFAULT_QUERY_TIME`] by default.
+    pub solve: SolveOptions,
+}
+
+impl BenchConfig {
+    /// Number of trials in the grid.
+    pub fn total(&self) -> usize {
+        self.robots.len() * self.tasks.len() * self.planners.len() * self.trials
+    }
+}
+
+/// What a run produced: every row and the per-cell summaries.
+#[derive(Debug, Clone)]
+pub struct BenchOutcome {
+    /// All rows, in run order.
+    pub rows: Vec<TrialRecord>,
+    /// Per (robot, task, planner) figures.
+    pub summaries: Vec<Summary>,
+    /// Files written.
+    pub files: Vec<PathBuf>,
+}
+
+fn io_err(path: &Path, e: std::io::Error) -> BenchError {
+    BenchError::Io { path: path.display().to_string(), message: e.to_string() }
+}
+
+fn write(path: &Path, text: &str, files: &mut Vec<PathBuf>) -> Result<(), BenchError> {
+    std::fs::write(path, text).map_err(|e| io_err(path, e))?;
+    files.push(path.to_path_buf());
+    Ok(())
+}
+
+/// `YYYY-MM-DD HH:MM:SS UTC` of a time (civil-from-days; no calendar crate needed).
+pub fn utc_string(t: SystemTime) -> String {
+    let secs = t.duration_since(UNIX_EPOCH).map_or(0, |d| d.as_secs()) as i64;
+    let (days, rem) = (secs.div_euclid(86_400), secs.rem_euclid(86_400));
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z - era * 146_097;
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = doy - (153 * mp + 2) / 5 + 1;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 };
+    let y = yoe + era * 400 + i64::from(m <= 2);
+    format!("{y:04}-{m:02}-{d:02} {:02}:{:02}:{:02} UTC", rem / 3600, rem % 3600 / 60, rem % 60)
+}
+
+fn host_name() -> String {
+    std::fs::read_to_string("/etc/hostname")
+        .ok()
+        .or_else(|| std::env::var("HOSTNAME").ok())
+        .and_then(|h| h.split_whitespace().next().map(str::to_owned))
+        .unwrap_or_else(|| "localhost".to_owned())
+}
+
+fn cpu_info() -> String {
+    let model = std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|t| t.lines().find(|l| l.starts_with("model name")).and_then(|l| l.split(':').nth(1)).map(|s| s.trim().to_owned()))
+        .unwrap_or_else(|| "unknown CPU".to_owned());
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    format!("{model} ({cores} threads)")
+}
+
+/// Runs the grid and writes every output into `out` (created if needed). Rows are appended to
+/// `out/results.jsonl` (truncated first) and flushed one by one, so a long run can be stopped and
+/// its rows kept. Problems are generated once per (robot, task); each robot's GMM is loaded once
+/// (a missing one turns the FoliatedRepMap trials into error rows). `progress` advances by one per
+/// trial (use `ProgressBar::hidden()` for none).
+pub fn run_bench(cfg: &BenchConfig, out: &Path, progress: &indicatif::ProgressBar) -> Result<BenchOutcome, BenchError> {
+    std::fs::create_dir_all(out).map_err(|e| io_err(out, e))?;
+    let jsonl = out.join("results.jsonl");
+    let mut file = std::fs::File::create(&jsonl).map_err(|e| io_err(&jsonl, e))?;
+    let mut files = vec![jsonl.clone()];
+    let mut rows: Vec<TrialRecord> = Vec::new();
+    let mut logs = String::new();
+    let (host, cpu) = (host_name(), cpu_info());
+    for robot_name in &cfg.robots {
+        let robot = Robot::resolve(robot_name, None).map_err(|e| e.to_string());
+        let needs_gmm = cfg.planners.iter().any(|p| p.starts_with("repmap"));
+        let gmm = match (&robot, needs_gmm) {
+            (Ok(r), true) => crate::data::load_gmm(&r.name, None).map_err(|e| e.to_string()),
+            (Err(e), _) => Err(e.clone()),
+            (_, false) => Err("not loaded".to_owned()),
+        };
+        for task in &cfg.tasks {
+            let started = Instant::now();
+            let date = utc_string(SystemTime::now());
+            progress.set_message(format!("{robot_name}/{task}: generating the problem"));
+            let prep = robot.as_ref().map_err(Clone::clone).and_then(|r| Prepared::new(r, task, cfg.seed).map_err(|e| e.to_string()));
+            let first = rows.len();
+            for planner in &cfg.planners {
+                for trial in 0..cfg.trials {
+                    progress.set_message(format!("{robot_name}/{task}/{planner} #{trial}"));
+                    let row = match &prep {
+                        Ok(p) => run_prepared(p, gmm.as_ref().map_err(String::as_str), planner, trial, &cfg.solve),
+                        Err(e) => TrialRecord::error(robot_name, task, planner, trial, cfg.seed, e),
+                    };
+                    let line = serde_json::to_string(&row).unwrap_or_default();
+                    writeln!(file, "{line}").and_then(|()| file.flush()).map_err(|e| io_err(&jsonl, e))?;
+                    rows.push(row);
+                    progress.inc(1);
+                }
+            }
+            let info = ExperimentInfo {
+                name: format!("{robot_name}-{task}"),
+                host: host.clone(),
+                date,
+                setup: vec![
+                    format!("foliated bench: robot {robot_name}, task {task}, problem seed {}", cfg.seed),
+                    format!("trials {} (start/goal pairs 0..{})", cfg.trials, cfg.trials),
+                    format!("planners {}", cfg.planners.join(" ")),
+                ],
+                cpuinfo: cpu.clone(),
+                seed: cfg.seed,
+                time_limit_s: cfg.solve.query_time.unwrap_or(f64::INFINITY),
+                runs_per_planner: cfg.trials,
+                total_time_s: started.elapsed().as_secs_f64(),
+                settings: vec![
+                    ("max_attempts".into(), cfg.solve.max_attempts.to_string()),
+                    ("motion_time".into(), cfg.solve.motion_time.to_string()),
+                    ("query_time".into(), cfg.solve.query_time.map_or("none".into(), |q| q.to_string())),
+                ],
+            };
+            let log = ompl_log(&info, &cfg.planners, &rows[first..]);
+            write(&out.join(format!("benchmark-{robot_name}-{task}.log")), &log, &mut files)?;
+            logs.push_str(&log);
+        }
+    }
+    write(&out.join("benchmark.log"), &logs, &mut files)?;
+    let summaries = summarize(&rows);
+    let header = format!(
+        "Robots {}; {} trial(s) per planner; problem seed {}; query time limit {}; motion time limit {} s; \
+         at most {} attempts. Generated {}.",
+        cfg.robots.join(", "),
+        cfg.trials,
+        cfg.seed,
+        cfg.solve.query_time.map_or("none".to_owned(), |q| format!("{q} s")),
+        cfg.solve.motion_time,
+        cfg.solve.max_attempts,
+        utc_string(SystemTime::now())
+    );
+    write(&out.join("table.md"), &table_markdown(&summaries, &cfg.tasks, &cfg.planners, &header), &mut files)?;
+    let groups: Vec<(String, String)> =
+        cfg.robots.iter().flat_map(|r| cfg.tasks.iter().map(move |t| (r.clone(), t.clone()))).collect();
+    let labels: Vec<String> = groups.iter().map(|(r, t)| if cfg.robots.len() > 1 { format!("{r}/{t}") } else { t.clone() }).collect();
+    let cell = |g: usize, p: usize| {
+        let (r, t) = &groups[g];
+        summaries.iter().find(|s| &s.robot == r && &s.task == t && s.planner == cfg.planners[p])
+    };
+    let success = bar_chart_svg("Success rate per planner and task", "success (%)", &labels, &cfg.planners, Some(100.0), |g, p| {
+        cell(g, p).map(|s| s.success_pct)
+    });
+    write(&out.join("success.svg"), &success, &mut files)?;
+    let time = bar_chart_svg("Median planning time of the successful trials", "time (s)", &labels, &cfg.planners, None, |g, p| {
+        cell(g, p).and_then(|s| s.median_time_s)
+    });
+    write(&out.join("time.svg"), &time, &mut files)?;
+    Ok(BenchOutcome { rows, summaries, files })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn utc_dates() {
+        assert_eq!(utc_string(UNIX_EPOCH), "1970-01-01 00:00:00 UTC");
+        let t = UNIX_EPOCH + std::time::Duration::from_secs(1_797_150_896);
+        assert_eq!(utc_string(t), "2026-12-13 08:34:56 UTC");
+        let leap = UNIX_EPOCH + std::time::Duration::from_secs(951_782_400);
+        assert_eq!(utc_string(leap), "2000-02-29 00:00:00 UTC");
+    }
+}

@@ -1,0 +1,219 @@
+//! One benchmark trial: exactly what `foliated plan` does, reduced to one [`TrialRecord`] row.
+//!
+//! Problems are generated once per (robot, task, seed) in a [`Prepared`] and shared by every
+//! planner and trial, so all planners see the same start/goal pairs (fairness).
+
+use std::time::Instant;
+
+use serde::{Deserialize, Serialize};
+
+use crate::foliation::Problem;
+use crate::gmm::Gmm;
+use crate::planners::{by_name, solve, verify_solution, SolveOptions};
+use crate::repmap::RepMapParams;
+use crate::tasks::{load_problem, TaskSource};
+use crate::world::{Robot, Scene, World};
+
+/// Default time limit of one query in the bench (s). The paper had none; without one an MTG
+/// failure on a hard task runs 50 attempts and takes 50+ s, which dominates a Table I run.
+pub const DEFAULT_QUERY_TIME: f64 = 30.0;
+
+/// Tolerance (constraint units) and chord step (rad) of the independent solution check; the same
+/// figures `foliated plan` uses.
+const VERIFY_TOLERANCE: f64 = 1e-3;
+const VERIFY_STEP: f64 = 0.02;
+
+/// One row of `results.jsonl`: one query (start/goal pair) solved by one planner.
+///
+/// `success` counts only verified solutions (`DESIGN.md`: a path that fails the re-check is a
+/// failure). A trial that could not be run at all (no GMM, no problem) has `success = false`,
+/// zero figures and the reason in `failure`, prefixed with `error:`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TrialRecord {
+    /// Robot name (`fetch`, `ur5`).
+    pub robot: String,
+    /// Task name.
+    pub task: String,
+    /// Planner name (one of [`crate::planners::PLANNERS`]).
+    pub planner: String,
+    /// Start/goal pair index (0-based).
+    pub trial: usize,
+    /// Seed of the problem generation; the query's seed is `seed ^ trial`, as in `plan`.
+    pub seed: u64,
+    /// The planner solved the query and the solution passed the independent check.
+    pub success: bool,
+    /// The planner's solution passed the independent check (false when there was none).
+    pub verified: bool,
+    /// Wall clock of planner construction (roadmap build) plus the query (s).
+    pub planning_time_s: f64,
+    /// Planner construction alone (s); part of `planning_time_s`.
+    pub roadmap_build_s: f64,
+    /// Joint-space length of the solution (rad); 0 on failure.
+    pub solution_length: f64,
+    /// Leads tried.
+    pub attempts: usize,
+    /// Motion tasks planned.
+    pub motion_tasks: usize,
+    /// Time computing leads (s).
+    pub lead_s: f64,
+    /// Time planning motions (s).
+    pub motion_s: f64,
+    /// Time updating the planner (s).
+    pub update_s: f64,
+    /// Roadmap nodes in use at the end.
+    pub roadmap_used: usize,
+    /// All roadmap nodes.
+    pub roadmap_total: usize,
+    /// Samples drawn by all motion queries.
+    pub samples: usize,
+    /// Why the trial failed, if it did.
+    pub failure: Option<String>,
+}
+
+impl TrialRecord {
+    /// A row for a trial that could not be run: `message` goes into `failure` as `error: ...`.
+    pub fn error(robot: &str, task: &str, planner: &str, trial: usize, seed: u64, message: &str) -> TrialRecord {
+        TrialRecord {
+            robot: robot.to_owned(),
+            task: task.to_owned(),
+            planner: planner.to_owned(),
+            trial,
+            seed,
+            success: false,
+            verified: false,
+            planning_time_s: 0.0,
+            roadmap_build_s: 0.0,
+            solution_length: 0.0,
+            attempts: 0,
+            motion_tasks: 0,
+            lead_s: 0.0,
+            motion_s: 0.0,
+            update_s: 0.0,
+            roadmap_used: 0,
+            roadmap_total: 0,
+            samples: 0,
+            failure: Some(format!("error: {message}")),
+        }
+    }
+
+    /// Whether the trial could not be run at all (as opposed to a planner failure).
+    pub fn is_error(&self) -> bool {
+        self.failure.as_deref().is_some_and(|f| f.starts_with("error:"))
+    }
+}
+
+/// A problem generated once for (robot, task, seed), with its scene, shared by all planners.
+pub struct Prepared {
+    /// The robot.
+    pub robot: Robot,
+    /// The task's name as given (`slide_cup`, or a task file).
+    pub task: String,
+    /// The seed the problem was generated with.
+    pub seed: u64,
+    /// The generated problem.
+    pub problem: Problem,
+    /// The task's scene.
+    pub scene: Scene,
+}
+
+impl Prepared {
+    /// Resolves the task of `robot` and generates (or reads from the cache) its problem.
+    pub fn new(robot: &Robot, task: &str, seed: u64) -> Result<Prepared, crate::Error> {
+        let source = TaskSource::resolve(&robot.name, task)?;
+        let spec = source.spec()?;
+        let scene = source.scene(&spec)?;
+        let (problem, _) = load_problem(robot, &source, seed, true)?;
+        Ok(Prepared { robot: robot.clone(), task: task.to_owned(), seed, problem, scene })
+    }
+}
+
+/// Runs one trial on a prepared problem: `by_name` (timed), a fresh world with the task's scene,
+/// `solve` and `verify_solution`, exactly as `foliated plan`. `gmm` is the robot's GMM (or why it
+/// could not be loaded); only the FoliatedRepMap planners need it. Never panics on bad input:
+/// anything that stops the trial becomes an error row.
+pub fn run_prepared(
+    prep: &Prepared,
+    gmm: Result<&Gmm, &str>,
+    planner: &str,
+    trial: usize,
+    opts: &SolveOptions,
+) -> TrialRecord {
+    let (robot, task, seed) = (prep.robot.name.as_str(), prep.problem.task.as_str(), prep.seed);
+    let err = |m: &str| TrialRecord::error(robot, task, planner, trial, seed, m);
+    let problem = &prep.problem;
+    let Some((start, goal)) = problem.start_goal.get(trial).cloned() else {
+        return err(&format!("trial {trial} is out of range (the problem has {} start/goal pairs)", problem.start_goal.len()));
+    };
+    let gmm = if planner.starts_with("repmap") {
+        match gmm {
+            Ok(g) => Some(g),
+            Err(e) => return err(&format!("no GMM for `{robot}`: {e}")),
+        }
+    } else {
+        None
+    };
+    let params = RepMapParams::for_robot(robot);
+    let built = Instant::now();
+    let mut p = match by_name(planner, problem, gmm, &params) {
+        Ok(p) => p,
+        Err(e) => return err(&e.to_string()),
+    };
+    let build_s = built.elapsed().as_secs_f64();
+    let mut world = match World::new(&prep.robot).and_then(|mut w| w.set_scene(&prep.scene).map(|()| w)) {
+        Ok(w) => w,
+        Err(e) => return err(&e.to_string()),
+    };
+    let opts = SolveOptions { seed: seed ^ (trial as u64), ..opts.clone() };
+    let result = solve(&mut world, problem, p.as_mut(), &start, &goal, &opts, false);
+    let check = if result.success {
+        verify_solution(&mut world, problem, &start, &goal, &result.segments, VERIFY_TOLERANCE, VERIFY_STEP)
+    } else {
+        Err(String::new())
+    };
+    let verified = result.success && check.is_ok();
+    let failure = match (&result.failure, result.success, check) {
+        (_, true, Err(e)) => Some(format!("the solution failed the independent check: {e}")),
+        (f, _, _) => f.clone(),
+    };
+    TrialRecord {
+        robot: robot.to_owned(),
+        task: task.to_owned(),
+        planner: planner.to_owned(),
+        trial,
+        seed,
+        success: verified,
+        verified,
+        planning_time_s: result.planning_time_s + build_s,
+        roadmap_build_s: build_s,
+        solution_length: if verified { result.solution_length } else { 0.0 },
+        attempts: result.attempts,
+        motion_tasks: result.motion_tasks,
+        lead_s: result.time.lead_s,
+        motion_s: result.time.motion_s,
+        update_s: result.time.update_s,
+        roadmap_used: result.roadmap_used,
+        roadmap_total: result.roadmap_total,
+        samples: result.samples,
+        failure: if verified { None } else { failure },
+    }
+}
+
+/// Runs one trial from scratch: resolves `robot` (`fetch`, `ur5`), generates the problem of `task`
+/// for `seed`, loads the robot's shipped GMM when `planner` needs it, and calls
+/// [`run_prepared`]. Any error becomes an error row.
+pub fn run_trial(robot: &str, task: &str, planner: &str, trial: usize, seed: u64, opts: &SolveOptions) -> TrialRecord {
+    let r = match Robot::resolve(robot, None) {
+        Ok(r) => r,
+        Err(e) => return TrialRecord::error(robot, task, planner, trial, seed, &e.to_string()),
+    };
+    let prep = match Prepared::new(&r, task, seed) {
+        Ok(p) => p,
+        Err(e) => return TrialRecord::error(&r.name, task, planner, trial, seed, &e.to_string()),
+    };
+    let gmm = if planner.starts_with("repmap") {
+        crate::data::load_gmm(&r.name, None).map_err(|e| e.to_string())
+    } else {
+        Err("not needed".to_owned())
+    };
+    run_prepared(&prep, gmm.as_ref().map_err(String::as_str), planner, trial, opts)
+}
