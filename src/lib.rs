@@ -11,6 +11,7 @@
 //! - [`data`]: the robots and scenes shipped under `data/`, embedded in the library.
 //! - [`foliation`]: foliations, manifolds, intersections, problems, similarity.
 //! - [`gmm`]: the Dirichlet-process GMM of the self-collision-free space.
+//! - [`viz`]: SVG pictures of a scene and a solution.
 //! - [`tasks`]: task files and problem generation (the seven paper tasks).
 //! - [`repmap`]: the FoliatedRepMap graph, weights (Eq. 1), leads, guidance (Alg. 1), dynamic roadmap.
 //! - [`planners`]: the six task planners and the shared attempt loop.
@@ -30,6 +31,7 @@ pub mod motion;
 pub mod planners;
 pub mod repmap;
 pub mod tasks;
+pub mod viz;
 pub mod world;
 
 pub use error::Error;

@@ -20,7 +20,11 @@ pub fn median(xs: &[f64]) -> Option<f64> {
     }
     v.sort_by(f64::total_cmp);
     let n = v.len();
-    Some(if n % 2 == 1 { v[n / 2] } else { 0.5 * (v[n / 2 - 1] + v[n / 2]) })
+    Some(if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    })
 }
 
 /// The figures of one (robot, task, planner) cell of Table I.
@@ -51,7 +55,10 @@ pub struct Summary {
 pub fn summarize(rows: &[TrialRecord]) -> Vec<Summary> {
     let mut groups: BTreeMap<(String, String, String), Vec<&TrialRecord>> = BTreeMap::new();
     for r in rows {
-        groups.entry((r.robot.clone(), r.task.clone(), r.planner.clone())).or_default().push(r);
+        groups
+            .entry((r.robot.clone(), r.task.clone(), r.planner.clone()))
+            .or_default()
+            .push(r);
     }
     groups
         .into_iter()
@@ -66,7 +73,11 @@ pub fn summarize(rows: &[TrialRecord]) -> Vec<Summary> {
                 trials: rs.len(),
                 successes: ok.len(),
                 errors: rs.iter().filter(|r| r.is_error()).count(),
-                success_pct: if rs.is_empty() { 0.0 } else { 100.0 * ok.len() as f64 / rs.len() as f64 },
+                success_pct: if rs.is_empty() {
+                    0.0
+                } else {
+                    100.0 * ok.len() as f64 / rs.len() as f64
+                },
                 median_time_s: median(&times),
                 median_length: median(&lengths),
             }
@@ -80,7 +91,11 @@ mod tests {
 
     fn row(planner: &str, success: bool, time: f64, length: f64) -> TrialRecord {
         let mut r = TrialRecord::error("fetch", "slide_cup", planner, 0, 0, "x");
-        r.failure = if success { None } else { Some("no lead".into()) };
+        r.failure = if success {
+            None
+        } else {
+            Some("no lead".into())
+        };
         r.success = success;
         r.verified = success;
         r.planning_time_s = time;
@@ -115,7 +130,10 @@ mod tests {
         assert_eq!(alef.median_time_s, Some(2.0));
         assert_eq!(alef.median_length, Some(12.0));
         let mtg = s.iter().find(|x| x.planner == "mtg").unwrap();
-        assert_eq!((mtg.success_pct, mtg.median_time_s, mtg.median_length), (0.0, None, None));
+        assert_eq!(
+            (mtg.success_pct, mtg.median_time_s, mtg.median_length),
+            (0.0, None, None)
+        );
         let rm = s.iter().find(|x| x.planner == "repmap").unwrap();
         assert_eq!((rm.trials, rm.errors, rm.successes), (1, 1, 0));
     }

@@ -15,7 +15,10 @@ mod report;
 mod runner;
 
 pub use metrics::{median, summarize, Summary};
-pub use report::{bar_chart_svg, ompl_log, paper_table, table_markdown, ExperimentInfo, PaperCell, PAPER_TABLE1_CSV, RUN_PROPERTIES};
+pub use report::{
+    bar_chart_svg, ompl_log, paper_table, table_markdown, ExperimentInfo, PaperCell,
+    PAPER_TABLE1_CSV, RUN_PROPERTIES,
+};
 pub use runner::{run_prepared, run_trial, Prepared, TrialRecord, DEFAULT_QUERY_TIME};
 
 use std::io::Write as _;
@@ -74,7 +77,10 @@ pub struct BenchOutcome {
 }
 
 fn io_err(path: &Path, e: std::io::Error) -> BenchError {
-    BenchError::Io { path: path.display().to_string(), message: e.to_string() }
+    BenchError::Io {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    }
 }
 
 fn write(path: &Path, text: &str, files: &mut Vec<PathBuf>) -> Result<(), BenchError> {
@@ -96,7 +102,12 @@ pub fn utc_string(t: SystemTime) -> String {
     let d = doy - (153 * mp + 2) / 5 + 1;
     let m = if mp < 10 { mp + 3 } else { mp - 9 };
     let y = yoe + era * 400 + i64::from(m <= 2);
-    format!("{y:04}-{m:02}-{d:02} {:02}:{:02}:{:02} UTC", rem / 3600, rem % 3600 / 60, rem % 60)
+    format!(
+        "{y:04}-{m:02}-{d:02} {:02}:{:02}:{:02} UTC",
+        rem / 3600,
+        rem % 3600 / 60,
+        rem % 60
+    )
 }
 
 fn host_name() -> String {
@@ -110,7 +121,12 @@ fn host_name() -> String {
 fn cpu_info() -> String {
     let model = std::fs::read_to_string("/proc/cpuinfo")
         .ok()
-        .and_then(|t| t.lines().find(|l| l.starts_with("model name")).and_then(|l| l.split(':').nth(1)).map(|s| s.trim().to_owned()))
+        .and_then(|t| {
+            t.lines()
+                .find(|l| l.starts_with("model name"))
+                .and_then(|l| l.split(':').nth(1))
+                .map(|s| s.trim().to_owned())
+        })
         .unwrap_or_else(|| "unknown CPU".to_owned());
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     format!("{model} ({cores} threads)")
@@ -121,7 +137,11 @@ fn cpu_info() -> String {
 /// its rows kept. Problems are generated once per (robot, task); each robot's GMM is loaded once
 /// (a missing one turns the FoliatedRepMap trials into error rows). `progress` advances by one per
 /// trial (use `ProgressBar::hidden()` for none).
-pub fn run_bench(cfg: &BenchConfig, out: &Path, progress: &indicatif::ProgressBar) -> Result<BenchOutcome, BenchError> {
+pub fn run_bench(
+    cfg: &BenchConfig,
+    out: &Path,
+    progress: &indicatif::ProgressBar,
+) -> Result<BenchOutcome, BenchError> {
     std::fs::create_dir_all(out).map_err(|e| io_err(out, e))?;
     let jsonl = out.join("results.jsonl");
     let mut file = std::fs::File::create(&jsonl).map_err(|e| io_err(&jsonl, e))?;
@@ -141,17 +161,28 @@ pub fn run_bench(cfg: &BenchConfig, out: &Path, progress: &indicatif::ProgressBa
             let started = Instant::now();
             let date = utc_string(SystemTime::now());
             progress.set_message(format!("{robot_name}/{task}: generating the problem"));
-            let prep = robot.as_ref().map_err(Clone::clone).and_then(|r| Prepared::new(r, task, cfg.seed).map_err(|e| e.to_string()));
+            let prep = robot
+                .as_ref()
+                .map_err(Clone::clone)
+                .and_then(|r| Prepared::new(r, task, cfg.seed).map_err(|e| e.to_string()));
             let first = rows.len();
             for planner in &cfg.planners {
                 for trial in 0..cfg.trials {
                     progress.set_message(format!("{robot_name}/{task}/{planner} #{trial}"));
                     let row = match &prep {
-                        Ok(p) => run_prepared(p, gmm.as_ref().map_err(String::as_str), planner, trial, &cfg.solve),
+                        Ok(p) => run_prepared(
+                            p,
+                            gmm.as_ref().map_err(String::as_str),
+                            planner,
+                            trial,
+                            &cfg.solve,
+                        ),
                         Err(e) => TrialRecord::error(robot_name, task, planner, trial, cfg.seed, e),
                     };
                     let line = serde_json::to_string(&row).unwrap_or_default();
-                    writeln!(file, "{line}").and_then(|()| file.flush()).map_err(|e| io_err(&jsonl, e))?;
+                    writeln!(file, "{line}")
+                        .and_then(|()| file.flush())
+                        .map_err(|e| io_err(&jsonl, e))?;
                     rows.push(row);
                     progress.inc(1);
                 }
@@ -161,7 +192,10 @@ pub fn run_bench(cfg: &BenchConfig, out: &Path, progress: &indicatif::ProgressBa
                 host: host.clone(),
                 date,
                 setup: vec![
-                    format!("foliated bench: robot {robot_name}, task {task}, problem seed {}", cfg.seed),
+                    format!(
+                        "foliated bench: robot {robot_name}, task {task}, problem seed {}",
+                        cfg.seed
+                    ),
                     format!("trials {} (start/goal pairs 0..{})", cfg.trials, cfg.trials),
                     format!("planners {}", cfg.planners.join(" ")),
                 ],
@@ -173,11 +207,20 @@ pub fn run_bench(cfg: &BenchConfig, out: &Path, progress: &indicatif::ProgressBa
                 settings: vec![
                     ("max_attempts".into(), cfg.solve.max_attempts.to_string()),
                     ("motion_time".into(), cfg.solve.motion_time.to_string()),
-                    ("query_time".into(), cfg.solve.query_time.map_or("none".into(), |q| q.to_string())),
+                    (
+                        "query_time".into(),
+                        cfg.solve
+                            .query_time
+                            .map_or("none".into(), |q| q.to_string()),
+                    ),
                 ],
             };
             let log = ompl_log(&info, &cfg.planners, &rows[first..]);
-            write(&out.join(format!("benchmark-{robot_name}-{task}.log")), &log, &mut files)?;
+            write(
+                &out.join(format!("benchmark-{robot_name}-{task}.log")),
+                &log,
+                &mut files,
+            )?;
             logs.push_str(&log);
         }
     }
@@ -194,23 +237,55 @@ pub fn run_bench(cfg: &BenchConfig, out: &Path, progress: &indicatif::ProgressBa
         cfg.solve.max_attempts,
         utc_string(SystemTime::now())
     );
-    write(&out.join("table.md"), &table_markdown(&summaries, &cfg.tasks, &cfg.planners, &header), &mut files)?;
-    let groups: Vec<(String, String)> =
-        cfg.robots.iter().flat_map(|r| cfg.tasks.iter().map(move |t| (r.clone(), t.clone()))).collect();
-    let labels: Vec<String> = groups.iter().map(|(r, t)| if cfg.robots.len() > 1 { format!("{r}/{t}") } else { t.clone() }).collect();
+    write(
+        &out.join("table.md"),
+        &table_markdown(&summaries, &cfg.tasks, &cfg.planners, &header),
+        &mut files,
+    )?;
+    let groups: Vec<(String, String)> = cfg
+        .robots
+        .iter()
+        .flat_map(|r| cfg.tasks.iter().map(move |t| (r.clone(), t.clone())))
+        .collect();
+    let labels: Vec<String> = groups
+        .iter()
+        .map(|(r, t)| {
+            if cfg.robots.len() > 1 {
+                format!("{r}/{t}")
+            } else {
+                t.clone()
+            }
+        })
+        .collect();
     let cell = |g: usize, p: usize| {
         let (r, t) = &groups[g];
-        summaries.iter().find(|s| &s.robot == r && &s.task == t && s.planner == cfg.planners[p])
+        summaries
+            .iter()
+            .find(|s| &s.robot == r && &s.task == t && s.planner == cfg.planners[p])
     };
-    let success = bar_chart_svg("Success rate per planner and task", "success (%)", &labels, &cfg.planners, Some(100.0), |g, p| {
-        cell(g, p).map(|s| s.success_pct)
-    });
+    let success = bar_chart_svg(
+        "Success rate per planner and task",
+        "success (%)",
+        &labels,
+        &cfg.planners,
+        Some(100.0),
+        |g, p| cell(g, p).map(|s| s.success_pct),
+    );
     write(&out.join("success.svg"), &success, &mut files)?;
-    let time = bar_chart_svg("Median planning time of the successful trials", "time (s)", &labels, &cfg.planners, None, |g, p| {
-        cell(g, p).and_then(|s| s.median_time_s)
-    });
+    let time = bar_chart_svg(
+        "Median planning time of the successful trials",
+        "time (s)",
+        &labels,
+        &cfg.planners,
+        None,
+        |g, p| cell(g, p).and_then(|s| s.median_time_s),
+    );
     write(&out.join("time.svg"), &time, &mut files)?;
-    Ok(BenchOutcome { rows, summaries, files })
+    Ok(BenchOutcome {
+        rows,
+        summaries,
+        files,
+    })
 }
 
 #[cfg(test)]

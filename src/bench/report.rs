@@ -26,13 +26,21 @@ pub struct PaperCell {
 pub fn paper_table() -> BTreeMap<(String, String, String), PaperCell> {
     let mut out = BTreeMap::new();
     let num = |s: &str| s.trim().parse::<f64>().ok();
-    for line in PAPER_TABLE1_CSV.lines().skip(1).filter(|l| !l.trim().is_empty()) {
+    for line in PAPER_TABLE1_CSV
+        .lines()
+        .skip(1)
+        .filter(|l| !l.trim().is_empty())
+    {
         let f: Vec<&str> = line.split(',').collect();
         if f.len() < 8 {
             continue;
         }
         for (robot, c) in [("fetch", 2), ("ur5", 5)] {
-            let cell = PaperCell { success_pct: num(f[c]).unwrap_or(0.0), time_s: num(f[c + 1]), length: num(f[c + 2]) };
+            let cell = PaperCell {
+                success_pct: num(f[c]).unwrap_or(0.0),
+                time_s: num(f[c + 1]),
+                length: num(f[c + 2]),
+            };
             out.insert((robot.to_owned(), f[0].to_owned(), f[1].to_owned()), cell);
         }
     }
@@ -46,10 +54,17 @@ fn opt(x: Option<f64>, digits: usize) -> String {
 /// `table.md`: per task and planner, for Fetch and UR5, our success %, median planning time and
 /// median solution length with the paper's figure beside each ("ours / paper"), and our median
 /// time as a ratio of the paper's. Robots or cells that were not run show "–" for ours.
-pub fn table_markdown(summaries: &[Summary], tasks: &[String], planners: &[String], header: &str) -> String {
+pub fn table_markdown(
+    summaries: &[Summary],
+    tasks: &[String],
+    planners: &[String],
+    header: &str,
+) -> String {
     let paper = paper_table();
-    let ours: BTreeMap<(String, String, String), &Summary> =
-        summaries.iter().map(|s| ((s.robot.clone(), s.task.clone(), s.planner.clone()), s)).collect();
+    let ours: BTreeMap<(String, String, String), &Summary> = summaries
+        .iter()
+        .map(|s| ((s.robot.clone(), s.task.clone(), s.planner.clone()), s))
+        .collect();
     let mut s = String::new();
     let _ = writeln!(s, "# Table I: ours / paper\n\n{header}\n");
     let _ = writeln!(
@@ -63,7 +78,10 @@ pub fn table_markdown(summaries: &[Summary], tasks: &[String], planners: &[Strin
         "| Task | Planner | Fetch success % | Fetch time (s) | Fetch ratio | Fetch length | Fetch n \
          | UR5 success % | UR5 time (s) | UR5 ratio | UR5 length | UR5 n |"
     );
-    let _ = writeln!(s, "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+    let _ = writeln!(
+        s,
+        "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
+    );
     for task in tasks {
         for planner in planners {
             let _ = write!(s, "| {task} | {planner} |");
@@ -71,17 +89,38 @@ pub fn table_markdown(summaries: &[Summary], tasks: &[String], planners: &[Strin
                 let key = (robot.to_owned(), task.clone(), planner.clone());
                 let p = paper.get(&key);
                 let o = ours.get(&key);
-                let pp = |f: fn(&PaperCell) -> Option<f64>, d: usize| p.map_or_else(|| "–".to_owned(), |c| opt(f(c), d));
-                let succ = format!("{} / {}", opt(o.map(|x| x.success_pct), 0), pp(|c| Some(c.success_pct), 0));
-                let time = format!("{} / {}", opt(o.and_then(|x| x.median_time_s), 3), pp(|c| c.time_s, 3));
+                let pp = |f: fn(&PaperCell) -> Option<f64>, d: usize| {
+                    p.map_or_else(|| "–".to_owned(), |c| opt(f(c), d))
+                };
+                let succ = format!(
+                    "{} / {}",
+                    opt(o.map(|x| x.success_pct), 0),
+                    pp(|c| Some(c.success_pct), 0)
+                );
+                let time = format!(
+                    "{} / {}",
+                    opt(o.and_then(|x| x.median_time_s), 3),
+                    pp(|c| c.time_s, 3)
+                );
                 let ratio = match (o.and_then(|x| x.median_time_s), p.and_then(|c| c.time_s)) {
                     (Some(a), Some(b)) if b > 0.0 => format!("{:.2}", a / b),
                     _ => "–".to_owned(),
                 };
-                let len = format!("{} / {}", opt(o.and_then(|x| x.median_length), 3), pp(|c| c.length, 3));
-                let n = o.map_or_else(|| "0".to_owned(), |x| {
-                    if x.errors > 0 { format!("{} ({} error)", x.trials, x.errors) } else { x.trials.to_string() }
-                });
+                let len = format!(
+                    "{} / {}",
+                    opt(o.and_then(|x| x.median_length), 3),
+                    pp(|c| c.length, 3)
+                );
+                let n = o.map_or_else(
+                    || "0".to_owned(),
+                    |x| {
+                        if x.errors > 0 {
+                            format!("{} ({} error)", x.trials, x.errors)
+                        } else {
+                            x.trials.to_string()
+                        }
+                    },
+                );
                 let _ = write!(s, " {succ} | {time} | {ratio} | {len} | {n} |");
             }
             s.push('\n');
@@ -148,7 +187,11 @@ fn run_values(r: &TrialRecord) -> [String; 14] {
         b(r.success),
         b(r.verified),
         // No solution, no length: an empty field becomes NULL in the database.
-        if r.success { real(r.solution_length) } else { String::new() },
+        if r.success {
+            real(r.solution_length)
+        } else {
+            String::new()
+        },
         r.attempts.to_string(),
         r.motion_tasks.to_string(),
         real(r.lead_s),
@@ -172,9 +215,22 @@ pub fn ompl_log(info: &ExperimentInfo, planners: &[String], rows: &[TrialRecord]
         s.push_str(l);
         s.push('\n');
     };
-    line(&mut s, &format!("foliated version {}", env!("CARGO_PKG_VERSION")));
+    line(
+        &mut s,
+        &format!("foliated version {}", env!("CARGO_PKG_VERSION")),
+    );
     line(&mut s, &format!("Experiment {}", info.name));
-    line(&mut s, &format!("Running on {}", if info.host.trim().is_empty() { "localhost" } else { info.host.trim() }));
+    line(
+        &mut s,
+        &format!(
+            "Running on {}",
+            if info.host.trim().is_empty() {
+                "localhost"
+            } else {
+                info.host.trim()
+            }
+        ),
+    );
     line(&mut s, &format!("Starting at {}", info.date));
     line(&mut s, "<<<|");
     for l in &info.setup {
@@ -185,20 +241,41 @@ pub fn ompl_log(info: &ExperimentInfo, planners: &[String], rows: &[TrialRecord]
     line(&mut s, &info.cpuinfo);
     line(&mut s, "|>>>");
     line(&mut s, &format!("{} is the random seed", info.seed));
-    line(&mut s, &format!("{} seconds per run", real(info.time_limit_s)));
+    line(
+        &mut s,
+        &format!("{} seconds per run", real(info.time_limit_s)),
+    );
     line(&mut s, "0 MB per run");
-    line(&mut s, &format!("{} runs per planner", info.runs_per_planner));
-    line(&mut s, &format!("{} seconds spent to collect the data", real(info.total_time_s)));
+    line(
+        &mut s,
+        &format!("{} runs per planner", info.runs_per_planner),
+    );
+    line(
+        &mut s,
+        &format!(
+            "{} seconds spent to collect the data",
+            real(info.total_time_s)
+        ),
+    );
     line(&mut s, "0 enum types");
-    let present: Vec<&String> = planners.iter().filter(|p| rows.iter().any(|r| &r.planner == *p)).collect();
+    let present: Vec<&String> = planners
+        .iter()
+        .filter(|p| rows.iter().any(|r| &r.planner == *p))
+        .collect();
     line(&mut s, &format!("{} planners", present.len()));
     for p in present {
         line(&mut s, p);
-        line(&mut s, &format!("{} common properties", info.settings.len()));
+        line(
+            &mut s,
+            &format!("{} common properties", info.settings.len()),
+        );
         for (k, v) in &info.settings {
             line(&mut s, &format!("{k} = {v}"));
         }
-        line(&mut s, &format!("{} properties for each run", RUN_PROPERTIES.len()));
+        line(
+            &mut s,
+            &format!("{} properties for each run", RUN_PROPERTIES.len()),
+        );
         for prop in RUN_PROPERTIES {
             line(&mut s, prop);
         }
@@ -217,10 +294,14 @@ pub fn ompl_log(info: &ExperimentInfo, planners: &[String], rows: &[TrialRecord]
     s
 }
 
-const COLORS: [&str; 6] = ["#4e79a7", "#f28e2b", "#59a14f", "#e15759", "#76b7b2", "#b07aa1"];
+const COLORS: [&str; 6] = [
+    "#4e79a7", "#f28e2b", "#59a14f", "#e15759", "#76b7b2", "#b07aa1",
+];
 
 fn esc(s: &str) -> String {
-    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
 }
 
 /// A grouped bar chart: one group per label in `groups`, one bar per series; `value(g, s)` is the
@@ -251,7 +332,12 @@ pub fn bar_chart_svg(
         r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w:.0}" height="{h:.0}" viewBox="0 0 {w:.0} {h:.0}" font-family="sans-serif" font-size="11">"#
     );
     let _ = writeln!(s, r#"<rect width="100%" height="100%" fill="white"/>"#);
-    let _ = writeln!(s, r#"<text x="{:.1}" y="20" font-size="14" text-anchor="middle">{}</text>"#, left + plot_w / 2.0, esc(title));
+    let _ = writeln!(
+        s,
+        r#"<text x="{:.1}" y="20" font-size="14" text-anchor="middle">{}</text>"#,
+        left + plot_w / 2.0,
+        esc(title)
+    );
     for i in 0..=5 {
         let v = ymax * i as f64 / 5.0;
         let yy = y(v);
@@ -261,7 +347,11 @@ pub fn bar_chart_svg(
             left + plot_w,
             left - 6.0,
             yy + 4.0,
-            if ymax >= 10.0 { format!("{v:.0}") } else { format!("{v:.2}") }
+            if ymax >= 10.0 {
+                format!("{v:.0}")
+            } else {
+                format!("{v:.2}")
+            }
         );
     }
     let _ = writeln!(
@@ -288,7 +378,12 @@ pub fn bar_chart_svg(
                     );
                 }
                 None => {
-                    let _ = writeln!(s, r##"<text x="{:.1}" y="{:.1}" text-anchor="middle" fill="#999">–</text>"##, x + bar_w / 2.0, top + plot_h - 3.0);
+                    let _ = writeln!(
+                        s,
+                        r##"<text x="{:.1}" y="{:.1}" text-anchor="middle" fill="#999">–</text>"##,
+                        x + bar_w / 2.0,
+                        top + plot_h - 3.0
+                    );
                 }
             }
         }
@@ -331,8 +426,15 @@ mod tests {
     fn paper_table_has_every_cell() {
         let t = paper_table();
         assert_eq!(t.len(), 7 * 6 * 2);
-        let c = t[&("fetch".to_owned(), "slide_cup".to_owned(), "repmap".to_owned())];
-        assert_eq!((c.success_pct, c.time_s, c.length), (100.0, Some(4.689), Some(18.043)));
+        let c = t[&(
+            "fetch".to_owned(),
+            "slide_cup".to_owned(),
+            "repmap".to_owned(),
+        )];
+        assert_eq!(
+            (c.success_pct, c.time_s, c.length),
+            (100.0, Some(4.689), Some(18.043))
+        );
         let u = t[&("ur5".to_owned(), "pour_water".to_owned(), "mtg".to_owned())];
         assert_eq!((u.success_pct, u.time_s, u.length), (0.0, None, None));
     }
@@ -364,7 +466,11 @@ mod tests {
         ok.update_s = 0.125;
         ok.samples = 100;
         let bad = TrialRecord::error("fetch", "slide_cup", "repmap", 0, 7, "no GMM");
-        let text = ompl_log(&info, &["repmap".into(), "alef".into(), "mtg".into()], &[ok, bad]);
+        let text = ompl_log(
+            &info,
+            &["repmap".into(), "alef".into(), "mtg".into()],
+            &[ok, bad],
+        );
         let props = RUN_PROPERTIES.join("\n");
         let expected = format!(
             "foliated version {v}\nExperiment fetch-slide_cup\nRunning on box\nStarting at 2026-12-13 08:00:00 UTC\n\
@@ -381,13 +487,20 @@ mod tests {
 
     #[test]
     fn bar_chart_is_svg_with_one_rect_per_bar() {
-        let svg = bar_chart_svg("t", "y", &["a".into(), "b".into()], &["p".into(), "q".into()], Some(100.0), |g, s| {
-            if g == 1 && s == 1 {
-                None
-            } else {
-                Some(50.0)
-            }
-        });
+        let svg = bar_chart_svg(
+            "t",
+            "y",
+            &["a".into(), "b".into()],
+            &["p".into(), "q".into()],
+            Some(100.0),
+            |g, s| {
+                if g == 1 && s == 1 {
+                    None
+                } else {
+                    Some(50.0)
+                }
+            },
+        );
         assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"));
         assert_eq!(svg.matches("<title>").count(), 3);
     }

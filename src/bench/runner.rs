@@ -72,7 +72,14 @@ pub struct TrialRecord {
 
 impl TrialRecord {
     /// A row for a trial that could not be run: `message` goes into `failure` as `error: ...`.
-    pub fn error(robot: &str, task: &str, planner: &str, trial: usize, seed: u64, message: &str) -> TrialRecord {
+    pub fn error(
+        robot: &str,
+        task: &str,
+        planner: &str,
+        trial: usize,
+        seed: u64,
+        message: &str,
+    ) -> TrialRecord {
         TrialRecord {
             robot: robot.to_owned(),
             task: task.to_owned(),
@@ -98,7 +105,9 @@ impl TrialRecord {
 
     /// Whether the trial could not be run at all (as opposed to a planner failure).
     pub fn is_error(&self) -> bool {
-        self.failure.as_deref().is_some_and(|f| f.starts_with("error:"))
+        self.failure
+            .as_deref()
+            .is_some_and(|f| f.starts_with("error:"))
     }
 }
 
@@ -123,7 +132,13 @@ impl Prepared {
         let spec = source.spec()?;
         let scene = source.scene(&spec)?;
         let (problem, _) = load_problem(robot, &source, seed, true)?;
-        Ok(Prepared { robot: robot.clone(), task: task.to_owned(), seed, problem, scene })
+        Ok(Prepared {
+            robot: robot.clone(),
+            task: task.to_owned(),
+            seed,
+            problem,
+            scene,
+        })
     }
 }
 
@@ -138,11 +153,18 @@ pub fn run_prepared(
     trial: usize,
     opts: &SolveOptions,
 ) -> TrialRecord {
-    let (robot, task, seed) = (prep.robot.name.as_str(), prep.problem.task.as_str(), prep.seed);
+    let (robot, task, seed) = (
+        prep.robot.name.as_str(),
+        prep.problem.task.as_str(),
+        prep.seed,
+    );
     let err = |m: &str| TrialRecord::error(robot, task, planner, trial, seed, m);
     let problem = &prep.problem;
     let Some((start, goal)) = problem.start_goal.get(trial).cloned() else {
-        return err(&format!("trial {trial} is out of range (the problem has {} start/goal pairs)", problem.start_goal.len()));
+        return err(&format!(
+            "trial {trial} is out of range (the problem has {} start/goal pairs)",
+            problem.start_goal.len()
+        ));
     };
     let gmm = if planner.starts_with("repmap") {
         match gmm {
@@ -159,14 +181,26 @@ pub fn run_prepared(
         Err(e) => return err(&e.to_string()),
     };
     let build_s = built.elapsed().as_secs_f64();
-    let mut world = match World::new(&prep.robot).and_then(|mut w| w.set_scene(&prep.scene).map(|()| w)) {
-        Ok(w) => w,
-        Err(e) => return err(&e.to_string()),
+    let mut world =
+        match World::new(&prep.robot).and_then(|mut w| w.set_scene(&prep.scene).map(|()| w)) {
+            Ok(w) => w,
+            Err(e) => return err(&e.to_string()),
+        };
+    let opts = SolveOptions {
+        seed: seed ^ (trial as u64),
+        ..opts.clone()
     };
-    let opts = SolveOptions { seed: seed ^ (trial as u64), ..opts.clone() };
     let result = solve(&mut world, problem, p.as_mut(), &start, &goal, &opts, false);
     let check = if result.success {
-        verify_solution(&mut world, problem, &start, &goal, &result.segments, VERIFY_TOLERANCE, VERIFY_STEP)
+        verify_solution(
+            &mut world,
+            problem,
+            &start,
+            &goal,
+            &result.segments,
+            VERIFY_TOLERANCE,
+            VERIFY_STEP,
+        )
     } else {
         Err(String::new())
     };
@@ -185,7 +219,11 @@ pub fn run_prepared(
         verified,
         planning_time_s: result.planning_time_s + build_s,
         roadmap_build_s: build_s,
-        solution_length: if verified { result.solution_length } else { 0.0 },
+        solution_length: if verified {
+            result.solution_length
+        } else {
+            0.0
+        },
         attempts: result.attempts,
         motion_tasks: result.motion_tasks,
         lead_s: result.time.lead_s,
@@ -201,7 +239,14 @@ pub fn run_prepared(
 /// Runs one trial from scratch: resolves `robot` (`fetch`, `ur5`), generates the problem of `task`
 /// for `seed`, loads the robot's shipped GMM when `planner` needs it, and calls
 /// [`run_prepared`]. Any error becomes an error row.
-pub fn run_trial(robot: &str, task: &str, planner: &str, trial: usize, seed: u64, opts: &SolveOptions) -> TrialRecord {
+pub fn run_trial(
+    robot: &str,
+    task: &str,
+    planner: &str,
+    trial: usize,
+    seed: u64,
+    opts: &SolveOptions,
+) -> TrialRecord {
     let r = match Robot::resolve(robot, None) {
         Ok(r) => r,
         Err(e) => return TrialRecord::error(robot, task, planner, trial, seed, &e.to_string()),
@@ -215,5 +260,11 @@ pub fn run_trial(robot: &str, task: &str, planner: &str, trial: usize, seed: u64
     } else {
         Err("not needed".to_owned())
     };
-    run_prepared(&prep, gmm.as_ref().map_err(String::as_str), planner, trial, opts)
+    run_prepared(
+        &prep,
+        gmm.as_ref().map_err(String::as_str),
+        planner,
+        trial,
+        opts,
+    )
 }

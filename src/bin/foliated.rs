@@ -252,7 +252,7 @@ fn bench(args: BenchArgs) -> Result<()> {
     if args.trials == 0 {
         bail!("--trials: must be at least 1");
     }
-    if !(args.query_time >= 0.0) || !(args.motion_time > 0.0) {
+    if args.query_time.is_nan() || args.query_time < 0.0 || args.motion_time.is_nan() || args.motion_time <= 0.0 {
         bail!("--query-time must be >= 0 and --motion-time > 0 (seconds)");
     }
     let solve = SolveOptions {
@@ -564,6 +564,12 @@ struct MotionArgs {
 
 #[derive(Args)]
 struct DemoArgs {
+    /// Which start/goal pair of the maze problem.
+    #[arg(long, default_value_t = 0)]
+    trial: usize,
+    /// Where the picture goes.
+    #[arg(long, default_value = "out/demo.svg")]
+    out: PathBuf,
     /// Print JSON.
     #[arg(long)]
     json: bool,
@@ -741,49 +747,94 @@ fn task_command(cmd: TaskCommand) -> Result<()> {
 }
 
 fn demo(args: DemoArgs) -> Result<()> {
-    // Until the task planners exist, the demo runs the world check of the paper's scenes.
+    use foliated::planners::{by_name, solve, verify_solution, SolveOptions};
+    // The main job: Fetch pushes a cup through the maze (paper Sec. VI-A, Table XI) with the full
+    // planner (FoliatedRepMap with Atlas + Dynamic roadmap) on the shipped GMM (K = 91).
+    let (task, planner_name) = ("navigate_maze", "repmap-atlas-dynamic");
     let robot = Robot::resolve("fetch", None)?;
+    let source = foliated::tasks::TaskSource::resolve("fetch", task)?;
+    let spec = source.spec()?;
+    let scene = source.scene(&spec)?;
+    eprintln!("foliated demo: generating the {task} problem for Fetch (placements, grasps, intersections)...");
+    let (problem, cached) = foliated::tasks::load_problem(&robot, &source, 0, true)?;
+    let gmm = foliated::data::load_gmm("fetch", None)?;
+    let (start, goal) = problem.start_goal[args.trial % problem.start_goal.len()].clone();
+    eprintln!(
+        "foliated demo: {} manifolds, {} intersections{}; planning with {planner_name} from placement {} to placement {}...",
+        problem.manifold_count(),
+        problem.intersections.len(),
+        if cached { " (cached)" } else { "" },
+        start.manifold.co_parameter,
+        goal.manifold.co_parameter
+    );
+    let built = std::time::Instant::now();
+    let mut planner = by_name(planner_name, &problem, Some(&gmm), &foliated::repmap::RepMapParams::for_robot("fetch"))?;
+    let build_s = built.elapsed().as_secs_f64();
     let mut world = World::new(&robot)?;
-    let q = robot.srdf.initial.clone();
-    let ee = world.link_index(&robot.srdf.end_effector)?;
-    let mut rows = Vec::new();
-    for name in foliated::data::scene_names() {
-        let scene = Scene::resolve(name)?;
-        world.set_scene(&scene)?;
-        let report = world.check_report(&q)?;
-        rows.push(json!({
-            "scene": name,
-            "obstacles": scene.obstacles.len(),
-            "object": scene.object.as_ref().map(|o| o.name.clone()),
-            "status": report.status.as_str(),
-            "pairs": report.pairs,
-        }));
+    world.set_scene(&scene)?;
+    let result = solve(&mut world, &problem, planner.as_mut(), &start, &goal, &SolveOptions { seed: args.trial as u64, ..Default::default() }, false);
+    if !result.success {
+        bail!("{task}: no solution in {} attempts ({})", result.attempts, result.failure.unwrap_or_default());
     }
-    let pose = world.link_pose(&q, ee)?;
+    verify_solution(&mut world, &problem, &start, &goal, &result.segments, 1e-3, 0.02)
+        .map_err(|e| anyhow::anyhow!("the solution failed the independent check: {e}"))?;
+    let caption = format!(
+        "Fetch, {task}, {planner_name}: {} segments, length {:.2} rad, planned in {:.2} s",
+        result.segments.len(),
+        result.solution_length,
+        result.planning_time_s + build_s
+    );
+    let svg = foliated::viz::solution_svg(&mut world, &scene, &problem, &result.segments, &caption)?;
+    std::fs::create_dir_all(args.out.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(std::path::Path::new(".")))
+        .with_context(|| format!("{}: cannot create its folder", args.out.display()))?;
+    std::fs::write(&args.out, svg).with_context(|| format!("{}: cannot write", args.out.display()))?;
     let value = json!({
-        "robot": robot.name,
-        "joints": world.joint_names(),
-        "initial": q,
-        "end_effector": {"link": robot.srdf.end_effector, "pose": pose_json(&pose)},
-        "scenes": rows,
-        "note": "the task planners are not built yet: this demo checks Fetch's initial configuration in every shipped scene",
+        "robot": "fetch",
+        "task": task,
+        "planner": planner_name,
+        "success": true,
+        "verified": true,
+        "planning_time_s": result.planning_time_s + build_s,
+        "solution_length": result.solution_length,
+        "attempts": result.attempts,
+        "motion_tasks": result.motion_tasks,
+        "time": result.time,
+        "roadmap_used": result.roadmap_used,
+        "roadmap_total": result.roadmap_total,
+        "segments": result.segments.iter().map(|s| json!({
+            "manifold": {"foliation": problem.foliation(s.manifold.foliation).name, "co_parameter": s.manifold.co_parameter},
+            "waypoints": s.waypoints.len(),
+            "constrained": s.constraint.is_some(),
+        })).collect::<Vec<_>>(),
+        "picture": args.out.display().to_string(),
     });
     print(args.json, &value, || {
         let mut s = format!(
-            "foliated demo: the task planners are not built yet, so this checks the world model.\n\
-             Fetch ({} joints), initial configuration {:?}\n{} at {}\n",
-            world.dof(),
-            q,
-            robot.srdf.end_effector,
-            pose_json(&pose)["translation"]
+            "{caption}\n  {} attempt(s), {} motion task(s); time: lead {:.3} s, motion {:.3} s, update {:.3} s; roadmap {}/{} nodes\n  every waypoint re-checked: collision-free, constraints held, segments meet at intersections",
+            result.attempts,
+            result.motion_tasks,
+            result.time.lead_s,
+            result.time.motion_s,
+            result.time.update_s,
+            result.roadmap_used,
+            result.roadmap_total
         );
-        for r in &rows {
-            s += &format!("  scene {:18} {:>2} obstacles  -> {}\n", r["scene"].as_str().unwrap_or(""), r["obstacles"], r["status"]);
+        for (i, seg) in result.segments.iter().enumerate() {
+            s += &format!(
+                "\n  {}. {:>10} #{:<4} {:4} waypoints{}",
+                i + 1,
+                problem.foliation(seg.manifold.foliation).name,
+                seg.manifold.co_parameter,
+                seg.waypoints.len(),
+                if seg.constraint.is_some() { "  (sliding, cup upright on the table)" } else { "  (free: reach / re-grasp)" }
+            );
         }
-        s.trim_end().to_owned()
+        s += &format!("\n  picture: {}", args.out.display());
+        s
     });
     Ok(())
 }
+
 
 fn motion(args: MotionArgs) -> Result<()> {
     use foliated::motion::{

@@ -1,0 +1,205 @@
+//! `foliated bench`: the outputs of a small run (results.jsonl, table.md, OMPL logs, plots), the
+//! OMPL tool accepting the log, error rows, and bad input.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use foliated::bench::{run_prepared, Prepared};
+use foliated::planners::SolveOptions;
+use foliated::world::Robot;
+
+const OMPL_STATS: &str = "/usr/bin/ompl_benchmark_statistics";
+
+fn out_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("foliated-bench-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
+fn run_small_bench(dir: &Path) {
+    let out = Command::new(env!("CARGO_BIN_EXE_foliated"))
+        .args([
+            "bench",
+            "--robot",
+            "fetch",
+            "--tasks",
+            "slide_cup",
+            "--planners",
+            "repmap,alef",
+            "--trials",
+            "2",
+        ])
+        .args(["--seed", "0", "--query-time", "20", "--json", "--out"])
+        .arg(dir)
+        .output()
+        .expect("the binary runs");
+    assert!(
+        out.status.success(),
+        "bench failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("stdout is JSON");
+    assert_eq!(v["trials"], 4);
+    assert_eq!(v["summaries"].as_array().map(Vec::len), Some(2));
+}
+
+#[test]
+fn bench_slide_cup_writes_every_output_and_ompl_reads_the_log() {
+    let dir = out_dir("slide");
+    run_small_bench(&dir);
+    for f in [
+        "results.jsonl",
+        "table.md",
+        "benchmark.log",
+        "benchmark-fetch-slide_cup.log",
+        "success.svg",
+        "time.svg",
+    ] {
+        assert!(dir.join(f).is_file(), "{f} was not written");
+    }
+
+    // results.jsonl: 4 rows with the documented keys.
+    let text = std::fs::read_to_string(dir.join("results.jsonl")).unwrap();
+    let rows: Vec<serde_json::Value> = text
+        .lines()
+        .map(|l| serde_json::from_str(l).expect("a JSON line"))
+        .collect();
+    assert_eq!(rows.len(), 4);
+    let keys = [
+        "robot",
+        "task",
+        "planner",
+        "trial",
+        "seed",
+        "success",
+        "verified",
+        "planning_time_s",
+        "roadmap_build_s",
+        "solution_length",
+        "attempts",
+        "motion_tasks",
+        "lead_s",
+        "motion_s",
+        "update_s",
+        "roadmap_used",
+        "roadmap_total",
+        "samples",
+        "failure",
+    ];
+    for r in &rows {
+        for k in keys {
+            assert!(r.get(k).is_some(), "row {r} lacks `{k}`");
+        }
+        assert_eq!(r["robot"], "fetch");
+        assert_eq!(r["task"], "slide_cup");
+        assert!(r["planning_time_s"].as_f64().unwrap() >= r["roadmap_build_s"].as_f64().unwrap());
+    }
+    let planners: Vec<&str> = rows
+        .iter()
+        .map(|r| r["planner"].as_str().unwrap())
+        .collect();
+    assert_eq!(planners, ["repmap", "repmap", "alef", "alef"]);
+
+    // table.md carries the paper's figures (Fetch slide_cup: repmap 4.689 s / 18.043, alef 0.917 s / 23.232).
+    let table = std::fs::read_to_string(dir.join("table.md")).unwrap();
+    for needle in [
+        "| slide_cup | repmap |",
+        "| slide_cup | alef |",
+        "/ 4.689",
+        "/ 18.043",
+        "/ 0.917",
+        "/ 23.232",
+        "/ 12.972",
+    ] {
+        assert!(
+            table.contains(needle),
+            "table.md lacks `{needle}`:\n{table}"
+        );
+    }
+
+    let svg = std::fs::read_to_string(dir.join("success.svg")).unwrap();
+    assert!(svg.starts_with("<svg") && svg.contains("slide_cup") && svg.contains("repmap"));
+
+    let log = std::fs::read_to_string(dir.join("benchmark.log")).unwrap();
+    assert!(
+        log.contains("Experiment fetch-slide_cup\n")
+            && log.contains("2 planners\n")
+            && log.contains("time REAL\n")
+    );
+    if !Path::new(OMPL_STATS).is_file() {
+        println!("note: {OMPL_STATS} is absent; the OMPL parser check is skipped");
+        return;
+    }
+    let db = dir.join("x.db");
+    let st = Command::new(OMPL_STATS)
+        .arg(dir.join("benchmark.log"))
+        .arg("-d")
+        .arg(&db)
+        .output()
+        .expect("python runs");
+    assert!(
+        st.status.success(),
+        "ompl_benchmark_statistics rejected the log: {}",
+        String::from_utf8_lossy(&st.stderr)
+    );
+    let q = Command::new("sqlite3")
+        .arg(&db)
+        .arg("SELECT COUNT(*) FROM runs; SELECT COUNT(*) FROM plannerConfigs;")
+        .output();
+    match q {
+        Ok(q) if q.status.success() => {
+            let got = String::from_utf8_lossy(&q.stdout);
+            assert_eq!(
+                got.split_whitespace().collect::<Vec<_>>(),
+                ["4", "2"],
+                "runs / planner configs in the db"
+            );
+        }
+        _ => println!("note: sqlite3 is absent; the run count in the db is not checked"),
+    }
+}
+
+#[test]
+fn a_repmap_trial_without_a_gmm_is_an_error_row_not_a_crash() {
+    let robot = Robot::resolve("fetch", None).unwrap();
+    let prep = Prepared::new(&robot, "slide_cup", 0).unwrap();
+    let row = run_prepared(
+        &prep,
+        Err("data/gmm/missing.json is absent"),
+        "repmap",
+        0,
+        &SolveOptions::default(),
+    );
+    assert!(!row.success && row.is_error(), "{row:?}");
+    assert!(row.failure.as_deref().unwrap().contains("missing.json"));
+    let out_of_range = run_prepared(&prep, Err("none"), "alef", 10_000, &SolveOptions::default());
+    assert!(out_of_range.is_error() && out_of_range.failure.unwrap().contains("out of range"));
+}
+
+#[test]
+fn bench_rejects_unknown_planner_with_status_2_and_writes_nothing() {
+    let dir = out_dir("bad");
+    let out = Command::new(env!("CARGO_BIN_EXE_foliated"))
+        .args([
+            "bench",
+            "--robot",
+            "fetch",
+            "--tasks",
+            "slide_cup",
+            "--planners",
+            "rrt",
+            "--trials",
+            "1",
+            "--out",
+        ])
+        .arg(&dir)
+        .output()
+        .expect("the binary runs");
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("--planners") && err.trim_end().lines().count() == 1,
+        "{err}"
+    );
+    assert!(!dir.exists(), "bad input wrote {}", dir.display());
+}
