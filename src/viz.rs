@@ -102,7 +102,7 @@ fn render(items: &[Item], x0: f64, y0: f64, title: &str) -> String {
     let span = (hi.0 - lo.0).max(hi.1 - lo.1).max(1e-6);
     let scale = (PANEL - 2.0 * MARGIN) / span;
     let map = |p: &(f64, f64)| (x0 + MARGIN + (p.0 - lo.0) * scale, y0 + PANEL - MARGIN - (p.1 - lo.1) * scale);
-    let pts = |ps: &[(f64, f64)]| ps.iter().map(|p| map(p)).map(|(x, y)| format!("{x:.1},{y:.1}")).collect::<Vec<_>>().join(" ");
+    let pts = |ps: &[(f64, f64)]| ps.iter().map(map).map(|(x, y)| format!("{x:.1},{y:.1}")).collect::<Vec<_>>().join(" ");
     let mut out = format!("<text x=\"{}\" y=\"{}\">{title} (1 m = {:.0} px)</text>\n", x0 + MARGIN, y0 + 20.0, scale);
     for it in items {
         out += &match it {
@@ -175,6 +175,5 @@ pub fn solution_svg(world: &mut World, scene: &Scene, problem: &Problem, segment
         x += 20.0 + 8.0 * label.len() as f64;
     }
     svg += "</svg>\n";
-    let _ = Point3::<f64>::origin();
     Ok(svg)
 }

@@ -381,7 +381,7 @@ fn gmm_command(cmd: GmmCommand) -> Result<()> {
                 "em" => FitMethod::Em,
                 other => bail!("--method: `{other}` is not a method (expected dp or em)"),
             };
-            if !(resolution > 0.0) {
+            if resolution.is_nan() || resolution <= 0.0 {
                 bail!("--resolution: expected a positive spacing in radians");
             }
             if paths < 10 {
@@ -394,7 +394,7 @@ fn gmm_command(cmd: GmmCommand) -> Result<()> {
                 indicatif::ProgressStyle::with_template("training paths {bar:40} {pos}/{len} [{elapsed_precise} < {eta}]")
                     .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
             );
-            if !(time > 0.0) {
+            if time.is_nan() || time <= 0.0 {
                 bail!("--time: expected a positive time limit in seconds");
             }
             let opts = PathOptions { paths, resolution, seed, threads, time_limit: time };

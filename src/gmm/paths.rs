@@ -70,13 +70,16 @@ fn random_free(world: &mut World, rng: &mut ChaCha8Rng) -> Result<Vec<f64>, GmmE
     Err(GmmError::Training("no self-collision-free configuration in 10,000 draws".into()))
 }
 
+/// Resampled training paths, each a list of waypoints.
+pub type Paths = Vec<Vec<Vec<f64>>>;
+
 /// Plans `opts.paths` self-collision-free paths for `robot`; `progress(done)` is called after each.
 /// Returns the resampled paths (failed queries are skipped) and the number of failures.
 pub fn training_paths(
     robot: &Robot,
     opts: &PathOptions,
     progress: &(dyn Fn(usize) + Sync),
-) -> Result<(Vec<Vec<Vec<f64>>>, usize), GmmError> {
+) -> Result<(Paths, usize), GmmError> {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(opts.threads)
         .build()

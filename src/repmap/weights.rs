@@ -167,6 +167,7 @@ impl NodeWeights {
 /// `C_RE` (robot–environment collisions) is not scaled by similarity. Before-projection counts
 /// feed w_before, after-projection counts w_after (Atlas variant; a projection failure counts as
 /// C_Const). `include(node)` says whether a node is in the (dynamic) roadmap.
+#[allow(clippy::too_many_arguments)]
 pub fn apply_update(
     w: &mut NodeWeights,
     graph: &TaskGraph,

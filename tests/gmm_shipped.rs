@@ -1,0 +1,50 @@
+//! The shipped GMMs (data/gmm/): they load for their robot's joint order, have the component
+//! count their name says, a connected roadmap, and edges whose data match their components.
+
+use foliated::gmm::{connected_component_count, ComponentId};
+use foliated::world::Robot;
+
+/// `parts`: connected parts of the roadmap. The UR5 on its pedestal has two: arm above the
+/// base plate (shoulder lift in (-pi, 0)) and arm swung below it on the far side (lift beyond
+/// pi); no self-collision-free path joins them within the joint limits, so no training path does.
+fn check(name: &str, robot: &str, k: usize, parts: usize) {
+    let Some(text) = foliated::data::gmm(name) else {
+        eprintln!("skipping {name}: not shipped in this build");
+        return;
+    };
+    let g = foliated::gmm::from_str(text, name).unwrap();
+    let r = Robot::resolve(robot, None).unwrap();
+    assert_eq!(g.robot, robot);
+    assert_eq!(g.joints, r.srdf.group_joints, "{name}: joint order differs from the robot model");
+    assert_eq!(g.components.len(), k);
+    assert!(g.effective_components(1e-3) > k / 2, "{name}: only {} effective components", g.effective_components(1e-3));
+    assert!(connected_component_count(&g, 1e-3) <= parts, "{name}: the roadmap has {} parts", connected_component_count(&g, 1e-3));
+    for e in &g.edges {
+        assert!(e.a.0 < e.b.0 && e.b.0 < k && e.count > 0);
+        let (a, b) = (g.component(ComponentId(e.a.0)).unwrap(), g.component(ComponentId(e.b.0)).unwrap());
+        let d = a.mean.iter().zip(&b.mean).map(|(x, y)| (x - y) * (x - y)).sum::<f64>().sqrt();
+        assert!((d - e.mean_distance).abs() < 1e-9);
+    }
+    assert!(g.meta.paths > 1000 && g.meta.heldout_loglik.is_some_and(f64::is_finite), "{name}: {:?}", g.meta);
+    // Loading checks the robot: the same file for the other robot is refused.
+    let other = if robot == "fetch" { "ur5" } else { "fetch" };
+    let dir = std::env::temp_dir().join(format!("foliated-gmm-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join(format!("{name}.json"));
+    std::fs::write(&path, text).unwrap();
+    let joints = Robot::resolve(other, None).unwrap().srdf.group_joints;
+    let err = foliated::gmm::load_for(&path, other, &joints).unwrap_err().to_string();
+    assert!(err.contains(robot) || err.contains("robot"), "{err}");
+}
+
+#[test]
+fn fetch_models() {
+    check("fetch-k91", "fetch", 91, 1);
+    check("fetch-k262", "fetch", 262, 1);
+}
+
+#[test]
+fn ur5_models() {
+    check("ur5-k127", "ur5", 127, 2);
+    check("ur5-k275", "ur5", 275, 2);
+}
