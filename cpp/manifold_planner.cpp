@@ -344,8 +344,9 @@ private:
             guided_ = space.get();
             space_ = space;
             si_ = std::make_shared<ob::SpaceInformation>(space_);
-            // Motion checks every ~0.02 rad (Euclidean) of joint motion.
-            si_->setStateValidityCheckingResolution(std::min(1.0, 0.02 / space_->getMaximumExtent()));
+            // Motion checks every 0.008 rad (Euclidean) of joint motion: finer than the 0.01 rad per joint of
+            // the dense re-check, so that a path OMPL accepts is not rejected by the re-check.
+            si_->setStateValidityCheckingResolution(std::min(1.0, 0.008 / space_->getMaximumExtent()));
             return;
         }
         constraint_ = PoseConstraint::from_data(kin_, req_.constraint);

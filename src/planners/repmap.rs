@@ -13,6 +13,20 @@ use crate::repmap::leads::shortest_lead;
 use crate::repmap::weights::{apply_update, beta_of, count_samples};
 use crate::repmap::{NodeWeights, RepMapParams, TaskGraph};
 
+/// Widest dead band (m or rad) of a manifold that the Atlas variant still plans on an atlas.
+pub const ATLAS_MAX_BAND: f64 = 0.05;
+
+/// Whether manifold `m` is thin: constrained, and every constrained axis an equality or a narrow
+/// band. Charts span the un-banded tangent space, so on a wide band (pour: roll within pi/3) an
+/// atlas cannot move across the band; those manifolds are planned with projection.
+fn thin(problem: &Problem, m: crate::foliation::ManifoldId) -> bool {
+    use crate::motion::AxisKind;
+    problem.constraint(m).is_some_and(|c| {
+        let axes = c.axes();
+        axes.iter().any(|a| *a != AxisKind::Free) && axes.iter().all(|a| !matches!(a, AxisKind::Band(t) if *t > ATLAS_MAX_BAND))
+    })
+}
+
 /// A FoliatedRepMap planner (`atlas`: Sec. V-B; `dynamic`: Sec. V-C).
 pub struct RepMap {
     name: &'static str,
@@ -121,7 +135,7 @@ impl TaskPlanner for RepMap {
                 entry,
                 exit,
                 guidance,
-                space: if self.atlas { SpaceKind::Atlas } else { SpaceKind::Projected },
+                space: if self.atlas && thin(&self.problem, m) { SpaceKind::Atlas } else { SpaceKind::Projected },
                 nodes,
             });
         };
