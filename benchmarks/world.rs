@@ -42,7 +42,9 @@ fn bench(c: &mut Criterion) {
             black_box(world.jacobian(black_box(&qs[i]), ee).expect("jacobian"));
         })
     });
-    world.set_scene(&Scene::resolve("rearrange_shelf").expect("shelf scene")).expect("scene");
+    world
+        .set_scene(&Scene::resolve("rearrange_shelf").expect("shelf scene"))
+        .expect("scene");
     c.bench_function("fetch/check_shelf_scene", |b| {
         let mut i = 0;
         b.iter(|| {

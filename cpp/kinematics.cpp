@@ -13,7 +13,8 @@ namespace
 Eigen::Isometry3d to_isometry(const urdf::Pose &p)
 {
     Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
-    t.linear() = Eigen::Quaterniond(p.rotation.w, p.rotation.x, p.rotation.y, p.rotation.z).toRotationMatrix();
+    t.linear() =
+        Eigen::Quaterniond(p.rotation.w, p.rotation.x, p.rotation.y, p.rotation.z).toRotationMatrix();
     t.translation() = Eigen::Vector3d(p.position.x, p.position.y, p.position.z);
     return t;
 }
@@ -80,8 +81,7 @@ Kinematics::Kinematics(const urdf::ModelInterface &model, const std::vector<std:
         }
         int self = static_cast<int>(links_.size());
         links_.push_back(k);
-        for (const auto &child : link->child_links)
-            queue.emplace_back(child, self);
+        for (const auto &child : link->child_links) queue.emplace_back(child, self);
     }
 
     // Joints of the group get configuration indices; other movable joints are frozen at their value.
@@ -92,7 +92,8 @@ Kinematics::Kinematics(const urdf::ModelInterface &model, const std::vector<std:
             throw std::runtime_error("planning group joint `" + group[j] + "` is not a joint of the URDF");
         KinLink &k = links_[it->second];
         if (k.kind == JointKind::Fixed)
-            throw std::runtime_error("planning group joint `" + group[j] + "` is fixed (expected a movable joint)");
+            throw std::runtime_error("planning group joint `" + group[j] +
+                                     "` is fixed (expected a movable joint)");
         if (k.q_index >= 0)
             throw std::runtime_error("planning group joint `" + group[j] + "` is listed twice");
         k.q_index = static_cast<int>(j);
@@ -114,7 +115,8 @@ Kinematics::Kinematics(const urdf::ModelInterface &model, const std::vector<std:
     }
     for (const auto &[name, value] : fixed)
         if (joint_child.find(name) == joint_child.end())
-            throw std::runtime_error("fixed joint value given for `" + name + "`, which is not a joint of the URDF");
+            throw std::runtime_error("fixed joint value given for `" + name +
+                                     "`, which is not a joint of the URDF");
     for (auto &k : links_)
     {
         if (k.q_index >= 0 || k.kind == JointKind::Fixed || k.parent < 0)

@@ -3,7 +3,6 @@
 #pragma once
 
 #include <Eigen/Geometry>
-
 #include <map>
 #include <memory>
 #include <string>
@@ -28,11 +27,11 @@ enum class JointKind
 struct KinLink
 {
     std::string name;
-    int parent = -1;                                    // index of the parent link, -1 for the root
-    JointKind kind = JointKind::Fixed;                  // kind of the parent joint once fixed values apply
+    int parent = -1;                    // index of the parent link, -1 for the root
+    JointKind kind = JointKind::Fixed;  // kind of the parent joint once fixed values apply
     Eigen::Isometry3d origin = Eigen::Isometry3d::Identity();  // parent link -> joint frame
-    Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();    // joint axis in the joint frame
-    int q_index = -1;                                   // index into the group configuration, -1 if none
+    Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();           // joint axis in the joint frame
+    int q_index = -1;  // index into the group configuration, -1 if none
     std::string joint_name;
 };
 

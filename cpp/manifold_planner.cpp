@@ -18,10 +18,10 @@
 #include <Eigen/LU>
 #include <Eigen/QR>
 #include <chrono>
-#include <optional>
 #include <cmath>
 #include <functional>
 #include <limits>
+#include <optional>
 #include <random>
 #include <sstream>
 #include <stdexcept>
@@ -172,7 +172,8 @@ public:
         return inner_->checkMotion(s1, s2);
     }
 
-    bool checkMotion(const ob::State *s1, const ob::State *s2, std::pair<ob::State *, double> &last) const override
+    bool checkMotion(const ob::State *s1, const ob::State *s2,
+                     std::pair<ob::State *, double> &last) const override
     {
         if (searching_ && (expired() || si_->distance(s1, s2) <= 0.0))
         {

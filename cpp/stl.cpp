@@ -55,7 +55,8 @@ TriangleMesh parse_ascii(const std::string &path, const std::string &text, const
         mesh.indices.push_back(static_cast<int>(mesh.vertices.size()) - 1);
     }
     if (mesh.vertices.empty() || mesh.vertices.size() % 3 != 0)
-        fail(path, "ASCII STL without a whole number of triangles (expected `vertex x y z` lines, 3 per facet)");
+        fail(path,
+             "ASCII STL without a whole number of triangles (expected `vertex x y z` lines, 3 per facet)");
     return mesh;
 }
 }  // namespace

@@ -1,16 +1,12 @@
 #include "world.h"
 
-#include "foliated/src/ffi.rs.h"
-#include "guard.h"
-#include "stl.h"
-
+#include <console_bridge/console.h>
 #include <fcl/geometry/bvh/BVH_model.h>
 #include <fcl/geometry/shape/box.h>
 #include <fcl/geometry/shape/capsule.h>
 #include <fcl/geometry/shape/cylinder.h>
 #include <fcl/geometry/shape/sphere.h>
 #include <fcl/narrowphase/collision.h>
-#include <console_bridge/console.h>
 #include <urdf_parser/urdf_parser.h>
 
 #include <algorithm>
@@ -18,6 +14,10 @@
 #include <mutex>
 #include <random>
 #include <set>
+
+#include "foliated/src/ffi.rs.h"
+#include "guard.h"
+#include "stl.h"
 
 namespace foliated
 {
@@ -29,8 +29,7 @@ Eigen::Isometry3d to_isometry(const Pose &p)
     for (int r = 0; r < 3; ++r)
     {
         t.translation()[r] = p.translation[r];
-        for (int c = 0; c < 3; ++c)
-            t.linear()(r, c) = p.rotation[3 * r + c];
+        for (int c = 0; c < 3; ++c) t.linear()(r, c) = p.rotation[3 * r + c];
     }
     return t;
 }
@@ -41,8 +40,7 @@ Pose to_pose(const Eigen::Isometry3d &t)
     for (int r = 0; r < 3; ++r)
     {
         p.translation[r] = t.translation()[r];
-        for (int c = 0; c < 3; ++c)
-            p.rotation[3 * r + c] = t.linear()(r, c);
+        for (int c = 0; c < 3; ++c) p.rotation[3 * r + c] = t.linear()(r, c);
     }
     return p;
 }
@@ -50,7 +48,8 @@ Pose to_pose(const Eigen::Isometry3d &t)
 Eigen::Isometry3d to_isometry(const urdf::Pose &p)
 {
     Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
-    t.linear() = Eigen::Quaterniond(p.rotation.w, p.rotation.x, p.rotation.y, p.rotation.z).toRotationMatrix();
+    t.linear() =
+        Eigen::Quaterniond(p.rotation.w, p.rotation.x, p.rotation.y, p.rotation.z).toRotationMatrix();
     t.translation() = Eigen::Vector3d(p.position.x, p.position.y, p.position.z);
     return t;
 }
@@ -71,7 +70,8 @@ std::shared_ptr<fcl::CollisionGeometryd> mesh_geometry(const std::string &path, 
 
 std::shared_ptr<fcl::CollisionGeometryd> shape_geometry(const ShapeSpec &s)
 {
-    auto positive = [&](double v, const char *what) {
+    auto positive = [&](double v, const char *what)
+    {
         if (!(v > 0.0))
             throw std::runtime_error(std::string("shape ") + what + " must be positive");
     };
@@ -129,8 +129,8 @@ std::string resolve_mesh(const std::string &filename, const std::string &base_di
     for (const auto &c : candidates)
         if (fs::exists(c))
             return c.string();
-    throw std::runtime_error("link `" + link + "`: collision mesh `" + filename + "` not found (looked under `" +
-                             base.string() + "`)");
+    throw std::runtime_error("link `" + link + "`: collision mesh `" + filename +
+                             "` not found (looked under `" + base.string() + "`)");
 }
 
 fcl::CollisionRequestd make_request()
@@ -181,23 +181,21 @@ static urdf::ModelInterfaceSharedPtr parse_urdf(const RobotSpec &spec)
 static std::vector<std::string> to_strings(const rust::Vec<rust::String> &v)
 {
     std::vector<std::string> out;
-    for (const auto &s : v)
-        out.emplace_back(s);
+    for (const auto &s : v) out.emplace_back(s);
     return out;
 }
 
 static std::map<std::string, double> to_map(const rust::Vec<NamedValue> &v)
 {
     std::map<std::string, double> out;
-    for (const auto &nv : v)
-        out[std::string(nv.name)] = nv.value;
+    for (const auto &nv : v) out[std::string(nv.name)] = nv.value;
     return out;
 }
 
 World::World(const RobotSpec &spec) : World(spec, *parse_urdf(spec)) {}
 
 World::World(const RobotSpec &spec, const urdf::ModelInterface &model)
-  : kin_(model, to_strings(spec.group_joints), to_map(spec.fixed_joints)), jac_(6, kin_.dof())
+    : kin_(model, to_strings(spec.group_joints), to_map(spec.fixed_joints)), jac_(6, kin_.dof())
 {
     const std::string base_dir(spec.base_dir);
     poses_.resize(kin_.num_links());
@@ -292,8 +290,7 @@ World::World(const RobotSpec &spec, const urdf::ModelInterface &model)
 rust::Vec<rust::String> World::joint_names() const
 {
     rust::Vec<rust::String> out;
-    for (const auto &n : kin_.joint_names())
-        out.push_back(rust::String(n));
+    for (const auto &n : kin_.joint_names()) out.push_back(rust::String(n));
     return out;
 }
 
@@ -311,8 +308,7 @@ rust::Vec<double> World::joint_bounds() const
 rust::Vec<rust::String> World::link_names() const
 {
     rust::Vec<rust::String> out;
-    for (std::size_t l = 0; l < kin_.num_links(); ++l)
-        out.push_back(rust::String(kin_.link(l).name));
+    for (std::size_t l = 0; l < kin_.num_links(); ++l) out.push_back(rust::String(kin_.link(l).name));
     return out;
 }
 
@@ -337,63 +333,71 @@ const std::vector<Eigen::Isometry3d> &World::poses_for(const double *q)
 
 void World::fk_all(rust::Slice<const double> q, rust::Slice<double> out)
 {
-    guarded("World::fk_all", [&] {
-        require_q(q.size());
-        if (out.size() != 12 * kin_.num_links())
-            throw std::runtime_error("output buffer must hold 12 values per link");
-        kin_.forward(q.data(), poses_);
-        for (std::size_t l = 0; l < poses_.size(); ++l)
-        {
-            double *o = out.data() + 12 * l;
-            const auto &t = poses_[l];
-            for (int r = 0; r < 3; ++r)
+    guarded("World::fk_all",
+            [&]
             {
-                o[r] = t.translation()[r];
-                for (int c = 0; c < 3; ++c)
-                    o[3 + 3 * r + c] = t.linear()(r, c);
-            }
-        }
-    });
+                require_q(q.size());
+                if (out.size() != 12 * kin_.num_links())
+                    throw std::runtime_error("output buffer must hold 12 values per link");
+                kin_.forward(q.data(), poses_);
+                for (std::size_t l = 0; l < poses_.size(); ++l)
+                {
+                    double *o = out.data() + 12 * l;
+                    const auto &t = poses_[l];
+                    for (int r = 0; r < 3; ++r)
+                    {
+                        o[r] = t.translation()[r];
+                        for (int c = 0; c < 3; ++c) o[3 + 3 * r + c] = t.linear()(r, c);
+                    }
+                }
+            });
 }
 
 Pose World::link_pose(rust::Slice<const double> q, std::size_t link)
 {
-    return guarded("World::link_pose", [&] {
-        require_q(q.size());
-        require_link(link);
-        kin_.forward(q.data(), poses_);
-        return to_pose(poses_[link]);
-    });
+    return guarded("World::link_pose",
+                   [&]
+                   {
+                       require_q(q.size());
+                       require_link(link);
+                       kin_.forward(q.data(), poses_);
+                       return to_pose(poses_[link]);
+                   });
 }
 
 void World::jacobian(rust::Slice<const double> q, std::size_t link, rust::Slice<double> out)
 {
-    guarded("World::jacobian", [&] {
-        require_q(q.size());
-        require_link(link);
-        if (out.size() != 6 * kin_.dof())
-            throw std::runtime_error("Jacobian buffer must hold 6 x dof values");
-        kin_.forward(q.data(), poses_);
-        Eigen::Map<Eigen::Matrix<double, 6, Eigen::Dynamic, Eigen::RowMajor>> j(out.data(), 6, kin_.dof());
-        kin_.jacobian(q.data(), poses_, link, jac_);
-        j = jac_;
-    });
+    guarded("World::jacobian",
+            [&]
+            {
+                require_q(q.size());
+                require_link(link);
+                if (out.size() != 6 * kin_.dof())
+                    throw std::runtime_error("Jacobian buffer must hold 6 x dof values");
+                kin_.forward(q.data(), poses_);
+                Eigen::Map<Eigen::Matrix<double, 6, Eigen::Dynamic, Eigen::RowMajor>> j(out.data(), 6,
+                                                                                        kin_.dof());
+                kin_.jacobian(q.data(), poses_, link, jac_);
+                j = jac_;
+            });
 }
 
 void World::add_obstacle(rust::Str name, const ShapeSpec &shape)
 {
-    guarded("World::add_obstacle", [&] {
-        Geom g;
-        g.owner = std::string(name);
-        g.local = to_isometry(shape.pose);
-        g.object = std::make_unique<fcl::CollisionObjectd>(shape_geometry(shape));
-        g.classify();
-        g.set_pose(g.local);
-        obstacles_.push_back(std::move(g));
-        obstacle_allowed_.push_back(static_cast<char>(
-            std::find(object_allowed_.begin(), object_allowed_.end(), obstacles_.back().owner) !=
-            object_allowed_.end()));
-    });
+    guarded("World::add_obstacle",
+            [&]
+            {
+                Geom g;
+                g.owner = std::string(name);
+                g.local = to_isometry(shape.pose);
+                g.object = std::make_unique<fcl::CollisionObjectd>(shape_geometry(shape));
+                g.classify();
+                g.set_pose(g.local);
+                obstacles_.push_back(std::move(g));
+                obstacle_allowed_.push_back(
+                    static_cast<char>(std::find(object_allowed_.begin(), object_allowed_.end(),
+                                                obstacles_.back().owner) != object_allowed_.end()));
+            });
 }
 
 void World::clear_obstacles()
@@ -402,33 +406,36 @@ void World::clear_obstacles()
     obstacle_allowed_.clear();
 }
 
-void World::set_object(rust::Str name, rust::Slice<const ShapeSpec> shapes, rust::Slice<const rust::String> allowed)
+void World::set_object(rust::Str name, rust::Slice<const ShapeSpec> shapes,
+                       rust::Slice<const rust::String> allowed)
 {
-    guarded("World::set_object", [&] {
-        if (shapes.empty())
-            throw std::runtime_error("object `" + std::string(name) + "` has no shapes");
-        std::vector<Geom> geoms;
-        for (const auto &s : shapes)
-        {
-            Geom g;
-            g.owner = std::string(name);
-            g.local = to_isometry(s.pose);
-            g.object = std::make_unique<fcl::CollisionObjectd>(shape_geometry(s));
-            g.classify();
-            geoms.push_back(std::move(g));
-        }
-        object_ = std::move(geoms);
-        object_name_ = std::string(name);
-        object_allowed_.clear();
-        for (const auto &a : allowed)
-            object_allowed_.emplace_back(a);
-        for (std::size_t i = 0; i < obstacles_.size(); ++i)
-            obstacle_allowed_[i] = static_cast<char>(std::find(object_allowed_.begin(), object_allowed_.end(),
-                                                               obstacles_[i].owner) != object_allowed_.end());
-        has_object_ = true;
-        attached_link_ = -1;
-        object_pose_.setIdentity();
-    });
+    guarded("World::set_object",
+            [&]
+            {
+                if (shapes.empty())
+                    throw std::runtime_error("object `" + std::string(name) + "` has no shapes");
+                std::vector<Geom> geoms;
+                for (const auto &s : shapes)
+                {
+                    Geom g;
+                    g.owner = std::string(name);
+                    g.local = to_isometry(s.pose);
+                    g.object = std::make_unique<fcl::CollisionObjectd>(shape_geometry(s));
+                    g.classify();
+                    geoms.push_back(std::move(g));
+                }
+                object_ = std::move(geoms);
+                object_name_ = std::string(name);
+                object_allowed_.clear();
+                for (const auto &a : allowed) object_allowed_.emplace_back(a);
+                for (std::size_t i = 0; i < obstacles_.size(); ++i)
+                    obstacle_allowed_[i] =
+                        static_cast<char>(std::find(object_allowed_.begin(), object_allowed_.end(),
+                                                    obstacles_[i].owner) != object_allowed_.end());
+                has_object_ = true;
+                attached_link_ = -1;
+                object_pose_.setIdentity();
+            });
 }
 
 void World::place_object(const Pose &pose)
@@ -439,13 +446,15 @@ void World::place_object(const Pose &pose)
 
 void World::attach_object(std::size_t link, const Pose &object_in_link)
 {
-    guarded("World::attach_object", [&] {
-        require_link(link);
-        if (!has_object_)
-            throw std::runtime_error("no object to attach (call set_object first)");
-        attached_link_ = static_cast<int>(link);
-        object_pose_ = to_isometry(object_in_link);
-    });
+    guarded("World::attach_object",
+            [&]
+            {
+                require_link(link);
+                if (!has_object_)
+                    throw std::runtime_error("no object to attach (call set_object first)");
+                attached_link_ = static_cast<int>(link);
+                object_pose_ = to_isometry(object_in_link);
+            });
 }
 
 void World::remove_object()
@@ -466,7 +475,8 @@ void World::update_robot(const double *q)
 
 void World::update_object()
 {
-    const Eigen::Isometry3d frame = attached_link_ >= 0 ? poses_[attached_link_] * object_pose_ : object_pose_;
+    const Eigen::Isometry3d frame =
+        attached_link_ >= 0 ? poses_[attached_link_] * object_pose_ : object_pose_;
     for (auto &g : object_)
     {
         g.set_pose(frame * g.local);
@@ -569,7 +579,8 @@ Validity World::validity(const double *q, std::vector<std::pair<std::string, std
             return Validity::JointLimits;
         }
     update_robot(q);
-    auto report = [&](const Geom &a, const Geom &b) {
+    auto report = [&](const Geom &a, const Geom &b)
+    {
         if (pairs)
             pairs->emplace_back(a.owner, b.owner);
     };
@@ -644,90 +655,93 @@ Validity World::check(rust::Slice<const double> q)
 
 CheckReport World::check_report(rust::Slice<const double> q)
 {
-    return guarded("World::check_report", [&] {
-        require_q(q.size());
-        std::vector<std::pair<std::string, std::string>> pairs;
-        CheckReport out;
-        out.status = validity(q.data(), &pairs);
-        std::set<std::pair<std::string, std::string>> unique(pairs.begin(), pairs.end());
-        for (const auto &[a, b] : unique)
-            out.pairs.push_back(NamePair{rust::String(a), rust::String(b)});
-        return out;
-    });
+    return guarded("World::check_report",
+                   [&]
+                   {
+                       require_q(q.size());
+                       std::vector<std::pair<std::string, std::string>> pairs;
+                       CheckReport out;
+                       out.status = validity(q.data(), &pairs);
+                       std::set<std::pair<std::string, std::string>> unique(pairs.begin(), pairs.end());
+                       for (const auto &[a, b] : unique)
+                           out.pairs.push_back(NamePair{rust::String(a), rust::String(b)});
+                       return out;
+                   });
 }
 
 IkResult World::ik(const IkRequest &request)
 {
-    return guarded("World::ik", [&] {
-        require_link(request.link);
-        const std::size_t n = kin_.dof();
-        if (!request.initial.empty())
-            require_q(request.initial.size());
-        const Eigen::Isometry3d target = to_isometry(request.target);
-        std::mt19937_64 rng(request.seed);
-        Eigen::VectorXd q(n), best_q(n);
-        Eigen::Matrix<double, 6, Eigen::Dynamic> jac(6, n);
-        Eigen::Matrix<double, 6, 1> err;
-        double best = std::numeric_limits<double>::infinity(), best_p = best, best_o = best;
-        IkResult out;
-        out.found = false;
-        const double lambda2 = 1e-4;
-        for (std::uint32_t attempt = 0; attempt < std::max<std::uint32_t>(1, request.attempts); ++attempt)
+    return guarded(
+        "World::ik",
+        [&]
         {
-            for (std::size_t j = 0; j < n; ++j)
+            require_link(request.link);
+            const std::size_t n = kin_.dof();
+            if (!request.initial.empty())
+                require_q(request.initial.size());
+            const Eigen::Isometry3d target = to_isometry(request.target);
+            std::mt19937_64 rng(request.seed);
+            Eigen::VectorXd q(n), best_q(n);
+            Eigen::Matrix<double, 6, Eigen::Dynamic> jac(6, n);
+            Eigen::Matrix<double, 6, 1> err;
+            double best = std::numeric_limits<double>::infinity(), best_p = best, best_o = best;
+            IkResult out;
+            out.found = false;
+            const double lambda2 = 1e-4;
+            for (std::uint32_t attempt = 0; attempt < std::max<std::uint32_t>(1, request.attempts); ++attempt)
             {
-                if (attempt == 0 && !request.initial.empty())
-                    q[j] = request.initial[j];
-                else
-                    q[j] = std::uniform_real_distribution<double>(kin_.lower(j), kin_.upper(j))(rng);
-            }
-            double ep = 0, eo = 0;
-            for (int it = 0; it < 200; ++it)
-            {
-                kin_.forward(q.data(), poses_);
-                const auto &t = poses_[request.link];
-                err.head<3>() = target.translation() - t.translation();
-                Eigen::AngleAxisd aa(target.linear() * t.linear().transpose());
-                err.tail<3>() = aa.angle() * aa.axis();
-                ep = err.head<3>().norm();
-                eo = err.tail<3>().norm();
-                if (ep < request.position_tolerance && eo < request.orientation_tolerance)
-                    break;
-                kin_.jacobian(q.data(), poses_, request.link, jac);
-                // Damped least squares: dq = J^T (J J^T + lambda^2 I)^-1 e.
-                Eigen::Matrix<double, 6, 6> jjt = jac * jac.transpose();
-                jjt.diagonal().array() += lambda2;
-                Eigen::VectorXd dq = jac.transpose() * jjt.ldlt().solve(err);
-                const double step = dq.norm();
-                if (step > 0.5)
-                    dq *= 0.5 / step;
-                q += dq;
                 for (std::size_t j = 0; j < n; ++j)
-                    q[j] = std::clamp(q[j], kin_.lower(j), kin_.upper(j));
-            }
-            const bool converged = ep < request.position_tolerance && eo < request.orientation_tolerance;
-            if (ep + eo < best)
-            {
-                best = ep + eo;
+                {
+                    if (attempt == 0 && !request.initial.empty())
+                        q[j] = request.initial[j];
+                    else
+                        q[j] = std::uniform_real_distribution<double>(kin_.lower(j), kin_.upper(j))(rng);
+                }
+                double ep = 0, eo = 0;
+                for (int it = 0; it < 200; ++it)
+                {
+                    kin_.forward(q.data(), poses_);
+                    const auto &t = poses_[request.link];
+                    err.head<3>() = target.translation() - t.translation();
+                    Eigen::AngleAxisd aa(target.linear() * t.linear().transpose());
+                    err.tail<3>() = aa.angle() * aa.axis();
+                    ep = err.head<3>().norm();
+                    eo = err.tail<3>().norm();
+                    if (ep < request.position_tolerance && eo < request.orientation_tolerance)
+                        break;
+                    kin_.jacobian(q.data(), poses_, request.link, jac);
+                    // Damped least squares: dq = J^T (J J^T + lambda^2 I)^-1 e.
+                    Eigen::Matrix<double, 6, 6> jjt = jac * jac.transpose();
+                    jjt.diagonal().array() += lambda2;
+                    Eigen::VectorXd dq = jac.transpose() * jjt.ldlt().solve(err);
+                    const double step = dq.norm();
+                    if (step > 0.5)
+                        dq *= 0.5 / step;
+                    q += dq;
+                    for (std::size_t j = 0; j < n; ++j) q[j] = std::clamp(q[j], kin_.lower(j), kin_.upper(j));
+                }
+                const bool converged = ep < request.position_tolerance && eo < request.orientation_tolerance;
+                if (ep + eo < best)
+                {
+                    best = ep + eo;
+                    best_p = ep;
+                    best_o = eo;
+                    best_q = q;
+                }
+                if (!converged)
+                    continue;
+                if (request.collision_free && validity(q.data(), nullptr) != Validity::Valid)
+                    continue;
+                out.found = true;
+                best_q = q;
                 best_p = ep;
                 best_o = eo;
-                best_q = q;
+                break;
             }
-            if (!converged)
-                continue;
-            if (request.collision_free && validity(q.data(), nullptr) != Validity::Valid)
-                continue;
-            out.found = true;
-            best_q = q;
-            best_p = ep;
-            best_o = eo;
-            break;
-        }
-        for (std::size_t j = 0; j < n; ++j)
-            out.joints.push_back(best_q[j]);
-        out.position_error = best_p;
-        out.orientation_error = best_o;
-        return out;
-    });
+            for (std::size_t j = 0; j < n; ++j) out.joints.push_back(best_q[j]);
+            out.position_error = best_p;
+            out.orientation_error = best_o;
+            return out;
+        });
 }
 }  // namespace foliated

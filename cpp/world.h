@@ -2,14 +2,14 @@
 // object, placed in the scene or held by a link. One World per thread: queries reuse internal buffers.
 #pragma once
 
-#include "kinematics.h"
-
 #include <fcl/narrowphase/collision_object.h>
 #include <rust/cxx.h>
 
 #include <memory>
 #include <string>
 #include <vector>
+
+#include "kinematics.h"
 
 namespace foliated
 {
@@ -24,8 +24,8 @@ enum class Validity : std::uint8_t;
 /// One collision shape with its owner (a link, the scene or the manipulated object).
 struct Geom
 {
-    std::string owner;  // link, obstacle or object name (for reports)
-    int link = -1;      // link index for robot geometry, -1 otherwise
+    std::string owner;                                        // link, obstacle or object name (for reports)
+    int link = -1;                                            // link index for robot geometry, -1 otherwise
     Eigen::Isometry3d local = Eigen::Isometry3d::Identity();  // pose in the owner's frame
     std::unique_ptr<fcl::CollisionObjectd> object;
     // Spheres and capsules take an exact segment-distance test instead of FCL's GJK: radius >= 0
@@ -58,7 +58,8 @@ public:
 
     void add_obstacle(rust::Str name, const ShapeSpec &shape);
     void clear_obstacles();
-    void set_object(rust::Str name, rust::Slice<const ShapeSpec> shapes, rust::Slice<const rust::String> allowed);
+    void set_object(rust::Str name, rust::Slice<const ShapeSpec> shapes,
+                    rust::Slice<const rust::String> allowed);
     void place_object(const Pose &pose);
     void attach_object(std::size_t link, const Pose &object_in_link);
     void remove_object();
@@ -82,9 +83,9 @@ private:
     Kinematics kin_;
     std::vector<Eigen::Isometry3d> poses_;
     Eigen::Matrix<double, 6, Eigen::Dynamic> jac_;  // Jacobian buffer, sized once
-    std::vector<Geom> robot_;       // robot collision geometry
-    std::vector<std::pair<int, int>> self_pairs_;  // indices into robot_ checked for self-collision
-    std::vector<char> gripper_;     // per link: may touch the object
+    std::vector<Geom> robot_;                       // robot collision geometry
+    std::vector<std::pair<int, int>> self_pairs_;   // indices into robot_ checked for self-collision
+    std::vector<char> gripper_;                     // per link: may touch the object
     std::vector<Geom> obstacles_;
     std::vector<Geom> object_;
     std::string object_name_;

@@ -12,7 +12,10 @@ pub fn robot_names() -> Vec<&'static str> {
 
 /// URDF and SRDF text of a shipped robot.
 pub fn robot(name: &str) -> Option<(&'static str, &'static str)> {
-    embedded::ROBOTS.iter().find(|r| r.0 == name).map(|r| (r.1, r.2))
+    embedded::ROBOTS
+        .iter()
+        .find(|r| r.0 == name)
+        .map(|r| (r.1, r.2))
 }
 
 /// Names of the shipped scenes (`data/scenes/<name>.toml`).
@@ -27,12 +30,19 @@ pub fn scene(name: &str) -> Option<&'static str> {
 
 /// Names of the shipped tasks of a robot (`data/tasks/<robot>/<name>.toml`).
 pub fn task_names(robot: &str) -> Vec<&'static str> {
-    embedded::TASKS.iter().filter(|t| t.0 == robot).map(|t| t.1).collect()
+    embedded::TASKS
+        .iter()
+        .filter(|t| t.0 == robot)
+        .map(|t| t.1)
+        .collect()
 }
 
 /// TOML text of a shipped task.
 pub fn task(robot: &str, name: &str) -> Option<&'static str> {
-    embedded::TASKS.iter().find(|t| t.0 == robot && t.1 == name).map(|t| t.2)
+    embedded::TASKS
+        .iter()
+        .find(|t| t.0 == robot && t.1 == name)
+        .map(|t| t.2)
 }
 
 /// Names of the shipped GMMs (`data/gmm/<robot>-k<K>.json`).
@@ -62,7 +72,11 @@ pub fn load_gmm(robot: &str, arg: Option<&str>) -> Result<crate::gmm::Gmm, crate
     let name = match arg {
         Some(a) => a.to_owned(),
         None => default_gmm(robot)
-            .ok_or_else(|| crate::gmm::GmmError::Training(format!("no default GMM for robot `{robot}` (pass --gmm FILE)")))?
+            .ok_or_else(|| {
+                crate::gmm::GmmError::Training(format!(
+                    "no default GMM for robot `{robot}` (pass --gmm FILE)"
+                ))
+            })?
             .to_owned(),
     };
     match gmm(&name) {

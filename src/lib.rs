@@ -23,10 +23,10 @@
 pub mod bench;
 pub mod data;
 mod error;
-pub mod foliation;
-pub mod gmm;
 #[allow(unsafe_code)]
 mod ffi;
+pub mod foliation;
+pub mod gmm;
 pub mod motion;
 pub mod planners;
 pub mod repmap;

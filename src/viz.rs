@@ -7,7 +7,9 @@ use crate::foliation::{FoliationKind, Problem};
 use crate::planners::Segment;
 use crate::world::{Scene, Shape, World, WorldError};
 
-const COLOURS: [&str; 6] = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#17becf"];
+const COLOURS: [&str; 6] = [
+    "#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#17becf",
+];
 
 /// Points on the surface of a shape (in its pose's frame mapped to the root frame).
 fn outline_points(shape: &Shape, pose: &nalgebra::Isometry3<f64>) -> Vec<Point3<f64>> {
@@ -33,13 +35,22 @@ fn outline_points(shape: &Shape, pose: &nalgebra::Isometry3<f64>) -> Vec<Point3<
             ring(*radius, length / 2.0, &mut local);
         }
         Shape::Capsule { radius, length } => {
-            for z in [-length / 2.0 - radius, -length / 2.0, length / 2.0, length / 2.0 + radius] {
+            for z in [
+                -length / 2.0 - radius,
+                -length / 2.0,
+                length / 2.0,
+                length / 2.0 + radius,
+            ] {
                 ring(*radius, z, &mut local);
             }
         }
         Shape::Sphere { radius } => {
             for z in [-radius, -radius / 2.0, 0.0, radius / 2.0, *radius] {
-                ring((radius * radius - z * z).max(0.0).sqrt().max(radius * 0.3), z, &mut local);
+                ring(
+                    (radius * radius - z * z).max(0.0).sqrt().max(radius * 0.3),
+                    z,
+                    &mut local,
+                );
             }
         }
         Shape::Mesh { .. } => local.push(Point3::origin()),
@@ -54,7 +65,9 @@ fn hull(mut pts: Vec<(f64, f64)>) -> Vec<(f64, f64)> {
     if pts.len() < 3 {
         return pts;
     }
-    let cross = |o: (f64, f64), a: (f64, f64), b: (f64, f64)| (a.0 - o.0) * (b.1 - o.1) - (a.1 - o.1) * (b.0 - o.0);
+    let cross = |o: (f64, f64), a: (f64, f64), b: (f64, f64)| {
+        (a.0 - o.0) * (b.1 - o.1) - (a.1 - o.1) * (b.0 - o.0)
+    };
     let mut lower: Vec<(f64, f64)> = Vec::new();
     for p in &pts {
         while lower.len() >= 2 && cross(lower[lower.len() - 2], lower[lower.len() - 1], *p) <= 0.0 {
@@ -101,9 +114,25 @@ fn render(items: &[Item], x0: f64, y0: f64, title: &str) -> String {
     }
     let span = (hi.0 - lo.0).max(hi.1 - lo.1).max(1e-6);
     let scale = (PANEL - 2.0 * MARGIN) / span;
-    let map = |p: &(f64, f64)| (x0 + MARGIN + (p.0 - lo.0) * scale, y0 + PANEL - MARGIN - (p.1 - lo.1) * scale);
-    let pts = |ps: &[(f64, f64)]| ps.iter().map(map).map(|(x, y)| format!("{x:.1},{y:.1}")).collect::<Vec<_>>().join(" ");
-    let mut out = format!("<text x=\"{}\" y=\"{}\">{title} (1 m = {:.0} px)</text>\n", x0 + MARGIN, y0 + 20.0, scale);
+    let map = |p: &(f64, f64)| {
+        (
+            x0 + MARGIN + (p.0 - lo.0) * scale,
+            y0 + PANEL - MARGIN - (p.1 - lo.1) * scale,
+        )
+    };
+    let pts = |ps: &[(f64, f64)]| {
+        ps.iter()
+            .map(map)
+            .map(|(x, y)| format!("{x:.1},{y:.1}"))
+            .collect::<Vec<_>>()
+            .join(" ")
+    };
+    let mut out = format!(
+        "<text x=\"{}\" y=\"{}\">{title} (1 m = {:.0} px)</text>\n",
+        x0 + MARGIN,
+        y0 + 20.0,
+        scale
+    );
     for it in items {
         out += &match it {
             Item::Polygon(ps, name) => format!(
@@ -125,7 +154,13 @@ fn render(items: &[Item], x0: f64, y0: f64, title: &str) -> String {
 }
 
 /// Draws the scene and a solution of `problem`; `world` must hold the problem's scene.
-pub fn solution_svg(world: &mut World, scene: &Scene, problem: &Problem, segments: &[Segment], caption: &str) -> Result<String, WorldError> {
+pub fn solution_svg(
+    world: &mut World,
+    scene: &Scene,
+    problem: &Problem,
+    segments: &[Segment],
+    caption: &str,
+) -> Result<String, WorldError> {
     let ee = world.link_index(&problem.end_effector)?;
     let mut svg = format!(
         "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{}\" height=\"{}\" font-family=\"sans-serif\" font-size=\"13\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n<text x=\"10\" y=\"20\" font-size=\"15\">{}</text>\n",
@@ -133,14 +168,27 @@ pub fn solution_svg(world: &mut World, scene: &Scene, problem: &Problem, segment
         PANEL + 90.0,
         caption
     );
-    for (k, (axes, title)) in [((0usize, 1usize), "top view: x right, y up"), ((0, 2), "side view: x right, z up")].iter().enumerate() {
+    for (k, (axes, title)) in [
+        ((0usize, 1usize), "top view: x right, y up"),
+        ((0, 2), "side view: x right, z up"),
+    ]
+    .iter()
+    .enumerate()
+    {
         let flat = |p: &Vector3<f64>| (p[axes.0], p[axes.1]);
         let mut items = Vec::new();
         for o in &scene.obstacles {
-            let pts = outline_points(&o.geometry.shape, &o.geometry.pose).iter().map(|p| flat(&p.coords)).collect();
+            let pts = outline_points(&o.geometry.shape, &o.geometry.pose)
+                .iter()
+                .map(|p| flat(&p.coords))
+                .collect();
             items.push(Item::Polygon(pts, o.name.clone()));
         }
-        for f in problem.foliations.iter().filter(|f| f.kind == FoliationKind::Placement) {
+        for f in problem
+            .foliations
+            .iter()
+            .filter(|f| f.kind == FoliationKind::Placement)
+        {
             for p in &f.co_parameters {
                 items.push(Item::Dot(flat(&p.translation.vector), 3.0, "#444"));
             }
@@ -170,8 +218,17 @@ pub fn solution_svg(world: &mut World, scene: &Scene, problem: &Problem, segment
     y += 20.0;
     let mut x = 10.0;
     for (i, s) in segments.iter().enumerate() {
-        let label = format!("{} #{}", problem.foliation(s.manifold.foliation).name, s.manifold.co_parameter);
-        svg += &format!("<text x=\"{x}\" y=\"{y}\" fill=\"{}\">{}. {}</text>\n", COLOURS[i % COLOURS.len()], i + 1, label);
+        let label = format!(
+            "{} #{}",
+            problem.foliation(s.manifold.foliation).name,
+            s.manifold.co_parameter
+        );
+        svg += &format!(
+            "<text x=\"{x}\" y=\"{y}\" fill=\"{}\">{}. {}</text>\n",
+            COLOURS[i % COLOURS.len()],
+            i + 1,
+            label
+        );
         x += 20.0 + 8.0 * label.len() as f64;
     }
     svg += "</svg>\n";

@@ -6,12 +6,19 @@ use std::path::PathBuf;
 use std::process::{Command, Output};
 
 fn foliated(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_foliated")).args(args).output().expect("the binary runs")
+    Command::new(env!("CARGO_BIN_EXE_foliated"))
+        .args(args)
+        .output()
+        .expect("the binary runs")
 }
 
 fn json(args: &[&str]) -> serde_json::Value {
     let out = foliated(args);
-    assert!(out.status.success(), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     serde_json::from_slice(&out.stdout).expect("stdout is JSON")
 }
 
@@ -19,10 +26,24 @@ fn json(args: &[&str]) -> serde_json::Value {
 fn rejects(args: &[&str], needle: &str) {
     let out = foliated(args);
     let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "{args:?} should exit 2; stderr: {err}");
-    assert!(out.stdout.is_empty(), "{args:?} printed to stdout on bad input");
-    assert!(err.contains(needle), "{args:?}: stderr `{err}` lacks `{needle}`");
-    assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: expected one line, got `{err}`");
+    assert_eq!(
+        out.status.code(),
+        Some(2),
+        "{args:?} should exit 2; stderr: {err}"
+    );
+    assert!(
+        out.stdout.is_empty(),
+        "{args:?} printed to stdout on bad input"
+    );
+    assert!(
+        err.contains(needle),
+        "{args:?}: stderr `{err}` lacks `{needle}`"
+    );
+    assert_eq!(
+        err.trim_end().lines().count(),
+        1,
+        "{args:?}: expected one line, got `{err}`"
+    );
 }
 
 fn scratch(name: &str, content: &str) -> PathBuf {
@@ -50,7 +71,17 @@ const TINY_SRDF: &str = r#"<robot name="tiny">
 fn fk_json_shape_for_a_urdf_given_by_path() {
     let urdf = scratch("tiny.urdf", TINY_URDF);
     scratch("tiny.srdf", TINY_SRDF);
-    let v = json(&["robot", "fk", "--robot", urdf.to_str().unwrap(), "--joints", "1.5707963267948966", "--link", "tip", "--json"]);
+    let v = json(&[
+        "robot",
+        "fk",
+        "--robot",
+        urdf.to_str().unwrap(),
+        "--joints",
+        "1.5707963267948966",
+        "--link",
+        "tip",
+        "--json",
+    ]);
     assert_eq!(v["robot"], "tiny");
     let t = &v["links"]["tip"]["translation"];
     assert!((t[0].as_f64().unwrap()).abs() < 1e-12 && (t[1].as_f64().unwrap() - 0.5).abs() < 1e-12);
@@ -60,7 +91,15 @@ fn fk_json_shape_for_a_urdf_given_by_path() {
 
 #[test]
 fn check_json_shape() {
-    let v = json(&["robot", "check", "--robot", "fetch", "--joints", "0,0,0,0,0,0,0", "--json"]);
+    let v = json(&[
+        "robot",
+        "check",
+        "--robot",
+        "fetch",
+        "--joints",
+        "0,0,0,0,0,0,0",
+        "--json",
+    ]);
     assert!(v["valid"].is_boolean());
     assert!(v["status"].is_string());
     assert!(v["pairs"].is_array());
@@ -68,56 +107,125 @@ fn check_json_shape() {
 
 #[test]
 fn ik_json_shape() {
-    let v = json(&["robot", "ik", "--robot", "fetch", "--pose", "0.8,0,1.0,1,0,0,0", "--seed", "1", "--json"]);
+    let v = json(&[
+        "robot",
+        "ik",
+        "--robot",
+        "fetch",
+        "--pose",
+        "0.8,0,1.0,1,0,0,0",
+        "--seed",
+        "1",
+        "--json",
+    ]);
     assert_eq!(v["found"], true);
     assert_eq!(v["joints"].as_array().unwrap().len(), 7);
 }
 
 #[test]
 fn unknown_robot() {
-    rejects(&["robot", "fk", "--robot", "nao", "--joints", "0"], "unknown robot `nao`");
+    rejects(
+        &["robot", "fk", "--robot", "nao", "--joints", "0"],
+        "unknown robot `nao`",
+    );
 }
 
 #[test]
 fn wrong_joint_count() {
-    rejects(&["robot", "fk", "--robot", "fetch", "--joints", "0,0,0"], "3 values, expected 7");
+    rejects(
+        &["robot", "fk", "--robot", "fetch", "--joints", "0,0,0"],
+        "3 values, expected 7",
+    );
 }
 
 #[test]
 fn joints_not_numbers() {
-    rejects(&["robot", "check", "--robot", "ur5", "--joints", "0,a,0,0,0,0"], "`a` is not a finite number");
+    rejects(
+        &[
+            "robot",
+            "check",
+            "--robot",
+            "ur5",
+            "--joints",
+            "0,a,0,0,0,0",
+        ],
+        "`a` is not a finite number",
+    );
 }
 
 #[test]
 fn unknown_link() {
-    rejects(&["robot", "fk", "--robot", "fetch", "--joints", "0,0,0,0,0,0,0", "--link", "hand"], "unknown link `hand`");
+    rejects(
+        &[
+            "robot",
+            "fk",
+            "--robot",
+            "fetch",
+            "--joints",
+            "0,0,0,0,0,0,0",
+            "--link",
+            "hand",
+        ],
+        "unknown link `hand`",
+    );
 }
 
 #[test]
 fn bad_pose_length() {
-    rejects(&["robot", "ik", "--robot", "fetch", "--pose", "1,2,3"], "expected 7 numbers");
+    rejects(
+        &["robot", "ik", "--robot", "fetch", "--pose", "1,2,3"],
+        "expected 7 numbers",
+    );
 }
 
 #[test]
 fn malformed_urdf() {
     let urdf = scratch("broken.urdf", "<robot name=\"x\"><link name=\"a\"></robot>");
     scratch("broken.srdf", TINY_SRDF);
-    rejects(&["robot", "fk", "--robot", urdf.to_str().unwrap(), "--joints", "0"], "broken.urdf");
+    rejects(
+        &[
+            "robot",
+            "fk",
+            "--robot",
+            urdf.to_str().unwrap(),
+            "--joints",
+            "0",
+        ],
+        "broken.urdf",
+    );
 }
 
 #[test]
 fn urdf_with_missing_mesh() {
-    let text = TINY_URDF.replace(r#"<box size="0.2 0.2 0.1"/>"#, r#"<mesh filename="package://tiny/meshes/base.stl"/>"#);
+    let text = TINY_URDF.replace(
+        r#"<box size="0.2 0.2 0.1"/>"#,
+        r#"<mesh filename="package://tiny/meshes/base.stl"/>"#,
+    );
     let urdf = scratch("mesh.urdf", &text);
     scratch("mesh.srdf", TINY_SRDF);
-    rejects(&["robot", "fk", "--robot", urdf.to_str().unwrap(), "--joints", "0"], "collision mesh `package://tiny/meshes/base.stl` not found");
+    rejects(
+        &[
+            "robot",
+            "fk",
+            "--robot",
+            urdf.to_str().unwrap(),
+            "--joints",
+            "0",
+        ],
+        "collision mesh `package://tiny/meshes/base.stl` not found",
+    );
 }
 
 #[test]
 fn urdf_with_real_stl_meshes() {
     // A binary and an ASCII STL of a unit-ish tetrahedron load and collide.
     let dir = scratch("placeholder", "").parent().unwrap().to_path_buf();
-    let tri = [[0.0f32, 0.0, 0.0], [0.1, 0.0, 0.0], [0.0, 0.1, 0.0], [0.0, 0.0, 0.1]];
+    let tri = [
+        [0.0f32, 0.0, 0.0],
+        [0.1, 0.0, 0.0],
+        [0.0, 0.1, 0.0],
+        [0.0, 0.0, 0.1],
+    ];
     let faces = [[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]];
     let mut bin = vec![0u8; 80];
     bin.extend_from_slice(&(faces.len() as u32).to_le_bytes());
@@ -142,46 +250,135 @@ fn urdf_with_real_stl_meshes() {
         .replace("<link name=\"tip\"/>", r#"<link name="tip"><collision><geometry><mesh filename="tet_ascii.stl"/></geometry></collision></link>"#);
     let urdf = scratch("meshes.urdf", &text);
     scratch("meshes.srdf", TINY_SRDF);
-    let v = json(&["robot", "check", "--robot", urdf.to_str().unwrap(), "--joints", "0", "--json"]);
+    let v = json(&[
+        "robot",
+        "check",
+        "--robot",
+        urdf.to_str().unwrap(),
+        "--joints",
+        "0",
+        "--json",
+    ]);
     assert_eq!(v["status"], "valid");
 }
 
 #[test]
 fn srdf_missing_beside_urdf() {
     let urdf = scratch("lonely.urdf", TINY_URDF);
-    rejects(&["robot", "fk", "--robot", urdf.to_str().unwrap(), "--joints", "0"], "no SRDF beside the URDF");
+    rejects(
+        &[
+            "robot",
+            "fk",
+            "--robot",
+            urdf.to_str().unwrap(),
+            "--joints",
+            "0",
+        ],
+        "no SRDF beside the URDF",
+    );
 }
 
 #[test]
 fn srdf_naming_unknown_link() {
     let urdf = scratch("badsrdf.urdf", TINY_URDF);
-    scratch("badsrdf.srdf", &TINY_SRDF.replace("</robot>", "<disable_collisions link1=\"base\" link2=\"ghost\"/></robot>"));
-    rejects(&["robot", "fk", "--robot", urdf.to_str().unwrap(), "--joints", "0"], "`ghost` is not a URDF link");
+    scratch(
+        "badsrdf.srdf",
+        &TINY_SRDF.replace(
+            "</robot>",
+            "<disable_collisions link1=\"base\" link2=\"ghost\"/></robot>",
+        ),
+    );
+    rejects(
+        &[
+            "robot",
+            "fk",
+            "--robot",
+            urdf.to_str().unwrap(),
+            "--joints",
+            "0",
+        ],
+        "`ghost` is not a URDF link",
+    );
 }
 
 #[test]
 fn srdf_without_arm_group() {
     let urdf = scratch("nogroup.urdf", TINY_URDF);
-    scratch("nogroup.srdf", "<robot name=\"tiny\"><end_effector name=\"t\" parent_link=\"tip\"/></robot>");
-    rejects(&["robot", "fk", "--robot", urdf.to_str().unwrap(), "--joints", "0"], "no <group name=\"arm\">");
+    scratch(
+        "nogroup.srdf",
+        "<robot name=\"tiny\"><end_effector name=\"t\" parent_link=\"tip\"/></robot>",
+    );
+    rejects(
+        &[
+            "robot",
+            "fk",
+            "--robot",
+            urdf.to_str().unwrap(),
+            "--joints",
+            "0",
+        ],
+        "no <group name=\"arm\">",
+    );
 }
 
 #[test]
 fn scene_with_bad_field() {
-    let scene = scratch("bad_scene.toml", "[[obstacle]]\nname = \"t\"\nshape = \"box\"\nsize = [1, -2, 3]\n");
-    rejects(&["robot", "check", "--robot", "fetch", "--scene", scene.to_str().unwrap(), "--joints", "0,0,0,0,0,0,0"], "`obstacle[0].size`");
+    let scene = scratch(
+        "bad_scene.toml",
+        "[[obstacle]]\nname = \"t\"\nshape = \"box\"\nsize = [1, -2, 3]\n",
+    );
+    rejects(
+        &[
+            "robot",
+            "check",
+            "--robot",
+            "fetch",
+            "--scene",
+            scene.to_str().unwrap(),
+            "--joints",
+            "0,0,0,0,0,0,0",
+        ],
+        "`obstacle[0].size`",
+    );
 }
 
 #[test]
 fn scene_with_unknown_shape() {
-    let scene = scratch("bad_shape.toml", "[[obstacle]]\nname = \"t\"\nshape = \"cone\"\n");
-    rejects(&["robot", "check", "--robot", "fetch", "--scene", scene.to_str().unwrap(), "--joints", "0,0,0,0,0,0,0"], "`cone` is not a shape");
+    let scene = scratch(
+        "bad_shape.toml",
+        "[[obstacle]]\nname = \"t\"\nshape = \"cone\"\n",
+    );
+    rejects(
+        &[
+            "robot",
+            "check",
+            "--robot",
+            "fetch",
+            "--scene",
+            scene.to_str().unwrap(),
+            "--joints",
+            "0,0,0,0,0,0,0",
+        ],
+        "`cone` is not a shape",
+    );
 }
 
 #[test]
 fn scene_with_unknown_key() {
     let scene = scratch("bad_key.toml", "colour = \"red\"\n");
-    rejects(&["robot", "check", "--robot", "fetch", "--scene", scene.to_str().unwrap(), "--joints", "0,0,0,0,0,0,0"], "colour");
+    rejects(
+        &[
+            "robot",
+            "check",
+            "--robot",
+            "fetch",
+            "--scene",
+            scene.to_str().unwrap(),
+            "--joints",
+            "0,0,0,0,0,0,0",
+        ],
+        "colour",
+    );
 }
 
 #[test]
@@ -190,10 +387,34 @@ fn scene_object_touching_unknown_obstacle() {
         "bad_contact.toml",
         "[object]\nname = \"cup\"\nallowed_contacts = [\"tabel\"]\n[[object.shape]]\nshape = \"sphere\"\nradius = 0.1\n",
     );
-    rejects(&["robot", "check", "--robot", "fetch", "--scene", scene.to_str().unwrap(), "--joints", "0,0,0,0,0,0,0"], "`tabel` is not an obstacle");
+    rejects(
+        &[
+            "robot",
+            "check",
+            "--robot",
+            "fetch",
+            "--scene",
+            scene.to_str().unwrap(),
+            "--joints",
+            "0,0,0,0,0,0,0",
+        ],
+        "`tabel` is not an obstacle",
+    );
 }
 
 #[test]
 fn unknown_scene() {
-    rejects(&["robot", "check", "--robot", "fetch", "--scene", "moon", "--joints", "0,0,0,0,0,0,0"], "unknown scene `moon`");
+    rejects(
+        &[
+            "robot",
+            "check",
+            "--robot",
+            "fetch",
+            "--scene",
+            "moon",
+            "--joints",
+            "0,0,0,0,0,0,0",
+        ],
+        "unknown scene `moon`",
+    );
 }

@@ -15,17 +15,41 @@ fn check(name: &str, robot: &str, k: usize, parts: usize) {
     let g = foliated::gmm::from_str(text, name).unwrap();
     let r = Robot::resolve(robot, None).unwrap();
     assert_eq!(g.robot, robot);
-    assert_eq!(g.joints, r.srdf.group_joints, "{name}: joint order differs from the robot model");
+    assert_eq!(
+        g.joints, r.srdf.group_joints,
+        "{name}: joint order differs from the robot model"
+    );
     assert_eq!(g.components.len(), k);
-    assert!(g.effective_components(1e-3) > k / 2, "{name}: only {} effective components", g.effective_components(1e-3));
-    assert!(connected_component_count(&g, 1e-3) <= parts, "{name}: the roadmap has {} parts", connected_component_count(&g, 1e-3));
+    assert!(
+        g.effective_components(1e-3) > k / 2,
+        "{name}: only {} effective components",
+        g.effective_components(1e-3)
+    );
+    assert!(
+        connected_component_count(&g, 1e-3) <= parts,
+        "{name}: the roadmap has {} parts",
+        connected_component_count(&g, 1e-3)
+    );
     for e in &g.edges {
         assert!(e.a.0 < e.b.0 && e.b.0 < k && e.count > 0);
-        let (a, b) = (g.component(ComponentId(e.a.0)).unwrap(), g.component(ComponentId(e.b.0)).unwrap());
-        let d = a.mean.iter().zip(&b.mean).map(|(x, y)| (x - y) * (x - y)).sum::<f64>().sqrt();
+        let (a, b) = (
+            g.component(ComponentId(e.a.0)).unwrap(),
+            g.component(ComponentId(e.b.0)).unwrap(),
+        );
+        let d = a
+            .mean
+            .iter()
+            .zip(&b.mean)
+            .map(|(x, y)| (x - y) * (x - y))
+            .sum::<f64>()
+            .sqrt();
         assert!((d - e.mean_distance).abs() < 1e-9);
     }
-    assert!(g.meta.paths > 1000 && g.meta.heldout_loglik.is_some_and(f64::is_finite), "{name}: {:?}", g.meta);
+    assert!(
+        g.meta.paths > 1000 && g.meta.heldout_loglik.is_some_and(f64::is_finite),
+        "{name}: {:?}",
+        g.meta
+    );
     // Loading checks the robot: the same file for the other robot is refused.
     let other = if robot == "fetch" { "ur5" } else { "fetch" };
     let dir = std::env::temp_dir().join(format!("foliated-gmm-{}", std::process::id()));
@@ -33,7 +57,9 @@ fn check(name: &str, robot: &str, k: usize, parts: usize) {
     let path = dir.join(format!("{name}.json"));
     std::fs::write(&path, text).unwrap();
     let joints = Robot::resolve(other, None).unwrap().srdf.group_joints;
-    let err = foliated::gmm::load_for(&path, other, &joints).unwrap_err().to_string();
+    let err = foliated::gmm::load_for(&path, other, &joints)
+        .unwrap_err()
+        .to_string();
     assert!(err.contains(robot) || err.contains("robot"), "{err}");
 }
 

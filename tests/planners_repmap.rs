@@ -2,7 +2,10 @@
 //! penalty spreading), and every planner end to end on the slide-cup task with independent
 //! verification of the solutions.
 
-use foliated::foliation::{Action, Endpoint, Foliation, FoliationId, FoliationKind, GenerationStats, Intersection, ManifoldId, PoseTolerance, Problem};
+use foliated::foliation::{
+    Action, Endpoint, Foliation, FoliationId, FoliationKind, GenerationStats, Intersection,
+    ManifoldId, PoseTolerance, Problem,
+};
 use foliated::gmm::{Component, ComponentId, Edge, FitMeta, Gmm};
 use foliated::planners::{by_name, solve, verify_solution, SolveOptions, PLANNERS};
 use foliated::repmap::dynamic::SubRoadmap;
@@ -16,19 +19,49 @@ use nalgebra::Isometry3;
 
 /// A 1-D GMM with components at 0, 1, 2, 3 in a chain.
 fn chain_gmm() -> Gmm {
-    let comps = (0..4).map(|i| Component::new(0.25, vec![i as f64], vec![0.01]).unwrap()).collect();
-    let edges = (0..3).map(|i| Edge { a: ComponentId(i), b: ComponentId(i + 1), count: 1, mean_distance: 1.0 }).collect();
+    let comps = (0..4)
+        .map(|i| Component::new(0.25, vec![i as f64], vec![0.01]).unwrap())
+        .collect();
+    let edges = (0..3)
+        .map(|i| Edge {
+            a: ComponentId(i),
+            b: ComponentId(i + 1),
+            count: 1,
+            mean_distance: 1.0,
+        })
+        .collect();
     Gmm::new("toy", vec!["j".into()], comps, edges, FitMeta::default()).unwrap()
 }
 
 /// Placements {0, 1} and three grasps at x = 0, 0.05, 0.3 (similar, similar, dissimilar).
 fn toy_problem() -> Problem {
-    let grasps = [0.0, 0.05, 0.3].iter().map(|x| Isometry3::translation(*x, 0.0, 0.0)).collect();
-    let tol = PoseTolerance { reference: Isometry3::identity(), position: [None; 3], orientation: [None; 3] };
-    let p = Foliation::new("un-grasp".into(), FoliationKind::Placement, vec![Isometry3::identity(); 2], None);
+    let grasps = [0.0, 0.05, 0.3]
+        .iter()
+        .map(|x| Isometry3::translation(*x, 0.0, 0.0))
+        .collect();
+    let tol = PoseTolerance {
+        reference: Isometry3::identity(),
+        position: [None; 3],
+        orientation: [None; 3],
+    };
+    let p = Foliation::new(
+        "un-grasp".into(),
+        FoliationKind::Placement,
+        vec![Isometry3::identity(); 2],
+        None,
+    );
     let g = Foliation::new("slide".into(), FoliationKind::Grasp, grasps, Some(tol));
-    let m = |f: usize, c: usize| ManifoldId { foliation: FoliationId(f), co_parameter: c };
-    let x = |a, b, q: f64| Intersection { a, b, q: vec![q], action: Action::GraspRelease, pre_grasp: None };
+    let m = |f: usize, c: usize| ManifoldId {
+        foliation: FoliationId(f),
+        co_parameter: c,
+    };
+    let x = |a, b, q: f64| Intersection {
+        a,
+        b,
+        q: vec![q],
+        action: Action::GraspRelease,
+        pre_grasp: None,
+    };
     Problem {
         task: "toy".into(),
         robot: "toy".into(),
@@ -36,7 +69,12 @@ fn toy_problem() -> Problem {
         end_effector: "e".into(),
         joints: vec!["j".into()],
         foliations: vec![p, g],
-        intersections: vec![x(m(0, 0), m(1, 0), 0.0), x(m(1, 0), m(0, 1), 3.0), x(m(0, 0), m(1, 2), 0.0), x(m(1, 2), m(0, 1), 3.0)],
+        intersections: vec![
+            x(m(0, 0), m(1, 0), 0.0),
+            x(m(1, 0), m(0, 1), 3.0),
+            x(m(0, 0), m(1, 2), 0.0),
+            x(m(1, 2), m(0, 1), 3.0),
+        ],
         start_goal: vec![],
         seed: 0,
         key: String::new(),
@@ -51,21 +89,63 @@ fn eq1_adds_similarity_scaled_penalties_and_unscaled_env_collisions() {
     let mut w = NodeWeights::new(g.len(), false);
     let p = RepMapParams::default();
     // In slide #0, component 1: 10 valid, 2 env, 3 object, 4 constraint-violated samples.
-    let counts = StageCounts { by_component: vec![(1, [10, 2, 3, 4, 0])] };
-    let planned = ManifoldId { foliation: FoliationId(1), co_parameter: 0 };
-    apply_update(&mut w, &g, &problem, planned, &counts, &StageCounts::default(), &p, &|_| true);
+    let counts = StageCounts {
+        by_component: vec![(1, [10, 2, 3, 4, 0])],
+    };
+    let planned = ManifoldId {
+        foliation: FoliationId(1),
+        co_parameter: 0,
+    };
+    apply_update(
+        &mut w,
+        &g,
+        &problem,
+        planned,
+        &counts,
+        &StageCounts::default(),
+        &p,
+        &|_| true,
+    );
     let f = &problem.foliations[1];
     for theta in 0..3 {
         let s = f.similarity.get(theta, 0);
-        let n = g.node(ManifoldId { foliation: FoliationId(1), co_parameter: theta }, 1);
+        let n = g.node(
+            ManifoldId {
+                foliation: FoliationId(1),
+                co_parameter: theta,
+            },
+            1,
+        );
         let expect = 1.0 * 2.0 + s * (0.01 * 10.0 + 1.0 * (3.0 + 4.0));
-        assert!((w.get(n) - expect).abs() < 1e-9, "theta {theta}: {} vs {expect}", w.get(n));
+        assert!(
+            (w.get(n) - expect).abs() < 1e-9,
+            "theta {theta}: {} vs {expect}",
+            w.get(n)
+        );
         // Other components untouched.
-        assert_eq!(w.get(g.node(ManifoldId { foliation: FoliationId(1), co_parameter: theta }, 2)), 0.0);
+        assert_eq!(
+            w.get(g.node(
+                ManifoldId {
+                    foliation: FoliationId(1),
+                    co_parameter: theta
+                },
+                2
+            )),
+            0.0
+        );
     }
     assert!(f.similarity.get(1, 0) > 0.5 && f.similarity.get(2, 0) == 0.0);
     // The placement foliation is not touched by an update of the grasp foliation.
-    assert_eq!(w.get(g.node(ManifoldId { foliation: FoliationId(0), co_parameter: 0 }, 1)), 0.0);
+    assert_eq!(
+        w.get(g.node(
+            ManifoldId {
+                foliation: FoliationId(0),
+                co_parameter: 0
+            },
+            1
+        )),
+        0.0
+    );
 }
 
 #[test]
@@ -74,29 +154,72 @@ fn leads_avoid_penalised_nodes_and_cut_at_intersections() {
     let g = TaskGraph::new(&problem, &gmm);
     let mut w = NodeWeights::new(g.len(), false);
     let p = RepMapParams::default();
-    let start = g.node(ManifoldId { foliation: FoliationId(0), co_parameter: 0 }, 0);
-    let goal = g.node(ManifoldId { foliation: FoliationId(0), co_parameter: 1 }, 3);
+    let start = g.node(
+        ManifoldId {
+            foliation: FoliationId(0),
+            co_parameter: 0,
+        },
+        0,
+    );
+    let goal = g.node(
+        ManifoldId {
+            foliation: FoliationId(0),
+            co_parameter: 1,
+        },
+        3,
+    );
     let (_, steps) = shortest_lead(&g, &w, &p, start, goal, &|_| true).unwrap();
     let crossings: Vec<_> = steps.iter().filter_map(|s| s.via).collect();
     assert_eq!(crossings.len(), 2);
     let first_grasp = g.key(steps[1].node).manifold.co_parameter;
     // Penalise that grasp's components with constraint violations (scaled by similarity, unlike
     // environment collisions): the lead switches to the dissimilar grasp.
-    let m = ManifoldId { foliation: FoliationId(1), co_parameter: first_grasp };
-    let counts = StageCounts { by_component: vec![(1, [0, 0, 0, 100, 0]), (2, [0, 0, 0, 100, 0])] };
-    apply_update(&mut w, &g, &problem, m, &counts, &StageCounts::default(), &p, &|_| true);
+    let m = ManifoldId {
+        foliation: FoliationId(1),
+        co_parameter: first_grasp,
+    };
+    let counts = StageCounts {
+        by_component: vec![(1, [0, 0, 0, 100, 0]), (2, [0, 0, 0, 100, 0])],
+    };
+    apply_update(
+        &mut w,
+        &g,
+        &problem,
+        m,
+        &counts,
+        &StageCounts::default(),
+        &p,
+        &|_| true,
+    );
     let (_, steps2) = shortest_lead(&g, &w, &p, start, goal, &|_| true).unwrap();
     let second_grasp = g.key(steps2[1].node).manifold.co_parameter;
     assert_ne!(first_grasp, second_grasp);
-    assert_eq!(problem.foliations[1].similarity.get(first_grasp, second_grasp), 0.0);
+    assert_eq!(
+        problem.foliations[1]
+            .similarity
+            .get(first_grasp, second_grasp),
+        0.0
+    );
 }
 
 #[test]
 fn dynamic_roadmap_grows_by_its_factor_and_clears_new_nodes() {
     let (problem, gmm) = (toy_problem(), chain_gmm());
     let g = TaskGraph::new(&problem, &gmm);
-    let start = g.node(ManifoldId { foliation: FoliationId(0), co_parameter: 0 }, 0);
-    let goal = g.node(ManifoldId { foliation: FoliationId(0), co_parameter: 1 }, 3);
+    let start = g.node(
+        ManifoldId {
+            foliation: FoliationId(0),
+            co_parameter: 0,
+        },
+        0,
+    );
+    let goal = g.node(
+        ManifoldId {
+            foliation: FoliationId(0),
+            co_parameter: 1,
+        },
+        3,
+    );
     let mut sub = SubRoadmap::new(&g, start, goal, 1.0);
     assert!((sub.shortest - 3.0).abs() < 1e-9);
     let before = sub.size();
@@ -117,26 +240,70 @@ fn guidance_uses_the_task_components_and_no_atlas_means_beta_zero() {
     let g = TaskGraph::new(&problem, &gmm);
     let w = NodeWeights::new(g.len(), true);
     let p = RepMapParams::default();
-    let m = ManifoldId { foliation: FoliationId(1), co_parameter: 0 };
+    let m = ManifoldId {
+        foliation: FoliationId(1),
+        co_parameter: 0,
+    };
     let atlases = Default::default();
-    let guide = build_guidance(&g, &problem, &gmm, &w, Some(&atlases), m, &[0, 1, 2], &[0.0], &[3.0], &p);
+    let guide = build_guidance(
+        &g,
+        &problem,
+        &gmm,
+        &w,
+        Some(&atlases),
+        m,
+        &[0, 1, 2],
+        &[0.0],
+        &[3.0],
+        &p,
+    );
     assert_eq!(guide.components.len(), 3);
     assert_eq!(guide.components[1].mean, vec![1.0]);
     assert_eq!(guide.beta, 0.0);
     assert_eq!(guide.sample_ratio, p.sample_ratio);
     // An atlas in a similar grasp's node: its charts come after start and goal, weighted by s.
     let mut atlases = foliated::repmap::guidance::Atlases::new();
-    let similar = g.node(ManifoldId { foliation: FoliationId(1), co_parameter: 1 }, 1);
-    let far = g.node(ManifoldId { foliation: FoliationId(1), co_parameter: 2 }, 1);
+    let similar = g.node(
+        ManifoldId {
+            foliation: FoliationId(1),
+            co_parameter: 1,
+        },
+        1,
+    );
+    let far = g.node(
+        ManifoldId {
+            foliation: FoliationId(1),
+            co_parameter: 2,
+        },
+        1,
+    );
     atlases.insert(similar, vec![vec![1.1]]);
     atlases.insert(far, vec![vec![0.9]]);
     let mut w = NodeWeights::new(g.len(), true);
     w.set_beta(similar, 0.8);
-    let guide = build_guidance(&g, &problem, &gmm, &w, Some(&atlases), m, &[1], &[0.0], &[3.0], &p);
-    assert_eq!(guide.charts.len(), 3, "the dissimilar grasp's atlas is left out");
+    let guide = build_guidance(
+        &g,
+        &problem,
+        &gmm,
+        &w,
+        Some(&atlases),
+        m,
+        &[1],
+        &[0.0],
+        &[3.0],
+        &p,
+    );
+    assert_eq!(
+        guide.charts.len(),
+        3,
+        "the dissimilar grasp's atlas is left out"
+    );
     assert_eq!(guide.charts[2].origin, vec![1.1]);
     assert!((guide.charts[2].weight - problem.foliations[1].similarity.get(0, 1)).abs() < 1e-9);
-    assert!((guide.beta - 0.8).abs() < 1e-6, "softmax over one atlas gives its beta");
+    assert!(
+        (guide.beta - 0.8).abs() < 1e-6,
+        "softmax over one atlas gives its beta"
+    );
 }
 
 #[test]
@@ -146,12 +313,32 @@ fn every_planner_solves_slide_cup_on_fetch_and_the_solution_verifies() {
     let (problem, _) = load_problem(&robot, &source, 0, false).unwrap();
     let gmm = foliated::data::load_gmm("fetch", None).unwrap();
     let mut world = World::new(&robot).unwrap();
-    world.set_scene(&source.scene(&source.spec().unwrap()).unwrap()).unwrap();
+    world
+        .set_scene(&source.scene(&source.spec().unwrap()).unwrap())
+        .unwrap();
     let (start, goal): (Endpoint, Endpoint) = problem.start_goal[0].clone();
     for name in PLANNERS {
-        let mut planner = by_name(name, &problem, Some(&gmm), &RepMapParams::for_robot("fetch")).unwrap();
-        let opts = SolveOptions { max_attempts: 10, seed: 1, ..Default::default() };
-        let r = solve(&mut world, &problem, planner.as_mut(), &start, &goal, &opts, false);
+        let mut planner = by_name(
+            name,
+            &problem,
+            Some(&gmm),
+            &RepMapParams::for_robot("fetch"),
+        )
+        .unwrap();
+        let opts = SolveOptions {
+            max_attempts: 10,
+            seed: 1,
+            ..Default::default()
+        };
+        let r = solve(
+            &mut world,
+            &problem,
+            planner.as_mut(),
+            &start,
+            &goal,
+            &opts,
+            false,
+        );
         if name == "mtg" {
             // MTG's leads ignore joint-space distance: on this problem its first leads pair
             // intersections of different IK branches (see the issue note); it must still end cleanly.
@@ -161,7 +348,8 @@ fn every_planner_solves_slide_cup_on_fetch_and_the_solution_verifies() {
             }
         }
         assert!(r.success, "{name}: {:?}", r.failure);
-        verify_solution(&mut world, &problem, &start, &goal, &r.segments, 1e-3, 0.02).unwrap_or_else(|e| panic!("{name}: {e}"));
+        verify_solution(&mut world, &problem, &start, &goal, &r.segments, 1e-3, 0.02)
+            .unwrap_or_else(|e| panic!("{name}: {e}"));
         assert!(r.solution_length > 0.0 && r.segments.len() >= 3);
     }
 }
@@ -173,10 +361,29 @@ fn a_tampered_solution_fails_verification() {
     let (problem, _) = load_problem(&robot, &source, 0, false).unwrap();
     let gmm = foliated::data::load_gmm("fetch", None).unwrap();
     let mut world = World::new(&robot).unwrap();
-    world.set_scene(&source.scene(&source.spec().unwrap()).unwrap()).unwrap();
+    world
+        .set_scene(&source.scene(&source.spec().unwrap()).unwrap())
+        .unwrap();
     let (start, goal) = problem.start_goal[0].clone();
-    let mut planner = by_name("repmap", &problem, Some(&gmm), &RepMapParams::for_robot("fetch")).unwrap();
-    let r = solve(&mut world, &problem, planner.as_mut(), &start, &goal, &SolveOptions { max_attempts: 10, ..Default::default() }, false);
+    let mut planner = by_name(
+        "repmap",
+        &problem,
+        Some(&gmm),
+        &RepMapParams::for_robot("fetch"),
+    )
+    .unwrap();
+    let r = solve(
+        &mut world,
+        &problem,
+        planner.as_mut(),
+        &start,
+        &goal,
+        &SolveOptions {
+            max_attempts: 10,
+            ..Default::default()
+        },
+        false,
+    );
     assert!(r.success);
     let mut bad = r.segments.clone();
     let k = bad[1].waypoints.len() / 2;
@@ -190,8 +397,14 @@ fn a_tampered_solution_fails_verification() {
 #[test]
 fn unknown_planner_is_refused() {
     let problem = toy_problem();
-    let err = by_name("rrt", &problem, None, &RepMapParams::default()).err().unwrap().to_string();
+    let err = by_name("rrt", &problem, None, &RepMapParams::default())
+        .err()
+        .unwrap()
+        .to_string();
     assert!(err.contains("unknown planner `rrt`"));
-    let err = by_name("repmap", &problem, None, &RepMapParams::default()).err().unwrap().to_string();
+    let err = by_name("repmap", &problem, None, &RepMapParams::default())
+        .err()
+        .unwrap()
+        .to_string();
     assert!(err.contains("needs a GMM"));
 }

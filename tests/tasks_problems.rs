@@ -28,24 +28,57 @@ fn recheck(robot: &Robot, p: &Problem) {
         for m in [x.a, x.b] {
             p.prepare_world(&mut w, m).unwrap();
             let report = w.check_report(&x.q).unwrap();
-            assert_eq!(report.status, Validity::Valid, "{} intersection {i} invalid in {m:?}: {:?}", p.task, report.pairs);
+            assert_eq!(
+                report.status,
+                Validity::Valid,
+                "{} intersection {i} invalid in {m:?}: {:?}",
+                p.task,
+                report.pairs
+            );
             let f = p.foliation(m.foliation);
             if f.kind == FoliationKind::Grasp {
                 let object = gripper * f.co_parameters[m.co_parameter].inverse();
                 let v = f.tolerance.as_ref().unwrap().violation(&object);
-                assert!(v < 1e-4, "{} intersection {i}: object outside `{}` by {v}", p.task, f.name);
+                assert!(
+                    v < 1e-4,
+                    "{} intersection {i}: object outside `{}` by {v}",
+                    p.task,
+                    f.name
+                );
             }
         }
-        let (pl, gr) = if p.foliation(x.a.foliation).kind == FoliationKind::Placement { (x.a, x.b) } else { (x.b, x.a) };
+        let (pl, gr) = if p.foliation(x.a.foliation).kind == FoliationKind::Placement {
+            (x.a, x.b)
+        } else {
+            (x.b, x.a)
+        };
         if p.foliation(pl.foliation).kind == FoliationKind::Placement {
             // The gripper is at placement * grasp.
-            let target = p.foliation(pl.foliation).co_parameters[pl.co_parameter] * p.foliation(gr.foliation).co_parameters[gr.co_parameter];
-            assert!(common::pose_distance(&gripper, &target) < 1e-4, "{} intersection {i}: gripper not at the grasp", p.task);
-            let pre = x.pre_grasp.as_ref().expect("grasp/release intersections carry their approach");
+            let target = p.foliation(pl.foliation).co_parameters[pl.co_parameter]
+                * p.foliation(gr.foliation).co_parameters[gr.co_parameter];
+            assert!(
+                common::pose_distance(&gripper, &target) < 1e-4,
+                "{} intersection {i}: gripper not at the grasp",
+                p.task
+            );
+            let pre = x
+                .pre_grasp
+                .as_ref()
+                .expect("grasp/release intersections carry their approach");
             p.prepare_world(&mut w, pl).unwrap();
-            assert!(segment_valid(&mut w, pre, &x.q), "{} intersection {i}: approach collides", p.task);
-            let back = (w.link_pose(pre, ee).unwrap().translation.vector - gripper.translation.vector).norm();
-            assert!((back - 0.05).abs() < 1e-4, "{} intersection {i}: approach is {back} m", p.task);
+            assert!(
+                segment_valid(&mut w, pre, &x.q),
+                "{} intersection {i}: approach collides",
+                p.task
+            );
+            let back = (w.link_pose(pre, ee).unwrap().translation.vector
+                - gripper.translation.vector)
+                .norm();
+            assert!(
+                (back - 0.05).abs() < 1e-4,
+                "{} intersection {i}: approach is {back} m",
+                p.task
+            );
         }
     }
 }
@@ -71,11 +104,21 @@ fn check_all(robot_name: &str) {
     let robot = Robot::resolve(robot_name, None).unwrap();
     for task in PAPER_TASKS {
         let p = problem(&robot, task, 0);
-        assert!(!p.intersections.is_empty(), "{robot_name} {task}: no intersections");
+        assert!(
+            !p.intersections.is_empty(),
+            "{robot_name} {task}: no intersections"
+        );
         assert_eq!(p.start_goal.len(), 50);
         recheck(&robot, &p);
-        let reach = p.start_goal.iter().filter(|(s, g)| reachable(&p, s.manifold, g.manifold)).count();
-        assert!(reach > 0, "{robot_name} {task}: no start/goal pair is connected through intersections");
+        let reach = p
+            .start_goal
+            .iter()
+            .filter(|(s, g)| reachable(&p, s.manifold, g.manifold))
+            .count();
+        assert!(
+            reach > 0,
+            "{robot_name} {task}: no start/goal pair is connected through intersections"
+        );
         for f in &p.foliations {
             let s = &f.similarity;
             for i in 0..f.len() {
@@ -131,8 +174,13 @@ fn cached_problem_equals_generated_one() {
 }
 
 fn rejected(text: &str, field: &str) {
-    let err = TaskSpec::parse("bad.toml", "bad", text).unwrap_err().to_string();
-    assert!(err.contains("bad.toml") && err.contains(field), "expected `{field}` in: {err}");
+    let err = TaskSpec::parse("bad.toml", "bad", text)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("bad.toml") && err.contains(field),
+        "expected `{field}` in: {err}"
+    );
 }
 
 const GOOD: &str = r#"
@@ -169,19 +217,44 @@ fn a_minimal_task_file_parses_and_generates() {
 
 #[test]
 fn malformed_task_files_name_the_field() {
-    rejected(&GOOD.replace("between = [\"un-grasp\", \"slide\"]", "between = [\"un-grasp\", \"slid\"]"), "intersection[0].between[1]");
-    rejected(&GOOD.replace("[inf, inf, 0.0008]", "[inf, inf, -0.0008]"), "foliation[1].position_tolerance[2]");
+    rejected(
+        &GOOD.replace(
+            "between = [\"un-grasp\", \"slide\"]",
+            "between = [\"un-grasp\", \"slid\"]",
+        ),
+        "intersection[0].between[1]",
+    );
+    rejected(
+        &GOOD.replace("[inf, inf, 0.0008]", "[inf, inf, -0.0008]"),
+        "foliation[1].position_tolerance[2]",
+    );
     rejected(&GOOD.replace("scene = \"slide_cup\"", ""), "`scene`");
-    rejected(&GOOD.replace("kind = \"grasp\"", "kind = \"hold\""), "foliation[1].kind");
-    rejected(&GOOD.replace("grasps = \"side\"", "grasps = \"top\""), "foliation[1].grasps");
-    rejected(&GOOD.replace("orientation_tolerance = [0.01, 0.01, 0.01]", ""), "foliation[1].orientation_tolerance");
-    rejected(&GOOD.replace("count = 4", "count = 4\ncolour = 1"), "colour");
+    rejected(
+        &GOOD.replace("kind = \"grasp\"", "kind = \"hold\""),
+        "foliation[1].kind",
+    );
+    rejected(
+        &GOOD.replace("grasps = \"side\"", "grasps = \"top\""),
+        "foliation[1].grasps",
+    );
+    rejected(
+        &GOOD.replace("orientation_tolerance = [0.01, 0.01, 0.01]", ""),
+        "foliation[1].orientation_tolerance",
+    );
+    rejected(
+        &GOOD.replace("count = 4", "count = 4\ncolour = 1"),
+        "colour",
+    );
     rejected(&format!("{GOOD}start = [7]\n"), "start_goal.start");
 }
 
 #[test]
 fn unknown_task_lists_the_shipped_ones() {
-    let err = TaskSource::resolve("fetch", "juggle").unwrap_err().to_string();
-    assert!(err.contains("unknown task `juggle`") && err.contains("slide_cup"), "{err}");
+    let err = TaskSource::resolve("fetch", "juggle")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("unknown task `juggle`") && err.contains("slide_cup"),
+        "{err}"
+    );
 }
-

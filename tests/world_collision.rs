@@ -5,8 +5,15 @@ use std::path::PathBuf;
 use foliated::world::{Robot, Scene, Validity, World};
 use nalgebra::Isometry3;
 
-const SCENES: [&str; 7] =
-    ["slide_cup", "pour_water", "rearrange_shelf", "open_bottle", "open_door", "open_drawer", "navigate_maze"];
+const SCENES: [&str; 7] = [
+    "slide_cup",
+    "pour_water",
+    "rearrange_shelf",
+    "open_bottle",
+    "open_door",
+    "open_drawer",
+    "navigate_maze",
+];
 const FETCH_TUCKED: [f64; 7] = [1.32, 1.4, -0.2, 1.72, 0.0, 1.66, 0.0];
 const FETCH_THROUGH_TABLE: [f64; 7] = [0.0, 0.5, 0.0, 0.0, 0.0, 0.0, 0.0];
 const FETCH_FOLDED_INTO_TORSO: [f64; 7] = [0.0, -1.2, 0.0, -2.2, 0.0, 0.0, 0.0];
@@ -21,7 +28,9 @@ fn world(name: &str, scene: Option<&str>) -> (Robot, World) {
 }
 
 fn has_pair(pairs: &[(String, String)], a: &str, b: &str) -> bool {
-    pairs.iter().any(|(x, y)| (x == a && y == b) || (x == b && y == a))
+    pairs
+        .iter()
+        .any(|(x, y)| (x == a && y == b) || (x == b && y == a))
 }
 
 #[test]
@@ -37,7 +46,12 @@ fn initial_configuration_is_valid_in_every_scene() {
         for scene in SCENES {
             let (r, mut w) = world(robot, Some(scene));
             let report = w.check_report(&r.srdf.initial).unwrap();
-            assert_eq!(report.status, Validity::Valid, "{robot} in {scene}: {:?}", report.pairs);
+            assert_eq!(
+                report.status,
+                Validity::Valid,
+                "{robot} in {scene}: {:?}",
+                report.pairs
+            );
         }
     }
 }
@@ -47,7 +61,11 @@ fn fetch_arm_through_the_table_collides_with_the_table() {
     let (_, mut w) = world("fetch", Some("slide_cup"));
     let report = w.check_report(&FETCH_THROUGH_TABLE).unwrap();
     assert_eq!(report.status, Validity::EnvCollision);
-    assert!(has_pair(&report.pairs, "gripper_link", "table"), "{:?}", report.pairs);
+    assert!(
+        has_pair(&report.pairs, "gripper_link", "table"),
+        "{:?}",
+        report.pairs
+    );
     // Without the table the same configuration is free.
     let (_, mut empty) = world("fetch", None);
     assert_eq!(empty.check(&FETCH_THROUGH_TABLE).unwrap(), Validity::Valid);
@@ -58,8 +76,15 @@ fn fetch_arm_folded_into_the_torso_self_collides() {
     let (_, mut w) = world("fetch", None);
     let report = w.check_report(&FETCH_FOLDED_INTO_TORSO).unwrap();
     assert_eq!(report.status, Validity::SelfCollision);
-    assert!(has_pair(&report.pairs, "torso_lift_link", "gripper_link"), "{:?}", report.pairs);
-    assert_eq!(w.check(&FETCH_FOLDED_INTO_TORSO).unwrap(), Validity::SelfCollision);
+    assert!(
+        has_pair(&report.pairs, "torso_lift_link", "gripper_link"),
+        "{:?}",
+        report.pairs
+    );
+    assert_eq!(
+        w.check(&FETCH_FOLDED_INTO_TORSO).unwrap(),
+        Validity::SelfCollision
+    );
 }
 
 #[test]
@@ -69,7 +94,10 @@ fn joint_outside_its_limit_is_reported_first() {
     q[1] = 1.6; // shoulder_lift_joint upper limit is 1.518
     let report = w.check_report(&q).unwrap();
     assert_eq!(report.status, Validity::JointLimits);
-    assert_eq!(report.pairs, vec![("shoulder_lift_joint".to_owned(), "limit".to_owned())]);
+    assert_eq!(
+        report.pairs,
+        vec![("shoulder_lift_joint".to_owned(), "limit".to_owned())]
+    );
 }
 
 #[test]
@@ -77,15 +105,28 @@ fn placed_object_collides_with_the_arm_but_not_with_the_gripper() {
     let (r, mut w) = world("fetch", Some("slide_cup"));
     let q = r.srdf.initial.clone();
     assert_eq!(w.check(&q).unwrap(), Validity::Valid);
-    let elbow = w.link_pose(&q, w.link_index("elbow_flex_link").unwrap()).unwrap();
+    let elbow = w
+        .link_pose(&q, w.link_index("elbow_flex_link").unwrap())
+        .unwrap();
     w.place_object(&elbow);
     let report = w.check_report(&q).unwrap();
     assert_eq!(report.status, Validity::ObjectCollision);
-    assert!(has_pair(&report.pairs, "cup", "elbow_flex_link"), "{:?}", report.pairs);
+    assert!(
+        has_pair(&report.pairs, "cup", "elbow_flex_link"),
+        "{:?}",
+        report.pairs
+    );
     // The gripper may touch the object (it grasps it there).
-    let gripper = w.link_pose(&q, w.link_index("gripper_link").unwrap()).unwrap();
+    let gripper = w
+        .link_pose(&q, w.link_index("gripper_link").unwrap())
+        .unwrap();
     w.place_object(&(gripper * Isometry3::translation(0.0, 0.0, -0.06)));
-    assert_eq!(w.check(&q).unwrap(), Validity::Valid, "{:?}", w.check_report(&q).unwrap());
+    assert_eq!(
+        w.check(&q).unwrap(),
+        Validity::Valid,
+        "{:?}",
+        w.check_report(&q).unwrap()
+    );
 }
 
 #[test]
@@ -95,16 +136,44 @@ fn held_object_collides_with_obstacles_it_may_not_touch() {
     let scene = Scene::resolve("pour_water").unwrap();
     let q = r.srdf.initial.clone();
     let ee = w.link_index("gripper_link").unwrap();
-    let target = scene.obstacles.iter().find(|o| !scene.object.as_ref().unwrap().allowed_contacts.contains(&o.name)).unwrap();
+    let target = scene
+        .obstacles
+        .iter()
+        .find(|o| {
+            !scene
+                .object
+                .as_ref()
+                .unwrap()
+                .allowed_contacts
+                .contains(&o.name)
+        })
+        .unwrap();
     // Attach the cup so that, at q, it sits exactly on that obstacle.
     let gripper = w.link_pose(&q, ee).unwrap();
-    w.attach_object(ee, &(gripper.inverse() * target.geometry.pose)).unwrap();
+    w.attach_object(ee, &(gripper.inverse() * target.geometry.pose))
+        .unwrap();
     let report = w.check_report(&q).unwrap();
-    assert_eq!(report.status, Validity::ObjectCollision, "{:?}", report.pairs);
-    assert!(has_pair(&report.pairs, "cup", &target.name) || report.pairs.iter().any(|(a, _)| a == "cup"), "{:?}", report.pairs);
+    assert_eq!(
+        report.status,
+        Validity::ObjectCollision,
+        "{:?}",
+        report.pairs
+    );
+    assert!(
+        has_pair(&report.pairs, "cup", &target.name)
+            || report.pairs.iter().any(|(a, _)| a == "cup"),
+        "{:?}",
+        report.pairs
+    );
     // Held at the gripper itself, the cup is free.
-    w.attach_object(ee, &Isometry3::translation(0.0, 0.0, -0.06)).unwrap();
-    assert_eq!(w.check(&q).unwrap(), Validity::Valid, "{:?}", w.check_report(&q).unwrap());
+    w.attach_object(ee, &Isometry3::translation(0.0, 0.0, -0.06))
+        .unwrap();
+    assert_eq!(
+        w.check(&q).unwrap(),
+        Validity::Valid,
+        "{:?}",
+        w.check_report(&q).unwrap()
+    );
 }
 
 #[test]
@@ -131,7 +200,15 @@ fn tiny(srdf_extra: &str, collision: &str) -> World {
         r#"<robot name="tiny"><group name="arm"><chain base_link="base" tip_link="b"/></group>
   <end_effector name="e" parent_link="b" group="arm"/>{srdf_extra}</robot>"#
     );
-    let robot = Robot::from_text("tiny", "tiny.urdf", &urdf, "tiny.srdf", &srdf, PathBuf::new()).unwrap();
+    let robot = Robot::from_text(
+        "tiny",
+        "tiny.urdf",
+        &urdf,
+        "tiny.srdf",
+        &srdf,
+        PathBuf::new(),
+    )
+    .unwrap();
     World::new(&robot).unwrap()
 }
 
@@ -141,7 +218,10 @@ fn srdf_disabled_pairs_are_not_checked() {
     let shape = r#"<collision><origin xyz="0 0 0"/><geometry><box size="0.1 0.1 0.1"/></geometry></collision>"#;
     let mut checked = tiny("", shape);
     assert_eq!(checked.check(&[0.0, 0.0]).unwrap(), Validity::SelfCollision);
-    let mut disabled = tiny(r#"<disable_collisions link1="b" link2="base" reason="Never"/>"#, shape);
+    let mut disabled = tiny(
+        r#"<disable_collisions link1="b" link2="base" reason="Never"/>"#,
+        shape,
+    );
     assert_eq!(disabled.check(&[0.0, 0.0]).unwrap(), Validity::Valid);
 }
 
@@ -151,7 +231,9 @@ fn capsule_convention_adds_round_caps() {
     // centred 0.14 above the joint spans z 0.14..0.34: clear of the base. The capsule with the same
     // segment has a cap reaching down to z = 0.08, into the base.
     let body = |name: &str| {
-        format!(r#"<collision {name}><origin xyz="0 0 0.14"/><geometry><cylinder radius="0.06" length="0.2"/></geometry></collision>"#)
+        format!(
+            r#"<collision {name}><origin xyz="0 0 0.14"/><geometry><cylinder radius="0.06" length="0.2"/></geometry></collision>"#
+        )
     };
     let mut cylinder = tiny("", &body(""));
     let mut capsule = tiny("", &body(r#"name="capsule""#));

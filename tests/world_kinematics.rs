@@ -26,7 +26,10 @@ fn fetch_gripper_at_zero_matches_hand_computed_pose() {
     let p = w.link_pose(&q, l).unwrap();
     let x = -0.086875 + 0.119525 + 0.117 + 0.219 + 0.133 + 0.197 + 0.1245 + 0.1385 + 0.16645;
     let z = 0.37743 + 0.38 + 0.34858 + 0.06;
-    assert!((p.translation.vector - Vector3::new(x, 0.0, z)).norm() < 1e-9, "{p:?}");
+    assert!(
+        (p.translation.vector - Vector3::new(x, 0.0, z)).norm() < 1e-9,
+        "{p:?}"
+    );
     assert!(p.rotation.angle() < 1e-12);
 }
 
@@ -41,10 +44,20 @@ fn fetch_shoulder_pan_rotates_the_gripper_about_z() {
     let pivot = -0.086875 + 0.119525;
     let reach = 1.1281 - pivot;
     let expect = Vector3::new(pivot + reach * q[0].cos(), reach * q[0].sin(), 1.16601);
-    assert!((p.translation.vector - expect).norm() < 1e-9, "{:?} vs {expect:?}", p.translation);
+    assert!(
+        (p.translation.vector - expect).norm() < 1e-9,
+        "{:?} vs {expect:?}",
+        p.translation
+    );
 }
 
-fn compare_with_reference(name: &str, reference: &str, base: &str, links: &[&str], fixed: &[(&str, f64)]) {
+fn compare_with_reference(
+    name: &str,
+    reference: &str,
+    base: &str,
+    links: &[&str],
+    fixed: &[(&str, f64)],
+) {
     let Some(dir) = reference_dir() else {
         eprintln!("skipping: ../shared/reference is not beside the repository");
         return;
@@ -56,7 +69,12 @@ fn compare_with_reference(name: &str, reference: &str, base: &str, links: &[&str
     for _ in 0..50 {
         let q = rng.config(w.bounds());
         let poses = w.fk(&q).unwrap();
-        let mut values: HashMap<String, f64> = w.joint_names().iter().cloned().zip(q.iter().copied()).collect();
+        let mut values: HashMap<String, f64> = w
+            .joint_names()
+            .iter()
+            .cloned()
+            .zip(q.iter().copied())
+            .collect();
         for (j, v) in fixed {
             values.insert((*j).to_owned(), *v);
         }
@@ -64,7 +82,10 @@ fn compare_with_reference(name: &str, reference: &str, base: &str, links: &[&str
             let ours = poses[base_index].inverse() * poses[w.link_index(link).unwrap()];
             let theirs = oracle.pose(base, link, &values);
             let d = pose_distance(&ours, &theirs);
-            assert!(d < 1e-9, "{name} {link}: differs from {reference} by {d:e} at {q:?}");
+            assert!(
+                d < 1e-9,
+                "{name} {link}: differs from {reference} by {d:e} at {q:?}"
+            );
         }
     }
 }
@@ -75,7 +96,14 @@ fn fetch_fk_matches_reference_urdf() {
         "fetch",
         "robots/fetch/fetch.urdf",
         "base_link",
-        &["shoulder_pan_link", "elbow_flex_link", "wrist_roll_link", "gripper_link", "l_gripper_finger_link", "r_gripper_finger_link"],
+        &[
+            "shoulder_pan_link",
+            "elbow_flex_link",
+            "wrist_roll_link",
+            "gripper_link",
+            "l_gripper_finger_link",
+            "r_gripper_finger_link",
+        ],
         &[("torso_lift_joint", 0.38)],
     );
 }
@@ -86,7 +114,15 @@ fn ur5_fk_matches_reference_urdf() {
         "ur5",
         "robots/ur5/ur5_robot.urdf",
         "base_link",
-        &["shoulder_link", "upper_arm_link", "forearm_link", "wrist_1_link", "wrist_2_link", "wrist_3_link", "tool0"],
+        &[
+            "shoulder_link",
+            "upper_arm_link",
+            "forearm_link",
+            "wrist_1_link",
+            "wrist_2_link",
+            "wrist_3_link",
+            "tool0",
+        ],
         &[],
     );
 }
@@ -99,7 +135,10 @@ fn rotation_delta(a: &Isometry3<f64>, b: &Isometry3<f64>) -> Vector3<f64> {
 fn jacobian_matches_finite_differences(name: &str) {
     let (robot, mut w) = world(name);
     let mut rng = TestRng(11);
-    let links = [robot.srdf.end_effector.clone(), w.link_names()[w.link_names().len() / 2].clone()];
+    let links = [
+        robot.srdf.end_effector.clone(),
+        w.link_names()[w.link_names().len() / 2].clone(),
+    ];
     for _ in 0..20 {
         let q = rng.config(w.bounds());
         for link in &links {
@@ -114,8 +153,19 @@ fn jacobian_matches_finite_differences(name: &str) {
                 let lin = (pp.translation.vector - pm.translation.vector) / (2.0 * h);
                 let ang = rotation_delta(&pm, &pp) / (2.0 * h);
                 for r in 0..3 {
-                    assert!((j[(r, c)] - lin[r]).abs() < 1e-6, "{name} {link} J[{r},{c}] {} vs {}", j[(r, c)], lin[r]);
-                    assert!((j[(r + 3, c)] - ang[r]).abs() < 1e-6, "{name} {link} J[{},{c}] {} vs {}", r + 3, j[(r + 3, c)], ang[r]);
+                    assert!(
+                        (j[(r, c)] - lin[r]).abs() < 1e-6,
+                        "{name} {link} J[{r},{c}] {} vs {}",
+                        j[(r, c)],
+                        lin[r]
+                    );
+                    assert!(
+                        (j[(r + 3, c)] - ang[r]).abs() < 1e-6,
+                        "{name} {link} J[{},{c}] {} vs {}",
+                        r + 3,
+                        j[(r + 3, c)],
+                        ang[r]
+                    );
                 }
             }
         }
@@ -141,18 +191,27 @@ fn ik_round_trip(name: &str) {
     for i in 0..trials {
         let q = rng.config(w.bounds());
         let target = w.link_pose(&q, ee).unwrap();
-        let opts = IkOptions { seed: i, ..Default::default() };
+        let opts = IkOptions {
+            seed: i,
+            ..Default::default()
+        };
         if let Some(sol) = w.ik(ee, &target, &opts).unwrap() {
             found += 1;
             let got = w.link_pose(&sol, ee).unwrap();
             assert!((got.translation.vector - target.translation.vector).norm() < 1e-5);
             assert!(rotation_delta(&got, &target).norm() < 1e-4);
             for (v, (lo, hi)) in sol.iter().zip(w.bounds()) {
-                assert!(*v >= lo - 1e-12 && *v <= hi + 1e-12, "IK left the joint limits");
+                assert!(
+                    *v >= lo - 1e-12 && *v <= hi + 1e-12,
+                    "IK left the joint limits"
+                );
             }
         }
     }
-    assert!(found >= trials * 9 / 10, "{name}: IK found only {found}/{trials} reachable poses");
+    assert!(
+        found >= trials * 9 / 10,
+        "{name}: IK found only {found}/{trials} reachable poses"
+    );
 }
 
 #[test]
@@ -169,8 +228,13 @@ fn ur5_ik_round_trip() {
 fn ik_is_deterministic_for_a_seed() {
     let (robot, mut w) = world("fetch");
     let ee = w.link_index(&robot.srdf.end_effector).unwrap();
-    let target = w.link_pose(&[0.3, 0.2, 0.1, -1.0, 0.2, 0.5, 0.1], ee).unwrap();
-    let opts = IkOptions { seed: 42, ..Default::default() };
+    let target = w
+        .link_pose(&[0.3, 0.2, 0.1, -1.0, 0.2, 0.5, 0.1], ee)
+        .unwrap();
+    let opts = IkOptions {
+        seed: 42,
+        ..Default::default()
+    };
     let a = w.ik(ee, &target, &opts).unwrap();
     let b = w.ik(ee, &target, &opts).unwrap();
     assert!(a.is_some());
@@ -182,6 +246,9 @@ fn unreachable_pose_is_not_found() {
     let (robot, mut w) = world("fetch");
     let ee = w.link_index(&robot.srdf.end_effector).unwrap();
     let far = Isometry3::translation(5.0, 0.0, 1.0);
-    let opts = IkOptions { attempts: 5, ..Default::default() };
+    let opts = IkOptions {
+        attempts: 5,
+        ..Default::default()
+    };
     assert_eq!(w.ik(ee, &far, &opts).unwrap(), None);
 }

@@ -13,7 +13,11 @@ use serde_json::{json, Value};
 use foliated::world::{IkOptions, Robot, Scene, World};
 
 #[derive(Parser)]
-#[command(name = "foliated", version, about = "Motion planning in foliated manifolds (FoliatedRepMap)")]
+#[command(
+    name = "foliated",
+    version,
+    about = "Motion planning in foliated manifolds (FoliatedRepMap)"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -90,12 +94,27 @@ fn plan(args: PlanArgs) -> Result<()> {
     let (start, goal) = problem
         .start_goal
         .get(args.trial)
-        .with_context(|| format!("--trial: {} is out of range (the problem has {} start/goal pairs)", args.trial, problem.start_goal.len()))?
+        .with_context(|| {
+            format!(
+                "--trial: {} is out of range (the problem has {} start/goal pairs)",
+                args.trial,
+                problem.start_goal.len()
+            )
+        })?
         .clone();
-    let gmm = if args.planner.starts_with("repmap") { Some(foliated::data::load_gmm(&robot.name, args.gmm.as_deref())?) } else { None };
+    let gmm = if args.planner.starts_with("repmap") {
+        Some(foliated::data::load_gmm(&robot.name, args.gmm.as_deref())?)
+    } else {
+        None
+    };
     if let Some(g) = &gmm {
         if g.joints != problem.joints {
-            bail!("--gmm: the GMM is for `{}` with joints {:?}, the problem's joints are {:?}", g.robot, g.joints, problem.joints);
+            bail!(
+                "--gmm: the GMM is for `{}` with joints {:?}, the problem's joints are {:?}",
+                g.robot,
+                g.joints,
+                problem.joints
+            );
         }
     }
     let params = foliated::repmap::RepMapParams::for_robot(&robot.name);
@@ -105,10 +124,32 @@ fn plan(args: PlanArgs) -> Result<()> {
     let mut world = World::new(&robot)?;
     let spec = source.spec()?;
     world.set_scene(&source.scene(&spec)?)?;
-    let opts = SolveOptions { max_attempts: args.attempts, motion_time: args.motion_time, seed: args.seed ^ (args.trial as u64), ..Default::default() };
-    let result = solve(&mut world, &problem, planner.as_mut(), &start, &goal, &opts, false);
+    let opts = SolveOptions {
+        max_attempts: args.attempts,
+        motion_time: args.motion_time,
+        seed: args.seed ^ (args.trial as u64),
+        ..Default::default()
+    };
+    let result = solve(
+        &mut world,
+        &problem,
+        planner.as_mut(),
+        &start,
+        &goal,
+        &opts,
+        false,
+    );
     let verified = if result.success {
-        verify_solution(&mut world, &problem, &start, &goal, &result.segments, 1e-3, 0.02).err()
+        verify_solution(
+            &mut world,
+            &problem,
+            &start,
+            &goal,
+            &result.segments,
+            1e-3,
+            0.02,
+        )
+        .err()
     } else {
         None
     };
@@ -146,7 +187,8 @@ fn plan(args: PlanArgs) -> Result<()> {
         "segments": segments,
     });
     if let Some(path) = &args.out {
-        std::fs::write(path, serde_json::to_string_pretty(&value)?).with_context(|| format!("{}: cannot write", path.display()))?;
+        std::fs::write(path, serde_json::to_string_pretty(&value)?)
+            .with_context(|| format!("{}: cannot write", path.display()))?;
     }
     if let Some(e) = &verified {
         bail!("the solution failed the independent check: {e}");
@@ -175,7 +217,11 @@ fn plan(args: PlanArgs) -> Result<()> {
                 problem.foliation(seg.manifold.foliation).name,
                 seg.manifold.co_parameter,
                 seg.waypoints.len(),
-                if seg.constraint.is_some() { " (constrained)" } else { "" }
+                if seg.constraint.is_some() {
+                    " (constrained)"
+                } else {
+                    ""
+                }
             );
         }
         if let Some(f) = &result.failure {
@@ -225,7 +271,11 @@ fn bench_list(arg: &str, all: &[&str], what: &str) -> Result<Vec<String>> {
     if arg.trim() == "all" {
         return Ok(all.iter().map(|s| (*s).to_owned()).collect());
     }
-    let items: Vec<String> = arg.split(',').map(|s| s.trim().to_owned()).filter(|s| !s.is_empty()).collect();
+    let items: Vec<String> = arg
+        .split(',')
+        .map(|s| s.trim().to_owned())
+        .filter(|s| !s.is_empty())
+        .collect();
     if items.is_empty() {
         bail!("--{what}: empty list (expected `all` or names separated by commas)");
     }
@@ -243,16 +293,24 @@ fn bench(args: BenchArgs) -> Result<()> {
             bail!("--robot: `{r}` is not a robot (expected fetch, ur5 or all)");
         }
         for t in &tasks {
-            foliated::tasks::TaskSource::resolve(r, t).with_context(|| format!("--tasks: `{t}` for robot `{r}`"))?;
+            foliated::tasks::TaskSource::resolve(r, t)
+                .with_context(|| format!("--tasks: `{t}` for robot `{r}`"))?;
         }
     }
     if let Some(p) = planners.iter().find(|p| !PLANNERS.contains(&p.as_str())) {
-        bail!("--planners: `{p}` is not a planner (expected all or some of {})", PLANNERS.join(", "));
+        bail!(
+            "--planners: `{p}` is not a planner (expected all or some of {})",
+            PLANNERS.join(", ")
+        );
     }
     if args.trials == 0 {
         bail!("--trials: must be at least 1");
     }
-    if args.query_time.is_nan() || args.query_time < 0.0 || args.motion_time.is_nan() || args.motion_time <= 0.0 {
+    if args.query_time.is_nan()
+        || args.query_time < 0.0
+        || args.motion_time.is_nan()
+        || args.motion_time <= 0.0
+    {
         bail!("--query-time must be >= 0 and --motion-time > 0 (seconds)");
     }
     let solve = SolveOptions {
@@ -261,9 +319,21 @@ fn bench(args: BenchArgs) -> Result<()> {
         query_time: (args.query_time > 0.0).then_some(args.query_time),
         ..Default::default()
     };
-    let cfg = BenchConfig { robots, tasks, planners, trials: args.trials, seed: args.seed, solve };
-    let bar = indicatif::ProgressBar::with_draw_target(Some(cfg.total() as u64), indicatif::ProgressDrawTarget::stderr());
-    if let Ok(style) = indicatif::ProgressStyle::with_template("{elapsed_precise} [{bar:30}] {pos}/{len} eta {eta} {msg}") {
+    let cfg = BenchConfig {
+        robots,
+        tasks,
+        planners,
+        trials: args.trials,
+        seed: args.seed,
+        solve,
+    };
+    let bar = indicatif::ProgressBar::with_draw_target(
+        Some(cfg.total() as u64),
+        indicatif::ProgressDrawTarget::stderr(),
+    );
+    if let Ok(style) = indicatif::ProgressStyle::with_template(
+        "{elapsed_precise} [{bar:30}] {pos}/{len} eta {eta} {msg}",
+    ) {
         bar.set_style(style.progress_chars("=> "));
     }
     let outcome = run_bench(&cfg, &args.out, &bar)?;
@@ -275,7 +345,11 @@ fn bench(args: BenchArgs) -> Result<()> {
         "summaries": outcome.summaries,
     });
     print(args.json, &value, || {
-        let mut s = format!("{} trial(s); wrote {}", outcome.rows.len(), args.out.display());
+        let mut s = format!(
+            "{} trial(s); wrote {}",
+            outcome.rows.len(),
+            args.out.display()
+        );
         for c in &outcome.summaries {
             s += &format!(
                 "\n  {:>5} {:>16} {:>21}: {:5.1}% of {}, median time {}, median length {}{}",
@@ -284,9 +358,15 @@ fn bench(args: BenchArgs) -> Result<()> {
                 c.planner,
                 c.success_pct,
                 c.trials,
-                c.median_time_s.map_or("-".to_owned(), |t| format!("{t:.3} s")),
-                c.median_length.map_or("-".to_owned(), |l| format!("{l:.3}")),
-                if c.errors > 0 { format!(" ({} error row(s))", c.errors) } else { String::new() }
+                c.median_time_s
+                    .map_or("-".to_owned(), |t| format!("{t:.3} s")),
+                c.median_length
+                    .map_or("-".to_owned(), |l| format!("{l:.3}")),
+                if c.errors > 0 {
+                    format!(" ({} error row(s))", c.errors)
+                } else {
+                    String::new()
+                }
             );
         }
         s
@@ -358,7 +438,10 @@ fn gmm_json(g: &foliated::gmm::Gmm) -> Value {
 fn gmm_command(cmd: GmmCommand) -> Result<()> {
     use foliated::gmm::{self, FitMethod, FitOptions, PathOptions};
     match cmd {
-        GmmCommand::Info { file, json: as_json } => {
+        GmmCommand::Info {
+            file,
+            json: as_json,
+        } => {
             let g = gmm::load(&file)?;
             let v = gmm_json(&g);
             print(as_json, &v, || {
@@ -375,7 +458,19 @@ fn gmm_command(cmd: GmmCommand) -> Result<()> {
                 )
             });
         }
-        GmmCommand::Fit { robot, paths, components, seed, out, method, resolution, restarts, threads, time, json: as_json } => {
+        GmmCommand::Fit {
+            robot,
+            paths,
+            components,
+            seed,
+            out,
+            method,
+            resolution,
+            restarts,
+            threads,
+            time,
+            json: as_json,
+        } => {
             let method = match method.as_str() {
                 "dp" => FitMethod::Dp,
                 "em" => FitMethod::Em,
@@ -391,19 +486,31 @@ fn gmm_command(cmd: GmmCommand) -> Result<()> {
             let started = std::time::Instant::now();
             let bar = indicatif::ProgressBar::new(paths as u64);
             bar.set_style(
-                indicatif::ProgressStyle::with_template("training paths {bar:40} {pos}/{len} [{elapsed_precise} < {eta}]")
-                    .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+                indicatif::ProgressStyle::with_template(
+                    "training paths {bar:40} {pos}/{len} [{elapsed_precise} < {eta}]",
+                )
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
             );
             if time.is_nan() || time <= 0.0 {
                 bail!("--time: expected a positive time limit in seconds");
             }
-            let opts = PathOptions { paths, resolution, seed, threads, time_limit: time };
+            let opts = PathOptions {
+                paths,
+                resolution,
+                seed,
+                threads,
+                time_limit: time,
+            };
             let (all, failed) = gmm::training_paths(&r, &opts, &|_| bar.inc(1))?;
             bar.finish_and_clear();
             let path_time = started.elapsed().as_secs_f64();
-            let (train, heldout): (Vec<_>, Vec<_>) = all.into_iter().enumerate().partition(|(i, _)| i % 10 != 0);
+            let (train, heldout): (Vec<_>, Vec<_>) =
+                all.into_iter().enumerate().partition(|(i, _)| i % 10 != 0);
             let train: Vec<Vec<Vec<f64>>> = train.into_iter().map(|(_, p)| p).collect();
-            let heldout: Vec<f64> = heldout.into_iter().flat_map(|(_, p)| p.into_iter().flatten()).collect();
+            let heldout: Vec<f64> = heldout
+                .into_iter()
+                .flat_map(|(_, p)| p.into_iter().flatten())
+                .collect();
             let data: Vec<f64> = train.iter().flatten().flatten().copied().collect();
             let dof = r.srdf.group_joints.len();
             eprintln!(
@@ -412,7 +519,13 @@ fn gmm_command(cmd: GmmCommand) -> Result<()> {
                 data.len() / dof,
                 train.len()
             );
-            let options = FitOptions { components, method, seed, n_init: restarts, ..Default::default() };
+            let options = FitOptions {
+                components,
+                method,
+                seed,
+                n_init: restarts,
+                ..Default::default()
+            };
             let result = gmm::fit(&data, dof, &options)?;
             let mut g = result.into_gmm(r.name.clone(), r.srdf.group_joints.clone())?;
             g.edges = gmm::edges_from_paths(&g, &train)?;
@@ -582,7 +695,11 @@ fn parse_numbers(what: &str, text: &str) -> Result<Vec<f64>> {
             s.parse::<f64>()
                 .ok()
                 .filter(|x| x.is_finite())
-                .with_context(|| format!("--{what}: `{s}` is not a finite number (expected comma-separated numbers)"))
+                .with_context(|| {
+                    format!(
+                        "--{what}: `{s}` is not a finite number (expected comma-separated numbers)"
+                    )
+                })
         })
         .collect()
 }
@@ -605,13 +722,21 @@ fn load(robot: &RobotArg) -> Result<(Robot, World)> {
 fn print(json_out: bool, value: &Value, text: impl FnOnce() -> String) {
     use std::io::Write;
     // A closed pipe (`foliated ... | head`) is not an error of ours.
-    let out = if json_out { serde_json::to_string_pretty(value).unwrap_or_default() } else { text() };
+    let out = if json_out {
+        serde_json::to_string_pretty(value).unwrap_or_default()
+    } else {
+        text()
+    };
     let _ = writeln!(std::io::stdout(), "{out}");
 }
 
 fn robot_command(cmd: RobotCommand) -> Result<()> {
     match cmd {
-        RobotCommand::Fk { robot, joints, link } => {
+        RobotCommand::Fk {
+            robot,
+            joints,
+            link,
+        } => {
             let (r, mut w) = load(&robot)?;
             let q = parse_numbers("joints", &joints)?;
             let poses = w.fk(&q)?;
@@ -636,7 +761,11 @@ fn robot_command(cmd: RobotCommand) -> Result<()> {
                 s.trim_end().to_owned()
             });
         }
-        RobotCommand::Check { robot, scene, joints } => {
+        RobotCommand::Check {
+            robot,
+            scene,
+            joints,
+        } => {
             let (_, mut w) = load(&robot)?;
             if let Some(s) = &scene {
                 w.set_scene(&Scene::resolve(s)?)?;
@@ -656,27 +785,50 @@ fn robot_command(cmd: RobotCommand) -> Result<()> {
                 s
             });
         }
-        RobotCommand::Ik { robot, link, pose, scene, seed } => {
+        RobotCommand::Ik {
+            robot,
+            link,
+            pose,
+            scene,
+            seed,
+        } => {
             let (r, mut w) = load(&robot)?;
             let link_name = link.unwrap_or_else(|| r.srdf.end_effector.clone());
             let l = w.link_index(&link_name)?;
             let p = parse_numbers("pose", &pose)?;
             if p.len() != 7 {
-                bail!("--pose: expected 7 numbers x,y,z,qw,qx,qy,qz, got {}", p.len());
+                bail!(
+                    "--pose: expected 7 numbers x,y,z,qw,qx,qy,qz, got {}",
+                    p.len()
+                );
             }
             let q = Quaternion::new(p[3], p[4], p[5], p[6]);
             if q.norm() < 1e-9 {
                 bail!("--pose: the quaternion qw,qx,qy,qz must not be zero");
             }
-            let target = Isometry3::from_parts(Translation3::new(p[0], p[1], p[2]), UnitQuaternion::from_quaternion(q));
+            let target = Isometry3::from_parts(
+                Translation3::new(p[0], p[1], p[2]),
+                UnitQuaternion::from_quaternion(q),
+            );
             if let Some(s) = &scene {
                 w.set_scene(&Scene::resolve(s)?)?;
             }
-            let opts = IkOptions { seed, collision_free: scene.is_some(), ..Default::default() };
+            let opts = IkOptions {
+                seed,
+                collision_free: scene.is_some(),
+                ..Default::default()
+            };
             let found = w.ik(l, &target, &opts)?;
-            let value = json!({"found": found.is_some(), "joints": found.clone().unwrap_or_default()});
+            let value =
+                json!({"found": found.is_some(), "joints": found.clone().unwrap_or_default()});
             print(robot.json, &value, || match &found {
-                Some(q) => format!("found: {}", q.iter().map(|x| format!("{x:.6}")).collect::<Vec<_>>().join(",")),
+                Some(q) => format!(
+                    "found: {}",
+                    q.iter()
+                        .map(|x| format!("{x:.6}"))
+                        .collect::<Vec<_>>()
+                        .join(",")
+                ),
                 None => "not found".to_owned(),
             });
         }
@@ -691,13 +843,18 @@ fn task_command(cmd: TaskCommand) -> Result<()> {
     };
     let robot = Robot::resolve(&arg.robot, None)?;
     let source = foliated::tasks::TaskSource::resolve(&robot.name, &arg.task)?;
-    let (problem, cached) = foliated::tasks::load_problem(&robot, &source, arg.seed, !arg.no_cache)?;
+    let (problem, cached) =
+        foliated::tasks::load_problem(&robot, &source, arg.seed, !arg.no_cache)?;
     if let Some(path) = &out {
-        std::fs::write(path, problem.to_json()).with_context(|| format!("{}: cannot write", path.display()))?;
+        std::fs::write(path, problem.to_json())
+            .with_context(|| format!("{}: cannot write", path.display()))?;
     }
     let mut pairs: BTreeMap<String, usize> = BTreeMap::new();
     for x in &problem.intersections {
-        let (a, b) = (&problem.foliation(x.a.foliation).name, &problem.foliation(x.b.foliation).name);
+        let (a, b) = (
+            &problem.foliation(x.a.foliation).name,
+            &problem.foliation(x.b.foliation).name,
+        );
         *pairs.entry(format!("{a} x {b}")).or_default() += 1;
     }
     let value = json!({
@@ -730,10 +887,18 @@ fn task_command(cmd: TaskCommand) -> Result<()> {
             if cached { ", cached" } else { "" }
         );
         for f in &problem.foliations {
-            s += &format!("  foliation {:16} {:9} {:4} manifolds\n", f.name, format!("{:?}", f.kind).to_lowercase(), f.len());
+            s += &format!(
+                "  foliation {:16} {:9} {:4} manifolds\n",
+                f.name,
+                format!("{:?}", f.kind).to_lowercase(),
+                f.len()
+            );
         }
         for x in &problem.stats.intersections {
-            s += &format!("  intersections {} x {}: {} found / {} attempts\n", x.between[0], x.between[1], x.found, x.attempts);
+            s += &format!(
+                "  intersections {} x {}: {} found / {} attempts\n",
+                x.between[0], x.between[1], x.found, x.attempts
+            );
         }
         s += &format!(
             "  {} start/goal pairs; generated in {:.2} s ({} placements dropped)",
@@ -768,26 +933,61 @@ fn demo(args: DemoArgs) -> Result<()> {
         goal.manifold.co_parameter
     );
     let built = std::time::Instant::now();
-    let mut planner = by_name(planner_name, &problem, Some(&gmm), &foliated::repmap::RepMapParams::for_robot("fetch"))?;
+    let mut planner = by_name(
+        planner_name,
+        &problem,
+        Some(&gmm),
+        &foliated::repmap::RepMapParams::for_robot("fetch"),
+    )?;
     let build_s = built.elapsed().as_secs_f64();
     let mut world = World::new(&robot)?;
     world.set_scene(&scene)?;
-    let result = solve(&mut world, &problem, planner.as_mut(), &start, &goal, &SolveOptions { seed: args.trial as u64, ..Default::default() }, false);
+    let result = solve(
+        &mut world,
+        &problem,
+        planner.as_mut(),
+        &start,
+        &goal,
+        &SolveOptions {
+            seed: args.trial as u64,
+            ..Default::default()
+        },
+        false,
+    );
     if !result.success {
-        bail!("{task}: no solution in {} attempts ({})", result.attempts, result.failure.unwrap_or_default());
+        bail!(
+            "{task}: no solution in {} attempts ({})",
+            result.attempts,
+            result.failure.unwrap_or_default()
+        );
     }
-    verify_solution(&mut world, &problem, &start, &goal, &result.segments, 1e-3, 0.02)
-        .map_err(|e| anyhow::anyhow!("the solution failed the independent check: {e}"))?;
+    verify_solution(
+        &mut world,
+        &problem,
+        &start,
+        &goal,
+        &result.segments,
+        1e-3,
+        0.02,
+    )
+    .map_err(|e| anyhow::anyhow!("the solution failed the independent check: {e}"))?;
     let caption = format!(
         "Fetch, {task}, {planner_name}: {} segments, length {:.2} rad, planned in {:.2} s",
         result.segments.len(),
         result.solution_length,
         result.planning_time_s + build_s
     );
-    let svg = foliated::viz::solution_svg(&mut world, &scene, &problem, &result.segments, &caption)?;
-    std::fs::create_dir_all(args.out.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(std::path::Path::new(".")))
-        .with_context(|| format!("{}: cannot create its folder", args.out.display()))?;
-    std::fs::write(&args.out, svg).with_context(|| format!("{}: cannot write", args.out.display()))?;
+    let svg =
+        foliated::viz::solution_svg(&mut world, &scene, &problem, &result.segments, &caption)?;
+    std::fs::create_dir_all(
+        args.out
+            .parent()
+            .filter(|p| !p.as_os_str().is_empty())
+            .unwrap_or(std::path::Path::new(".")),
+    )
+    .with_context(|| format!("{}: cannot create its folder", args.out.display()))?;
+    std::fs::write(&args.out, svg)
+        .with_context(|| format!("{}: cannot write", args.out.display()))?;
     let value = json!({
         "robot": "fetch",
         "task": task,
@@ -826,7 +1026,11 @@ fn demo(args: DemoArgs) -> Result<()> {
                 problem.foliation(seg.manifold.foliation).name,
                 seg.manifold.co_parameter,
                 seg.waypoints.len(),
-                if seg.constraint.is_some() { "  (sliding, cup upright on the table)" } else { "  (free: reach / re-grasp)" }
+                if seg.constraint.is_some() {
+                    "  (sliding, cup upright on the table)"
+                } else {
+                    "  (free: reach / re-grasp)"
+                }
             );
         }
         s += &format!("\n  picture: {}", args.out.display());
@@ -834,7 +1038,6 @@ fn demo(args: DemoArgs) -> Result<()> {
     });
     Ok(())
 }
-
 
 fn motion(args: MotionArgs) -> Result<()> {
     use foliated::motion::{
@@ -850,7 +1053,10 @@ fn motion(args: MotionArgs) -> Result<()> {
         Some(path) => {
             let text = std::fs::read_to_string(path)
                 .with_context(|| format!("--constraint: cannot read `{}`", path.display()))?;
-            Some(ConstraintSpec::from_json(&path.display().to_string(), &text)?)
+            Some(ConstraintSpec::from_json(
+                &path.display().to_string(),
+                &text,
+            )?)
         }
         None => None,
     };
@@ -873,7 +1079,11 @@ fn motion(args: MotionArgs) -> Result<()> {
         bail!("--time: {} is not a positive number of seconds", args.time);
     }
     let start = parse_numbers("start", &args.start)?;
-    let goals = args.goal.iter().map(|g| parse_numbers("goal", g)).collect::<Result<Vec<_>>>()?;
+    let goals = args
+        .goal
+        .iter()
+        .map(|g| parse_numbers("goal", g))
+        .collect::<Result<Vec<_>>>()?;
     let mut request = MotionRequest::new(constraint, start, goals[0].clone());
     request.goals = goals;
     request.space = space;
@@ -915,7 +1125,11 @@ fn motion(args: MotionArgs) -> Result<()> {
             Outcome::Timeout => format!("no path within {} s", args.time),
             Outcome::PathRejected { reason } => format!("path rejected: {reason}"),
         };
-        s += &format!("\nsamples: {} ({:?})", counts.samples(), SampleCounts::to_map(&counts.last));
+        s += &format!(
+            "\nsamples: {} ({:?})",
+            counts.samples(),
+            SampleCounts::to_map(&counts.last)
+        );
         s
     });
     Ok(())

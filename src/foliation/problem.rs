@@ -4,7 +4,10 @@
 use nalgebra::Isometry3;
 use serde::{Deserialize, Serialize};
 
-use super::{Endpoint, Foliation, FoliationId, FoliationKind, Intersection, ManifoldId, PoseTolerance, Similarity};
+use super::{
+    Endpoint, Foliation, FoliationId, FoliationKind, Intersection, ManifoldId, PoseTolerance,
+    Similarity,
+};
 use crate::motion::{ConstraintSpec, Frame};
 use crate::world::{World, WorldError};
 
@@ -105,16 +108,22 @@ impl Problem {
     }
 
     /// Intersections touching manifold `m`, each with the manifold on the other side.
-    pub fn intersections_of(&self, m: ManifoldId) -> impl Iterator<Item = (usize, ManifoldId)> + '_ {
-        self.intersections.iter().enumerate().filter_map(move |(i, x)| {
-            if x.a == m {
-                Some((i, x.b))
-            } else if x.b == m {
-                Some((i, x.a))
-            } else {
-                None
-            }
-        })
+    pub fn intersections_of(
+        &self,
+        m: ManifoldId,
+    ) -> impl Iterator<Item = (usize, ManifoldId)> + '_ {
+        self.intersections
+            .iter()
+            .enumerate()
+            .filter_map(move |(i, x)| {
+                if x.a == m {
+                    Some((i, x.b))
+                } else if x.b == m {
+                    Some((i, x.a))
+                } else {
+                    None
+                }
+            })
     }
 
     /// Writes the problem as JSON.
@@ -140,12 +149,25 @@ struct FoliationFile {
 impl Foliation {
     /// Builds a foliation, computing its similarity (identity for placements, the grasp kernel
     /// for grasps).
-    pub fn new(name: String, kind: FoliationKind, co_parameters: Vec<Isometry3<f64>>, tolerance: Option<PoseTolerance>) -> Foliation {
+    pub fn new(
+        name: String,
+        kind: FoliationKind,
+        co_parameters: Vec<Isometry3<f64>>,
+        tolerance: Option<PoseTolerance>,
+    ) -> Foliation {
         let similarity = match kind {
             FoliationKind::Placement => Similarity::identity(co_parameters.len()),
-            FoliationKind::Grasp => Similarity::grasp_kernel(&co_parameters, super::similarity::GRASP_SIGMA),
+            FoliationKind::Grasp => {
+                Similarity::grasp_kernel(&co_parameters, super::similarity::GRASP_SIGMA)
+            }
         };
-        Foliation { name, kind, co_parameters, tolerance, similarity }
+        Foliation {
+            name,
+            kind,
+            co_parameters,
+            tolerance,
+            similarity,
+        }
     }
 }
 
@@ -168,6 +190,9 @@ mod foliations_serde {
 
     pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<Foliation>, D::Error> {
         let files = Vec::<FoliationFile>::deserialize(d)?;
-        Ok(files.into_iter().map(|f| Foliation::new(f.name, f.kind, f.co_parameters, f.tolerance)).collect())
+        Ok(files
+            .into_iter()
+            .map(|f| Foliation::new(f.name, f.kind, f.co_parameters, f.tolerance))
+            .collect())
     }
 }

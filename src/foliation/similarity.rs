@@ -43,7 +43,9 @@ impl Similarity {
     /// s = (exp(−d²/2σ²) − exp(−d_max²/2σ²)) / (1 − exp(−d_max²/2σ²)), s = 0 below the cutoff.
     pub fn grasp_kernel(grasps: &[Isometry3<f64>], sigma: f64) -> Similarity {
         let n = grasps.len();
-        let dist = |i: usize, j: usize| (grasps[i].translation.vector - grasps[j].translation.vector).norm();
+        let dist = |i: usize, j: usize| {
+            (grasps[i].translation.vector - grasps[j].translation.vector).norm()
+        };
         let mut d_max: f64 = 0.0;
         for i in 0..n {
             for j in i + 1..n {
@@ -104,7 +106,10 @@ mod tests {
         (0..12)
             .map(|i| {
                 let a = i as f64 * 0.5;
-                Isometry3::from_parts(Translation3::new(0.05 * a.cos(), 0.05 * a.sin(), 0.01 * i as f64), Default::default())
+                Isometry3::from_parts(
+                    Translation3::new(0.05 * a.cos(), 0.05 * a.sin(), 0.01 * i as f64),
+                    Default::default(),
+                )
             })
             .collect()
     }

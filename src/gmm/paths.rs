@@ -31,18 +31,31 @@ pub struct PathOptions {
 
 impl Default for PathOptions {
     fn default() -> Self {
-        PathOptions { paths: 10_000, resolution: 0.1, time_limit: 1.0, seed: 0, threads: 0 }
+        PathOptions {
+            paths: 10_000,
+            resolution: 0.1,
+            time_limit: 1.0,
+            seed: 0,
+            threads: 0,
+        }
     }
 }
 
 /// Resamples a polyline at `step` spacing along its length (both ends kept).
 pub fn resample(path: &[Vec<f64>], step: f64) -> Vec<Vec<f64>> {
-    let Some(first) = path.first() else { return Vec::new() };
+    let Some(first) = path.first() else {
+        return Vec::new();
+    };
     let mut out = vec![first.clone()];
     let mut carried = 0.0; // distance travelled since the last emitted point
     for w in path.windows(2) {
         let (a, b) = (&w[0], &w[1]);
-        let len = a.iter().zip(b).map(|(x, y)| (y - x) * (y - x)).sum::<f64>().sqrt();
+        let len = a
+            .iter()
+            .zip(b)
+            .map(|(x, y)| (y - x) * (y - x))
+            .sum::<f64>()
+            .sqrt();
         let mut s = step - carried;
         while s <= len {
             let t = s / len;
@@ -62,12 +75,21 @@ pub fn resample(path: &[Vec<f64>], step: f64) -> Vec<Vec<f64>> {
 fn random_free(world: &mut World, rng: &mut ChaCha8Rng) -> Result<Vec<f64>, GmmError> {
     let bounds = world.bounds().to_vec();
     for _ in 0..10_000 {
-        let q: Vec<f64> = bounds.iter().map(|&(lo, hi)| rng.gen_range(lo..hi)).collect();
-        if world.check(&q).map_err(|e| GmmError::Training(e.to_string()))? == Validity::Valid {
+        let q: Vec<f64> = bounds
+            .iter()
+            .map(|&(lo, hi)| rng.gen_range(lo..hi))
+            .collect();
+        if world
+            .check(&q)
+            .map_err(|e| GmmError::Training(e.to_string()))?
+            == Validity::Valid
+        {
             return Ok(q);
         }
     }
-    Err(GmmError::Training("no self-collision-free configuration in 10,000 draws".into()))
+    Err(GmmError::Training(
+        "no self-collision-free configuration in 10,000 draws".into(),
+    ))
 }
 
 /// Resampled training paths, each a list of waypoints.
@@ -91,7 +113,9 @@ pub fn training_paths(
             .map_init(
                 || World::new(robot).map_err(|e| GmmError::Training(e.to_string())),
                 |world, i| {
-                    let world = world.as_mut().map_err(|e| GmmError::Training(e.to_string()))?;
+                    let world = world
+                        .as_mut()
+                        .map_err(|e| GmmError::Training(e.to_string()))?;
                     let mut rng = ChaCha8Rng::seed_from_u64(opts.seed);
                     rng.set_stream(i as u64);
                     let a = random_free(world, &mut rng)?;
@@ -99,9 +123,12 @@ pub fn training_paths(
                     let mut request = MotionRequest::new(None, a, b);
                     request.time_limit = opts.time_limit;
                     request.seed = rng.gen();
-                    let result = plan_in_manifold(world, &request).map_err(|e| GmmError::Training(e.to_string()))?;
+                    let result = plan_in_manifold(world, &request)
+                        .map_err(|e| GmmError::Training(e.to_string()))?;
                     progress(done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1);
-                    Ok(result.solved().then(|| resample(&result.path, opts.resolution)))
+                    Ok(result
+                        .solved()
+                        .then(|| resample(&result.path, opts.resolution)))
                 },
             )
             .collect()

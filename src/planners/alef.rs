@@ -23,7 +23,11 @@ pub const WAYPOINTS_PER_PATH: usize = 10;
 pub const MAX_COMPONENTS: usize = 60;
 
 fn dist(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f64>().sqrt()
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y) * (x - y))
+        .sum::<f64>()
+        .sqrt()
 }
 
 #[derive(PartialEq)]
@@ -51,7 +55,11 @@ pub struct Alef {
 impl Alef {
     /// A planner for `problem` without experience.
     pub fn new(problem: &Problem) -> Alef {
-        Alef { graph: ManifoldGraph::new(problem), problem: problem.clone(), experience: HashMap::new() }
+        Alef {
+            graph: ManifoldGraph::new(problem),
+            problem: problem.clone(),
+            experience: HashMap::new(),
+        }
     }
 
     fn guidance(&self, m: ManifoldId) -> Guidance {
@@ -61,7 +69,15 @@ impl Alef {
             .similarity
             .neighbours(m.co_parameter)
             .filter(|(_, s)| *s >= EXPERIENCE_SIMILARITY)
-            .map(|(t, s)| (s, self.graph.index(ManifoldId { foliation: m.foliation, co_parameter: t })))
+            .map(|(t, s)| {
+                (
+                    s,
+                    self.graph.index(ManifoldId {
+                        foliation: m.foliation,
+                        co_parameter: t,
+                    }),
+                )
+            })
             .collect();
         similar.sort_by(|a, b| b.0.total_cmp(&a.0));
         'outer: for (_, n) in similar {
@@ -72,7 +88,11 @@ impl Alef {
                 comps.push(GaussianComponent::isotropic(q.clone(), EXPERIENCE_SIGMA));
             }
         }
-        let ratio = if comps.is_empty() { 0.0 } else { EXPERIENCE_RATIO };
+        let ratio = if comps.is_empty() {
+            0.0
+        } else {
+            EXPERIENCE_RATIO
+        };
         Guidance::gaussians(comps, ratio)
     }
 }
@@ -120,7 +140,11 @@ impl TaskPlanner for Alef {
                 }
             }
             for &(other, x) in &self.graph.adjacency[m] {
-                let side = if self.graph.index(xs[x].a) == other { 0 } else { 1 };
+                let side = if self.graph.index(xs[x].a) == other {
+                    0
+                } else {
+                    1
+                };
                 let v = 1 + 2 * x + side;
                 let nd = d + dist(q, &xs[x].q) + self.graph.weights[x];
                 if nd < best[v] {
@@ -157,11 +181,22 @@ impl TaskPlanner for Alef {
 
     fn update(&mut self, task: &MotionTask, result: &MotionResult) {
         if let Some(x) = task.exit.or(task.entry) {
-            self.graph.spread(&self.problem, x, if result.solved() { SUCCESS_PENALTY } else { FAILURE_PENALTY });
+            self.graph.spread(
+                &self.problem,
+                x,
+                if result.solved() {
+                    SUCCESS_PENALTY
+                } else {
+                    FAILURE_PENALTY
+                },
+            );
         }
         if result.solved() && !result.path.is_empty() {
             let step = (result.path.len() / WAYPOINTS_PER_PATH).max(1);
-            let e = self.experience.entry(self.graph.index(task.manifold)).or_default();
+            let e = self
+                .experience
+                .entry(self.graph.index(task.manifold))
+                .or_default();
             e.extend(result.path.iter().step_by(step).cloned());
         }
     }

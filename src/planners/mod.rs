@@ -16,7 +16,14 @@ use crate::motion::{Guidance, MotionResult, SpaceKind};
 use crate::repmap::RepMapParams;
 
 /// The six planner names, in the order of the paper's Table I.
-pub const PLANNERS: [&str; 6] = ["mtg", "alef", "repmap", "repmap-dynamic", "repmap-atlas", "repmap-atlas-dynamic"];
+pub const PLANNERS: [&str; 6] = [
+    "mtg",
+    "alef",
+    "repmap",
+    "repmap-dynamic",
+    "repmap-atlas",
+    "repmap-atlas-dynamic",
+];
 
 /// One motion task of a lead: plan in `manifold` from `start` to `goal` with `guidance`.
 #[derive(Debug, Clone, PartialEq)]
@@ -74,9 +81,18 @@ pub enum PlannerError {
 }
 
 /// Builds a planner by name for `problem`. FoliatedRepMap variants need `gmm`.
-pub fn by_name(name: &str, problem: &Problem, gmm: Option<&Gmm>, params: &RepMapParams) -> Result<Box<dyn TaskPlanner>, PlannerError> {
+pub fn by_name(
+    name: &str,
+    problem: &Problem,
+    gmm: Option<&Gmm>,
+    params: &RepMapParams,
+) -> Result<Box<dyn TaskPlanner>, PlannerError> {
     let need_gmm = || -> Result<&Gmm, PlannerError> {
-        let g = gmm.ok_or_else(|| PlannerError::Gmm { planner: name.into(), robot: problem.robot.clone(), message: "none given".into() })?;
+        let g = gmm.ok_or_else(|| PlannerError::Gmm {
+            planner: name.into(),
+            robot: problem.robot.clone(),
+            message: "none given".into(),
+        })?;
         if g.joints != problem.joints {
             return Err(PlannerError::Gmm {
                 planner: name.into(),
@@ -89,10 +105,38 @@ pub fn by_name(name: &str, problem: &Problem, gmm: Option<&Gmm>, params: &RepMap
     Ok(match name {
         "mtg" => Box::new(mtg::Mtg::new(problem)),
         "alef" => Box::new(alef::Alef::new(problem)),
-        "repmap" => Box::new(repmap::RepMap::new("repmap", problem, need_gmm()?, params, false, false)),
-        "repmap-dynamic" => Box::new(repmap::RepMap::new("repmap-dynamic", problem, need_gmm()?, params, false, true)),
-        "repmap-atlas" => Box::new(repmap::RepMap::new("repmap-atlas", problem, need_gmm()?, params, true, false)),
-        "repmap-atlas-dynamic" => Box::new(repmap::RepMap::new("repmap-atlas-dynamic", problem, need_gmm()?, params, true, true)),
+        "repmap" => Box::new(repmap::RepMap::new(
+            "repmap",
+            problem,
+            need_gmm()?,
+            params,
+            false,
+            false,
+        )),
+        "repmap-dynamic" => Box::new(repmap::RepMap::new(
+            "repmap-dynamic",
+            problem,
+            need_gmm()?,
+            params,
+            false,
+            true,
+        )),
+        "repmap-atlas" => Box::new(repmap::RepMap::new(
+            "repmap-atlas",
+            problem,
+            need_gmm()?,
+            params,
+            true,
+            false,
+        )),
+        "repmap-atlas-dynamic" => Box::new(repmap::RepMap::new(
+            "repmap-atlas-dynamic",
+            problem,
+            need_gmm()?,
+            params,
+            true,
+            true,
+        )),
         other => return Err(PlannerError::Unknown(other.into())),
     })
 }

@@ -47,13 +47,21 @@ impl ManifoldGraph {
             offsets.push(n);
             n += f.len();
         }
-        let mut g = ManifoldGraph { offsets, adjacency: vec![Vec::new(); n], groups: HashMap::new(), weights: vec![0.0; problem.intersections.len()] };
+        let mut g = ManifoldGraph {
+            offsets,
+            adjacency: vec![Vec::new(); n],
+            groups: HashMap::new(),
+            weights: vec![0.0; problem.intersections.len()],
+        };
         for (x, i) in problem.intersections.iter().enumerate() {
             let (a, b) = (g.index(i.a), g.index(i.b));
             g.adjacency[a].push((b, x));
             g.adjacency[b].push((a, x));
             let (oa, ob) = ordered(problem, x);
-            g.groups.entry((oa.foliation, ob.foliation)).or_default().push(x);
+            g.groups
+                .entry((oa.foliation, ob.foliation))
+                .or_default()
+                .push(x);
         }
         g
     }
@@ -64,7 +72,10 @@ impl ManifoldGraph {
 
     pub fn manifold(&self, n: usize) -> ManifoldId {
         let f = self.offsets.partition_point(|&o| o <= n) - 1;
-        ManifoldId { foliation: FoliationId(f), co_parameter: n - self.offsets[f] }
+        ManifoldId {
+            foliation: FoliationId(f),
+            co_parameter: n - self.offsets[f],
+        }
     }
 
     pub fn len(&self) -> usize {
@@ -74,10 +85,14 @@ impl ManifoldGraph {
     /// Adds `penalty` × s(θa, θ'a) s(θb, θ'b) to every edge between the foliations of `x`.
     pub fn spread(&mut self, problem: &Problem, x: usize, penalty: f64) {
         let (a, b) = ordered(problem, x);
-        let (fa, fb) = (problem.foliation(a.foliation), problem.foliation(b.foliation));
+        let (fa, fb) = (
+            problem.foliation(a.foliation),
+            problem.foliation(b.foliation),
+        );
         for &y in &self.groups[&(a.foliation, b.foliation)] {
             let (ya, yb) = ordered(problem, y);
-            let s = fa.similarity.get(a.co_parameter, ya.co_parameter) * fb.similarity.get(b.co_parameter, yb.co_parameter);
+            let s = fa.similarity.get(a.co_parameter, ya.co_parameter)
+                * fb.similarity.get(b.co_parameter, yb.co_parameter);
             if s > 0.0 {
                 self.weights[y] += penalty * s;
             }
@@ -112,7 +127,10 @@ pub struct Mtg {
 impl Mtg {
     /// A planner for `problem` with zero edge weights.
     pub fn new(problem: &Problem) -> Mtg {
-        Mtg { graph: ManifoldGraph::new(problem), problem: problem.clone() }
+        Mtg {
+            graph: ManifoldGraph::new(problem),
+            problem: problem.clone(),
+        }
     }
 }
 
@@ -169,8 +187,14 @@ impl TaskPlanner for Mtg {
     }
 
     fn update(&mut self, task: &MotionTask, result: &MotionResult) {
-        let Some(x) = task.exit.or(task.entry) else { return };
-        let p = if result.solved() { SUCCESS_PENALTY } else { FAILURE_PENALTY };
+        let Some(x) = task.exit.or(task.entry) else {
+            return;
+        };
+        let p = if result.solved() {
+            SUCCESS_PENALTY
+        } else {
+            FAILURE_PENALTY
+        };
         self.graph.spread(&self.problem, x, p);
     }
 

@@ -23,7 +23,10 @@ fn thin(problem: &Problem, m: crate::foliation::ManifoldId) -> bool {
     use crate::motion::AxisKind;
     problem.constraint(m).is_some_and(|c| {
         let axes = c.axes();
-        axes.iter().any(|a| *a != AxisKind::Free) && axes.iter().all(|a| !matches!(a, AxisKind::Band(t) if *t > ATLAS_MAX_BAND))
+        axes.iter().any(|a| *a != AxisKind::Free)
+            && axes
+                .iter()
+                .all(|a| !matches!(a, AxisKind::Band(t) if *t > ATLAS_MAX_BAND))
     })
 }
 
@@ -45,7 +48,14 @@ pub struct RepMap {
 
 impl RepMap {
     /// Builds the graph (no per-manifold copy of the roadmap) with all weights 0.
-    pub fn new(name: &'static str, problem: &Problem, gmm: &Gmm, params: &RepMapParams, atlas: bool, dynamic: bool) -> RepMap {
+    pub fn new(
+        name: &'static str,
+        problem: &Problem,
+        gmm: &Gmm,
+        params: &RepMapParams,
+        atlas: bool,
+        dynamic: bool,
+    ) -> RepMap {
         let graph = TaskGraph::new(problem, gmm);
         RepMap {
             name,
@@ -63,7 +73,8 @@ impl RepMap {
     }
 
     fn endpoint_node(&self, e: &Endpoint) -> usize {
-        self.graph.node(e.manifold, self.gmm.try_predict(&e.q).map_or(0, |c| c.0))
+        self.graph
+            .node(e.manifold, self.gmm.try_predict(&e.q).map_or(0, |c| c.0))
     }
 }
 
@@ -82,7 +93,11 @@ impl TaskPlanner for RepMap {
     fn lead(&mut self, start: &Endpoint, goal: &Endpoint) -> Vec<MotionTask> {
         let (s, t) = (self.endpoint_node(start), self.endpoint_node(goal));
         if self.dynamic && !matches!(&self.sub, Some((a, b, _)) if *a == s && *b == t) {
-            self.sub = Some((s, t, SubRoadmap::new(&self.graph, s, t, self.params.dynamic_initial)));
+            self.sub = Some((
+                s,
+                t,
+                SubRoadmap::new(&self.graph, s, t, self.params.dynamic_initial),
+            ));
         }
         let mut found = None;
         for _ in 0..64 {
@@ -92,7 +107,9 @@ impl TaskPlanner for RepMap {
             let grow = match (&lead, sub) {
                 (_, None) => false,
                 (None, Some(r)) => r.size() < self.graph.len(),
-                (Some((cost, _)), Some(r)) => *cost > self.params.dynamic_threshold && r.size() < self.graph.len(),
+                (Some((cost, _)), Some(r)) => {
+                    *cost > self.params.dynamic_threshold && r.size() < self.graph.len()
+                }
             };
             if grow {
                 if let Some((_, _, r)) = self.sub.as_mut() {
@@ -105,15 +122,21 @@ impl TaskPlanner for RepMap {
             found = lead;
             break;
         }
-        let Some((_, steps)) = found else { return Vec::new() };
+        let Some((_, steps)) = found else {
+            return Vec::new();
+        };
 
         // Cut at intersection edges into motion tasks.
         let mut tasks: Vec<MotionTask> = Vec::new();
         let mut current: Vec<usize> = Vec::new();
         let mut entry = None;
-        let flush = |tasks: &mut Vec<MotionTask>, nodes: Vec<usize>, entry: Option<usize>, exit: Option<usize>| {
+        let flush = |tasks: &mut Vec<MotionTask>,
+                     nodes: Vec<usize>,
+                     entry: Option<usize>,
+                     exit: Option<usize>| {
             let m = self.graph.key(nodes[0]).manifold;
-            let q_start = entry.map_or(start.q.clone(), |x| self.problem.intersections[x].q.clone());
+            let q_start =
+                entry.map_or(start.q.clone(), |x| self.problem.intersections[x].q.clone());
             let q_goal = exit.map_or(goal.q.clone(), |x| self.problem.intersections[x].q.clone());
             let components: Vec<usize> = nodes.iter().map(|n| n % self.graph.k).collect();
             let guidance = build_guidance(
@@ -135,7 +158,11 @@ impl TaskPlanner for RepMap {
                 entry,
                 exit,
                 guidance,
-                space: if self.atlas && thin(&self.problem, m) { SpaceKind::Atlas } else { SpaceKind::Projected },
+                space: if self.atlas && thin(&self.problem, m) {
+                    SpaceKind::Atlas
+                } else {
+                    SpaceKind::Projected
+                },
                 nodes,
             });
         };
@@ -161,7 +188,9 @@ impl TaskPlanner for RepMap {
                 if r.stage != Stage::After || r.status != SampleStatus::Valid {
                     continue;
                 }
-                let Some(d) = self.gmm.try_predict(r.q) else { continue };
+                let Some(d) = self.gmm.try_predict(r.q) else {
+                    continue;
+                };
                 let node = self.graph.node(m, d.0);
                 let k = added.entry(node).or_default();
                 if *k < self.params.atlas_per_update {
@@ -176,7 +205,11 @@ impl TaskPlanner for RepMap {
                 }
             }
             // β of every node of this manifold that has samples or an atlas.
-            let mut nodes: Vec<usize> = before.by_component.iter().map(|(d, _)| self.graph.node(m, *d)).collect();
+            let mut nodes: Vec<usize> = before
+                .by_component
+                .iter()
+                .map(|(d, _)| self.graph.node(m, *d))
+                .collect();
             nodes.extend(added.keys().copied());
             nodes.sort_unstable();
             nodes.dedup();
@@ -189,7 +222,16 @@ impl TaskPlanner for RepMap {
         }
         let sub = self.sub.as_ref().map(|x| &x.2);
         let include = |n: usize| sub.is_none_or(|r| r.contains(n));
-        apply_update(&mut self.weights, &self.graph, &self.problem, m, &before, &after, &self.params, &include);
+        apply_update(
+            &mut self.weights,
+            &self.graph,
+            &self.problem,
+            m,
+            &before,
+            &after,
+            &self.params,
+            &include,
+        );
     }
 
     fn roadmap_size(&self) -> (usize, usize) {

@@ -8,7 +8,9 @@ use serde::{Deserialize, Serialize};
 
 use super::{MotionTask, TaskPlanner};
 use crate::foliation::{Endpoint, ManifoldId, Problem};
-use crate::motion::{plan_in_manifold, ConstraintSpec, MotionOptions, MotionRequest, MotionResult, Outcome};
+use crate::motion::{
+    plan_in_manifold, ConstraintSpec, MotionOptions, MotionRequest, MotionResult, Outcome,
+};
 use crate::world::{Validity, World, WorldError};
 
 /// Limits and seed of one query.
@@ -29,7 +31,13 @@ pub struct SolveOptions {
 
 impl Default for SolveOptions {
     fn default() -> Self {
-        SolveOptions { max_attempts: 50, motion_time: 1.0, query_time: None, seed: 0, motion: MotionOptions::default() }
+        SolveOptions {
+            max_attempts: 50,
+            motion_time: 1.0,
+            query_time: None,
+            seed: 0,
+            motion: MotionOptions::default(),
+        }
     }
 }
 
@@ -125,7 +133,10 @@ pub fn solve(
         failure: None,
         segments: Vec::new(),
     };
-    let out_of_time = |t: &Instant| opts.query_time.is_some_and(|q| t.elapsed().as_secs_f64() > q);
+    let out_of_time = |t: &Instant| {
+        opts.query_time
+            .is_some_and(|q| t.elapsed().as_secs_f64() > q)
+    };
     for attempt in 0..opts.max_attempts {
         if out_of_time(&started) {
             result.failure = Some("query time limit".into());
@@ -146,7 +157,14 @@ pub fn solve(
             let r = plan_task(world, problem, task, opts, attempt, i);
             time.motion_s += t.elapsed().as_secs_f64();
             if std::env::var_os("FOLIATED_TRACE").is_some() {
-                eprintln!("attempt {attempt} task {i} {:?}: {:?} in {:.3} s ({:.3} s wall), {} samples", task.manifold, r.outcome, r.time_s, t.elapsed().as_secs_f64(), r.samples.len());
+                eprintln!(
+                    "attempt {attempt} task {i} {:?}: {:?} in {:.3} s ({:.3} s wall), {} samples",
+                    task.manifold,
+                    r.outcome,
+                    r.time_s,
+                    t.elapsed().as_secs_f64(),
+                    r.samples.len()
+                );
             }
             result.motion_tasks += 1;
             result.samples += r.samples.counts().samples();
@@ -161,7 +179,11 @@ pub fn solve(
                 ok = false;
                 break;
             }
-            segments.push(Segment { manifold: task.manifold, constraint: problem.constraint(task.manifold), waypoints: r.path });
+            segments.push(Segment {
+                manifold: task.manifold,
+                constraint: problem.constraint(task.manifold),
+                waypoints: r.path,
+            });
         }
         if ok {
             result.success = true;
@@ -179,7 +201,14 @@ pub fn solve(
     result
 }
 
-fn plan_task(world: &mut World, problem: &Problem, task: &MotionTask, opts: &SolveOptions, attempt: usize, index: usize) -> MotionResult {
+fn plan_task(
+    world: &mut World,
+    problem: &Problem,
+    task: &MotionTask,
+    opts: &SolveOptions,
+    attempt: usize,
+    index: usize,
+) -> MotionResult {
     if let Err(e) = problem.prepare_world(world, task.manifold) {
         return motion_failure(e.to_string());
     }
@@ -189,7 +218,10 @@ fn plan_task(world: &mut World, problem: &Problem, task: &MotionTask, opts: &Sol
         goals: vec![task.goal.clone()],
         space: task.space,
         time_limit: opts.motion_time,
-        seed: opts.seed.wrapping_mul(1_000_003).wrapping_add((attempt * 64 + index) as u64),
+        seed: opts
+            .seed
+            .wrapping_mul(1_000_003)
+            .wrapping_add((attempt * 64 + index) as u64),
         guidance: task.guidance.clone(),
         options: opts.motion,
     };
@@ -201,7 +233,15 @@ fn plan_task(world: &mut World, problem: &Problem, task: &MotionTask, opts: &Sol
 
 /// Sum of joint-space distances between consecutive waypoints.
 pub fn path_length(path: &[Vec<f64>]) -> f64 {
-    path.windows(2).map(|w| w[0].iter().zip(&w[1]).map(|(a, b)| (a - b) * (a - b)).sum::<f64>().sqrt()).sum()
+    path.windows(2)
+        .map(|w| {
+            w[0].iter()
+                .zip(&w[1])
+                .map(|(a, b)| (a - b) * (a - b))
+                .sum::<f64>()
+                .sqrt()
+        })
+        .sum()
 }
 
 fn close(a: &[f64], b: &[f64]) -> bool {
@@ -223,22 +263,32 @@ pub fn verify_solution(
 ) -> Result<(), String> {
     let first = segments.first().ok_or("no segments")?;
     let last = segments.last().ok_or("no segments")?;
-    if first.manifold != start.manifold || !first.waypoints.first().is_some_and(|q| close(q, &start.q)) {
+    if first.manifold != start.manifold
+        || !first.waypoints.first().is_some_and(|q| close(q, &start.q))
+    {
         return Err("the solution does not begin at the start".into());
     }
     if last.manifold != goal.manifold || !last.waypoints.last().is_some_and(|q| close(q, &goal.q)) {
         return Err("the solution does not end at the goal".into());
     }
     for (i, w) in segments.windows(2).enumerate() {
-        let (a, b) = (w[0].waypoints.last().ok_or("empty segment")?, w[1].waypoints.first().ok_or("empty segment")?);
+        let (a, b) = (
+            w[0].waypoints.last().ok_or("empty segment")?,
+            w[1].waypoints.first().ok_or("empty segment")?,
+        );
         if !close(a, b) {
             return Err(format!("segments {i} and {} do not meet", i + 1));
         }
         let joined = problem.intersections.iter().any(|x| {
-            ((x.a == w[0].manifold && x.b == w[1].manifold) || (x.b == w[0].manifold && x.a == w[1].manifold)) && close(&x.q, a)
+            ((x.a == w[0].manifold && x.b == w[1].manifold)
+                || (x.b == w[0].manifold && x.a == w[1].manifold))
+                && close(&x.q, a)
         });
         if !joined {
-            return Err(format!("segments {i} and {} meet outside an intersection of their manifolds", i + 1));
+            return Err(format!(
+                "segments {i} and {} meet outside an intersection of their manifolds",
+                i + 1
+            ));
         }
     }
     let err = |e: WorldError| e.to_string();
@@ -255,18 +305,34 @@ pub fn verify_solution(
             if let Some(c) = &s.constraint {
                 let viol = c.violation(world, q).map_err(|e| e.to_string())?;
                 if viol > tolerance {
-                    return Err(format!("segment {i} waypoint {k}: constraint violated by {viol:.2e}"));
+                    return Err(format!(
+                        "segment {i} waypoint {k}: constraint violated by {viol:.2e}"
+                    ));
                 }
             }
         }
         for (k, w) in s.waypoints.windows(2).enumerate() {
-            let n = w[0].iter().zip(&w[1]).map(|(a, b)| ((a - b).abs() / step).ceil() as usize).max().unwrap_or(1).max(1);
+            let n = w[0]
+                .iter()
+                .zip(&w[1])
+                .map(|(a, b)| ((a - b).abs() / step).ceil() as usize)
+                .max()
+                .unwrap_or(1)
+                .max(1);
             for j in 1..n {
                 let t = j as f64 / n as f64;
-                let q: Vec<f64> = w[0].iter().zip(&w[1]).map(|(a, b)| a + (b - a) * t).collect();
+                let q: Vec<f64> = w[0]
+                    .iter()
+                    .zip(&w[1])
+                    .map(|(a, b)| a + (b - a) * t)
+                    .collect();
                 let v = world.check(&q).map_err(err)?;
                 if v != Validity::Valid {
-                    return Err(format!("segment {i} between waypoints {k} and {}: {}", k + 1, v.as_str()));
+                    return Err(format!(
+                        "segment {i} between waypoints {k} and {}: {}",
+                        k + 1,
+                        v.as_str()
+                    ));
                 }
             }
         }

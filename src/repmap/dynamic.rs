@@ -26,7 +26,11 @@ impl SubRoadmap {
         let shortest = ds[goal];
         // A radius of 0 would keep only the start and goal nodes: give it a floor.
         let radius = (initial * shortest).max(1e-6) * (1.0 + 1e-6);
-        SubRoadmap { h, radius, shortest }
+        SubRoadmap {
+            h,
+            radius,
+            shortest,
+        }
     }
 
     /// Whether node `n` is in the sub-roadmap.
@@ -51,6 +55,9 @@ impl SubRoadmap {
 
     /// Nodes in the sub-roadmap.
     pub fn size(&self) -> usize {
-        self.h.iter().filter(|h| (**h as f64) <= self.radius).count()
+        self.h
+            .iter()
+            .filter(|h| (**h as f64) <= self.radius)
+            .count()
     }
 }

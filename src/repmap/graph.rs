@@ -51,7 +51,14 @@ impl TaskGraph {
             components[e.a.0].push((e.b.0, e.mean_distance));
             components[e.b.0].push((e.a.0, e.mean_distance));
         }
-        let mut g = TaskGraph { k, offsets, manifolds: n, components, crossings: HashMap::new(), intersection_component: Vec::new() };
+        let mut g = TaskGraph {
+            k,
+            offsets,
+            manifolds: n,
+            components,
+            crossings: HashMap::new(),
+            intersection_component: Vec::new(),
+        };
         for (i, x) in problem.intersections.iter().enumerate() {
             let d = gmm.try_predict(&x.q).map_or(0, |c| c.0);
             g.intersection_component.push(d);
@@ -86,7 +93,13 @@ impl TaskGraph {
     pub fn key(&self, node: usize) -> NodeKey {
         let (gm, d) = (node / self.k, node % self.k);
         let f = self.offsets.partition_point(|&o| o <= gm) - 1;
-        NodeKey { manifold: ManifoldId { foliation: FoliationId(f), co_parameter: gm - self.offsets[f] }, component: d }
+        NodeKey {
+            manifold: ManifoldId {
+                foliation: FoliationId(f),
+                co_parameter: gm - self.offsets[f],
+            },
+            component: d,
+        }
     }
 
     /// Calls `visit(neighbour, edge)` for every neighbour of `node`.

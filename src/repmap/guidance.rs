@@ -15,7 +15,10 @@ pub type Atlases = HashMap<usize, Vec<Vec<f64>>>;
 /// The Gaussian of GMM component `d` as sampling guidance (μ + L z, no scaling).
 pub fn gaussian(gmm: &Gmm, d: usize) -> Option<GaussianComponent> {
     let c = gmm.component(ComponentId(d))?;
-    Some(GaussianComponent { mean: c.mean.clone(), cholesky: c.cholesky().to_vec() })
+    Some(GaussianComponent {
+        mean: c.mean.clone(),
+        cholesky: c.cholesky().to_vec(),
+    })
 }
 
 /// Softmax of `xs`.
@@ -46,7 +49,13 @@ pub fn build_guidance(
     goal: &[f64],
     p: &RepMapParams,
 ) -> Guidance {
-    let mut g = Guidance::gaussians(components.iter().filter_map(|d| gaussian(gmm, *d)).collect(), p.sample_ratio);
+    let mut g = Guidance::gaussians(
+        components
+            .iter()
+            .filter_map(|d| gaussian(gmm, *d))
+            .collect(),
+        p.sample_ratio,
+    );
     let Some(atlases) = atlases else { return g };
     let f = problem.foliation(m.foliation);
     let mut alpha: Vec<(f64, usize)> = Vec::new();
@@ -55,7 +64,13 @@ pub fn build_guidance(
     for d in components {
         let mut found = false;
         for (theta, s) in f.similarity.neighbours(m.co_parameter) {
-            let node = graph.node(ManifoldId { foliation: m.foliation, co_parameter: theta }, *d);
+            let node = graph.node(
+                ManifoldId {
+                    foliation: m.foliation,
+                    co_parameter: theta,
+                },
+                *d,
+            );
             if s >= p.atlas_similarity && atlases.get(&node).is_some_and(|a| !a.is_empty()) {
                 alpha.push((s, node));
                 beta.push((s, weights.beta(node)));
@@ -65,18 +80,34 @@ pub fn build_guidance(
         with_atlas += found as usize;
     }
     alpha.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1))); // Alg. 1 line 17
-    let mut charts = vec![ChartSeed { origin: start.to_vec(), weight: 1.0 }, ChartSeed { origin: goal.to_vec(), weight: 1.0 }];
+    let mut charts = vec![
+        ChartSeed {
+            origin: start.to_vec(),
+            weight: 1.0,
+        },
+        ChartSeed {
+            origin: goal.to_vec(),
+            weight: 1.0,
+        },
+    ];
     'outer: for (s, node) in &alpha {
         for q in &atlases[node] {
             if charts.len() >= p.max_charts {
                 break 'outer;
             }
-            charts.push(ChartSeed { origin: q.clone(), weight: *s });
+            charts.push(ChartSeed {
+                origin: q.clone(),
+                weight: *s,
+            });
         }
     }
     let sm = softmax(&beta.iter().map(|b| b.0).collect::<Vec<_>>());
     let beta_result: f64 = sm.iter().zip(&beta).map(|(w, b)| w * b.1).sum(); // Alg. 1 lines 24-28
-    g.beta = if components.is_empty() { 0.0 } else { (beta_result * with_atlas as f64 / components.len() as f64).clamp(0.0, 1.0) };
+    g.beta = if components.is_empty() {
+        0.0
+    } else {
+        (beta_result * with_atlas as f64 / components.len() as f64).clamp(0.0, 1.0)
+    };
     if alpha.is_empty() {
         g.beta = 0.0;
     }

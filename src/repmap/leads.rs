@@ -80,7 +80,10 @@ pub fn shortest_lead(
     let mut v = goal;
     loop {
         let (u, via) = prev[v];
-        steps.push(LeadStep { node: v, via: (via != u32::MAX).then_some(via as usize) });
+        steps.push(LeadStep {
+            node: v,
+            via: (via != u32::MAX).then_some(via as usize),
+        });
         if v == start {
             break;
         }

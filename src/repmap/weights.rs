@@ -59,7 +59,10 @@ impl Default for RepMapParams {
 impl RepMapParams {
     /// The defaults for a robot: the sample ratio of the reference code (Fetch 0.95, UR5 0.7).
     pub fn for_robot(robot: &str) -> RepMapParams {
-        RepMapParams { sample_ratio: if robot == "ur5" { 0.7 } else { 0.95 }, ..Default::default() }
+        RepMapParams {
+            sample_ratio: if robot == "ur5" { 0.7 } else { 0.95 },
+            ..Default::default()
+        }
     }
 }
 
@@ -84,7 +87,10 @@ impl StageCounts {
 
     /// Total records.
     pub fn total(&self) -> u32 {
-        self.by_component.iter().map(|(_, n)| n.iter().sum::<u32>()).sum()
+        self.by_component
+            .iter()
+            .map(|(_, n)| n.iter().sum::<u32>())
+            .sum()
     }
 }
 
@@ -92,7 +98,9 @@ impl StageCounts {
 pub fn count_samples(gmm: &Gmm, result: &MotionResult) -> (StageCounts, StageCounts) {
     let (mut before, mut after) = (StageCounts::default(), StageCounts::default());
     for r in result.samples.iter() {
-        let Some(d) = gmm.try_predict(r.q) else { continue };
+        let Some(d) = gmm.try_predict(r.q) else {
+            continue;
+        };
         match r.stage {
             Stage::Before => before.add(d.0, r.status),
             Stage::After => after.add(d.0, r.status),
@@ -184,11 +192,16 @@ pub fn apply_update(
         p.p_large * c(SampleStatus::EnvCollision)
             + s * (p.p_small * c(SampleStatus::Valid)
                 + p.p_large
-                    * (c(SampleStatus::ObjectCollision) + c(SampleStatus::ConstraintViolated) + c(SampleStatus::ProjectionFailed)))
+                    * (c(SampleStatus::ObjectCollision)
+                        + c(SampleStatus::ConstraintViolated)
+                        + c(SampleStatus::ProjectionFailed)))
     }; // Eq. (1)
     for theta in 0..f.len() {
         let s = f.similarity.get(theta, planned.co_parameter);
-        let m = ManifoldId { foliation: planned.foliation, co_parameter: theta };
+        let m = ManifoldId {
+            foliation: planned.foliation,
+            co_parameter: theta,
+        };
         for (d, n) in &before.by_component {
             let node = graph.node(m, *d);
             if include(node) {

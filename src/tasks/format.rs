@@ -227,7 +227,11 @@ struct Ctx<'a> {
 
 impl Ctx<'_> {
     fn err(&self, field: impl Into<String>, message: impl Into<String>) -> TaskError {
-        TaskError::Field { file: self.file.to_owned(), field: field.into(), message: message.into() }
+        TaskError::Field {
+            file: self.file.to_owned(),
+            field: field.into(),
+            message: message.into(),
+        }
     }
 
     fn missing(&self, field: impl Into<String>, expected: &str) -> TaskError {
@@ -243,14 +247,24 @@ impl Ctx<'_> {
     }
 
     fn pose(&self, field: &str, p: &RawPose) -> Result<Isometry3<f64>, TaskError> {
-        let t = p.position.ok_or_else(|| self.missing(format!("{field}.position"), "[x, y, z]"))?;
+        let t = p
+            .position
+            .ok_or_else(|| self.missing(format!("{field}.position"), "[x, y, z]"))?;
         let r = p.rpy.unwrap_or([0.0; 3]);
         self.finite(field, &t)?;
         self.finite(field, &r)?;
-        Ok(Isometry3::from_parts(Translation3::new(t[0], t[1], t[2]), UnitQuaternion::from_euler_angles(r[0], r[1], r[2])))
+        Ok(Isometry3::from_parts(
+            Translation3::new(t[0], t[1], t[2]),
+            UnitQuaternion::from_euler_angles(r[0], r[1], r[2]),
+        ))
     }
 
-    fn range(&self, field: &str, v: Option<[f64; 2]>, default: [f64; 2]) -> Result<[f64; 2], TaskError> {
+    fn range(
+        &self,
+        field: &str,
+        v: Option<[f64; 2]>,
+        default: [f64; 2],
+    ) -> Result<[f64; 2], TaskError> {
         let v = v.unwrap_or(default);
         self.finite(field, &v)?;
         if v[0] > v[1] {
@@ -259,19 +273,31 @@ impl Ctx<'_> {
         Ok(v)
     }
 
-    fn tolerance(&self, field: &str, v: Option<[f64; 3]>, free_at: f64) -> Result<[Option<f64>; 3], TaskError> {
+    fn tolerance(
+        &self,
+        field: &str,
+        v: Option<[f64; 3]>,
+        free_at: f64,
+    ) -> Result<[Option<f64>; 3], TaskError> {
         let v = v.ok_or_else(|| self.missing(field, "[tx, ty, tz] (use inf for a free axis)"))?;
         let mut out = [None; 3];
         for (i, t) in v.iter().enumerate() {
             if t.is_nan() || *t < 0.0 {
-                return Err(self.err(format!("{field}[{i}]"), format!("expected a tolerance >= 0 or inf, got {t}")));
+                return Err(self.err(
+                    format!("{field}[{i}]"),
+                    format!("expected a tolerance >= 0 or inf, got {t}"),
+                ));
             }
             out[i] = (*t < free_at).then_some(*t);
         }
         Ok(out)
     }
 
-    fn placements(&self, field: &str, list: &[RawPlacement]) -> Result<Vec<Isometry3<f64>>, TaskError> {
+    fn placements(
+        &self,
+        field: &str,
+        list: &[RawPlacement],
+    ) -> Result<Vec<Isometry3<f64>>, TaskError> {
         let mut out = Vec::new();
         for (i, p) in list.iter().enumerate() {
             let f = format!("{field}[{i}]");
@@ -282,23 +308,46 @@ impl Ctx<'_> {
                         self.finite(&f, &r)?;
                         Ok(UnitQuaternion::from_euler_angles(r[0], r[1], r[2]))
                     }
-                    (None, y) => Ok(UnitQuaternion::from_euler_angles(0.0, 0.0, y.unwrap_or(yaw))),
+                    (None, y) => Ok(UnitQuaternion::from_euler_angles(
+                        0.0,
+                        0.0,
+                        y.unwrap_or(yaw),
+                    )),
                 }
             };
-            let count = [p.grid.is_some(), p.yaw_range.is_some(), p.line.is_some()].iter().filter(|b| **b).count();
+            let count = [p.grid.is_some(), p.yaw_range.is_some(), p.line.is_some()]
+                .iter()
+                .filter(|b| **b)
+                .count();
             if count > 1 {
-                return Err(self.err(&f, "give one of `grid`, `yaw_range`, `line` (or a single `position`)"));
+                return Err(self.err(
+                    &f,
+                    "give one of `grid`, `yaw_range`, `line` (or a single `position`)",
+                ));
             }
-            let at = |t: Vector3<f64>, r: UnitQuaternion<f64>| Isometry3::from_parts(Translation3::from(t), r);
+            let at = |t: Vector3<f64>, r: UnitQuaternion<f64>| {
+                Isometry3::from_parts(Translation3::from(t), r)
+            };
             if let Some(g) = &p.grid {
                 self.finite(&f, &[g.x, g.y, g.z].concat())?;
                 let axis = |a: [f64; 3], name: &str| -> Result<Vec<f64>, TaskError> {
                     let n = a[2];
                     if n < 1.0 || n.fract() != 0.0 {
-                        return Err(self.err(format!("{f}.grid.{name}"), "expected [from, to, count] with count a positive integer"));
+                        return Err(self.err(
+                            format!("{f}.grid.{name}"),
+                            "expected [from, to, count] with count a positive integer",
+                        ));
                     }
                     let n = n as usize;
-                    Ok((0..n).map(|k| if n == 1 { a[0] } else { a[0] + (a[1] - a[0]) * k as f64 / (n - 1) as f64 }).collect())
+                    Ok((0..n)
+                        .map(|k| {
+                            if n == 1 {
+                                a[0]
+                            } else {
+                                a[0] + (a[1] - a[0]) * k as f64 / (n - 1) as f64
+                            }
+                        })
+                        .collect())
                 };
                 let r = rot(0.0)?;
                 for x in axis(g.x, "x")? {
@@ -309,15 +358,27 @@ impl Ctx<'_> {
                     }
                 }
             } else if let Some(yr) = p.yaw_range {
-                let t = p.position.ok_or_else(|| self.missing(format!("{f}.position"), "[x, y, z] for a yaw_range"))?;
+                let t = p.position.ok_or_else(|| {
+                    self.missing(format!("{f}.position"), "[x, y, z] for a yaw_range")
+                })?;
                 self.finite(&f, &yr)?;
                 if yr[2] < 1.0 || yr[2].fract() != 0.0 {
-                    return Err(self.err(format!("{f}.yaw_range"), "expected [from, to, count] with count a positive integer"));
+                    return Err(self.err(
+                        format!("{f}.yaw_range"),
+                        "expected [from, to, count] with count a positive integer",
+                    ));
                 }
                 let n = yr[2] as usize;
                 for k in 0..n {
-                    let yaw = if n == 1 { yr[0] } else { yr[0] + (yr[1] - yr[0]) * k as f64 / (n - 1) as f64 };
-                    out.push(at(Vector3::from(t), UnitQuaternion::from_euler_angles(0.0, 0.0, yaw)));
+                    let yaw = if n == 1 {
+                        yr[0]
+                    } else {
+                        yr[0] + (yr[1] - yr[0]) * k as f64 / (n - 1) as f64
+                    };
+                    out.push(at(
+                        Vector3::from(t),
+                        UnitQuaternion::from_euler_angles(0.0, 0.0, yaw),
+                    ));
                 }
             } else if let Some(l) = &p.line {
                 self.finite(&f, &[l.from, l.to].concat())?;
@@ -326,11 +387,20 @@ impl Ctx<'_> {
                 }
                 let r = rot(0.0)?;
                 for k in 0..l.count {
-                    let s = if l.count == 1 { 0.0 } else { k as f64 / (l.count - 1) as f64 };
-                    out.push(at(Vector3::from(l.from) * (1.0 - s) + Vector3::from(l.to) * s, r));
+                    let s = if l.count == 1 {
+                        0.0
+                    } else {
+                        k as f64 / (l.count - 1) as f64
+                    };
+                    out.push(at(
+                        Vector3::from(l.from) * (1.0 - s) + Vector3::from(l.to) * s,
+                        r,
+                    ));
                 }
             } else {
-                let t = p.position.ok_or_else(|| self.missing(format!("{f}.position"), "[x, y, z]"))?;
+                let t = p
+                    .position
+                    .ok_or_else(|| self.missing(format!("{f}.position"), "[x, y, z]"))?;
                 self.finite(&f, &t)?;
                 out.push(at(Vector3::from(t), rot(0.0)?));
             }
@@ -348,10 +418,15 @@ impl TaskSpec {
     pub fn parse(file: &str, default_name: &str, text: &str) -> Result<TaskSpec, TaskError> {
         let raw: RawTask = toml::from_str(text).map_err(|e| TaskError::Toml {
             file: file.to_owned(),
-            message: e.message().to_owned() + &e.span().map(|s| format!(" (at byte {})", s.start)).unwrap_or_default(),
+            message: e.message().to_owned()
+                + &e.span()
+                    .map(|s| format!(" (at byte {})", s.start))
+                    .unwrap_or_default(),
         })?;
         let c = Ctx { file };
-        let scene = raw.scene.ok_or_else(|| c.missing("scene", "a shipped scene name or a scene file"))?;
+        let scene = raw
+            .scene
+            .ok_or_else(|| c.missing("scene", "a shipped scene name or a scene file"))?;
 
         let mut grasp_sets = BTreeMap::new();
         for (name, g) in &raw.grasps {
@@ -359,9 +434,16 @@ impl TaskSpec {
             let generator = match g.generator.as_str() {
                 "around" => GraspGenerator::Around,
                 "top" => GraspGenerator::Top,
-                other => return Err(c.err(format!("{f}.generator"), format!("`{other}` is not a generator (expected around or top)"))),
+                other => {
+                    return Err(c.err(
+                        format!("{f}.generator"),
+                        format!("`{other}` is not a generator (expected around or top)"),
+                    ))
+                }
             };
-            let count = g.count.ok_or_else(|| c.missing(format!("{f}.count"), "the number of grasps"))?;
+            let count = g
+                .count
+                .ok_or_else(|| c.missing(format!("{f}.count"), "the number of grasps"))?;
             if count == 0 {
                 return Err(c.err(format!("{f}.count"), "expected at least one grasp"));
             }
@@ -373,7 +455,11 @@ impl TaskSpec {
                     generator,
                     count,
                     shape: g.shape.clone().unwrap_or_default(),
-                    azimuth: c.range(&format!("{f}.azimuth"), g.azimuth, [0.0, std::f64::consts::TAU])?,
+                    azimuth: c.range(
+                        &format!("{f}.azimuth"),
+                        g.azimuth,
+                        [0.0, std::f64::consts::TAU],
+                    )?,
                     height: c.range(&format!("{f}.height"), g.height, [0.0, 0.0])?,
                     tilt: c.range(&format!("{f}.tilt"), g.tilt, [0.0, 0.0])?,
                     depth,
@@ -388,70 +474,141 @@ impl TaskSpec {
         let mut foliations: Vec<FoliationSpec> = Vec::new();
         for (i, f) in raw.foliation.iter().enumerate() {
             let field = format!("foliation[{i}]");
-            let name = f.name.clone().ok_or_else(|| c.missing(format!("{field}.name"), "a name"))?;
+            let name = f
+                .name
+                .clone()
+                .ok_or_else(|| c.missing(format!("{field}.name"), "a name"))?;
             if foliations.iter().any(|x| x.name == name) {
                 return Err(c.err(format!("{field}.name"), format!("`{name}` is used twice")));
             }
             let kind = match f.kind.as_deref() {
                 Some("placement") => FoliationKind::Placement,
                 Some("grasp") => FoliationKind::Grasp,
-                Some(other) => return Err(c.err(format!("{field}.kind"), format!("`{other}` is not a kind (expected placement or grasp)"))),
+                Some(other) => {
+                    return Err(c.err(
+                        format!("{field}.kind"),
+                        format!("`{other}` is not a kind (expected placement or grasp)"),
+                    ))
+                }
                 None => return Err(c.missing(format!("{field}.kind"), "placement or grasp")),
             };
             let spec = match kind {
                 FoliationKind::Placement => {
-                    if f.grasps.is_some() || f.reference.is_some() || f.position_tolerance.is_some() || f.orientation_tolerance.is_some() {
+                    if f.grasps.is_some()
+                        || f.reference.is_some()
+                        || f.position_tolerance.is_some()
+                        || f.orientation_tolerance.is_some()
+                    {
                         return Err(c.err(&field, "a placement foliation takes only `placements`"));
                     }
                     let placements = c.placements(&format!("{field}.placements"), &f.placements)?;
                     if placements.is_empty() {
-                        return Err(c.missing(format!("{field}.placements"), "at least one placement"));
+                        return Err(
+                            c.missing(format!("{field}.placements"), "at least one placement")
+                        );
                     }
-                    FoliationSpec { name, kind, placements, grasps: String::new(), tolerance: None }
+                    FoliationSpec {
+                        name,
+                        kind,
+                        placements,
+                        grasps: String::new(),
+                        tolerance: None,
+                    }
                 }
                 FoliationKind::Grasp => {
                     if !f.placements.is_empty() {
-                        return Err(c.err(format!("{field}.placements"), "a grasp foliation has grasps, not placements"));
+                        return Err(c.err(
+                            format!("{field}.placements"),
+                            "a grasp foliation has grasps, not placements",
+                        ));
                     }
-                    let grasps = f.grasps.clone().ok_or_else(|| c.missing(format!("{field}.grasps"), "the name of a [grasps.NAME] set"))?;
+                    let grasps = f.grasps.clone().ok_or_else(|| {
+                        c.missing(format!("{field}.grasps"), "the name of a [grasps.NAME] set")
+                    })?;
                     if !grasp_sets.contains_key(&grasps) {
-                        return Err(c.err(format!("{field}.grasps"), format!("`{grasps}` is not a [grasps.NAME] set")));
+                        return Err(c.err(
+                            format!("{field}.grasps"),
+                            format!("`{grasps}` is not a [grasps.NAME] set"),
+                        ));
                     }
-                    let reference = c.pose(&format!("{field}.reference"), f.reference.as_ref().ok_or_else(|| c.missing(format!("{field}.reference"), "{ position = [..], rpy = [..] }"))?)?;
+                    let reference = c.pose(
+                        &format!("{field}.reference"),
+                        f.reference.as_ref().ok_or_else(|| {
+                            c.missing(
+                                format!("{field}.reference"),
+                                "{ position = [..], rpy = [..] }",
+                            )
+                        })?,
+                    )?;
                     let tolerance = PoseTolerance {
                         reference,
-                        position: c.tolerance(&format!("{field}.position_tolerance"), f.position_tolerance, FREE_POSITION_AT)?,
-                        orientation: c.tolerance(&format!("{field}.orientation_tolerance"), f.orientation_tolerance, FREE_ORIENTATION_AT)?,
+                        position: c.tolerance(
+                            &format!("{field}.position_tolerance"),
+                            f.position_tolerance,
+                            FREE_POSITION_AT,
+                        )?,
+                        orientation: c.tolerance(
+                            &format!("{field}.orientation_tolerance"),
+                            f.orientation_tolerance,
+                            FREE_ORIENTATION_AT,
+                        )?,
                     };
-                    FoliationSpec { name, kind, placements: Vec::new(), grasps, tolerance: Some(tolerance) }
+                    FoliationSpec {
+                        name,
+                        kind,
+                        placements: Vec::new(),
+                        grasps,
+                        tolerance: Some(tolerance),
+                    }
                 }
             };
             foliations.push(spec);
         }
         let find = |field: &str, name: &str| -> Result<usize, TaskError> {
-            foliations.iter().position(|f| f.name == name).ok_or_else(|| {
-                let known: Vec<_> = foliations.iter().map(|f| f.name.as_str()).collect();
-                c.err(field, format!("`{name}` is not a foliation (foliations: {})", known.join(", ")))
-            })
+            foliations
+                .iter()
+                .position(|f| f.name == name)
+                .ok_or_else(|| {
+                    let known: Vec<_> = foliations.iter().map(|f| f.name.as_str()).collect();
+                    c.err(
+                        field,
+                        format!(
+                            "`{name}` is not a foliation (foliations: {})",
+                            known.join(", ")
+                        ),
+                    )
+                })
         };
 
         let mut intersections = Vec::new();
         for (i, x) in raw.intersection.iter().enumerate() {
             let field = format!("intersection[{i}]");
-            let [a, b] = x.between.clone().ok_or_else(|| c.missing(format!("{field}.between"), "[foliation, foliation]"))?;
-            let (ia, ib) = (find(&format!("{field}.between[0]"), &a)?, find(&format!("{field}.between[1]"), &b)?);
+            let [a, b] = x
+                .between
+                .clone()
+                .ok_or_else(|| c.missing(format!("{field}.between"), "[foliation, foliation]"))?;
+            let (ia, ib) = (
+                find(&format!("{field}.between[0]"), &a)?,
+                find(&format!("{field}.between[1]"), &b)?,
+            );
             let attempts = x.attempts.unwrap_or(2000);
             let (ka, kb) = (foliations[ia].kind, foliations[ib].kind);
             let spec = match (ka, kb) {
                 (FoliationKind::Placement, FoliationKind::Placement) => {
-                    return Err(c.err(format!("{field}.between"), "two placement foliations cannot intersect (the object rests in both)"))
+                    return Err(c.err(
+                        format!("{field}.between"),
+                        "two placement foliations cannot intersect (the object rests in both)",
+                    ))
                 }
                 (FoliationKind::Grasp, FoliationKind::Grasp) => {
                     if foliations[ia].grasps != foliations[ib].grasps {
                         return Err(c.err(format!("{field}.between"), "grasp foliations hand over with the same grasp: they must use the same [grasps] set"));
                     }
                     if x.object_poses.is_empty() {
-                        return Err(c.missing(format!("{field}.object_poses"), "object poses inside both constraints"));
+                        return Err(c.missing(
+                            format!("{field}.object_poses"),
+                            "object poses inside both constraints",
+                        ));
                     }
                     let poses = x
                         .object_poses
@@ -461,33 +618,65 @@ impl TaskSpec {
                         .collect::<Result<Vec<_>, _>>()?;
                     for (k, p) in poses.iter().enumerate() {
                         for f in [ia, ib] {
-                            let v = foliations[f].tolerance.as_ref().map_or(0.0, |t| t.violation(p));
+                            let v = foliations[f]
+                                .tolerance
+                                .as_ref()
+                                .map_or(0.0, |t| t.violation(p));
                             if v > 1e-9 {
                                 return Err(c.err(
                                     format!("{field}.object_poses[{k}]"),
-                                    format!("outside the constraint of `{}` by {v:.4}", foliations[f].name),
+                                    format!(
+                                        "outside the constraint of `{}` by {v:.4}",
+                                        foliations[f].name
+                                    ),
                                 ));
                             }
                         }
                     }
-                    IntersectionSpec::GraspGrasp { a: ia, b: ib, object_poses: poses, attempts }
+                    IntersectionSpec::GraspGrasp {
+                        a: ia,
+                        b: ib,
+                        object_poses: poses,
+                        attempts,
+                    }
                 }
                 _ => {
                     if !x.object_poses.is_empty() {
-                        return Err(c.err(format!("{field}.object_poses"), "placement/grasp intersections happen at the placements"));
+                        return Err(c.err(
+                            format!("{field}.object_poses"),
+                            "placement/grasp intersections happen at the placements",
+                        ));
                     }
-                    let (p, g) = if ka == FoliationKind::Placement { (ia, ib) } else { (ib, ia) };
-                    IntersectionSpec::PlacementGrasp { placement: p, grasp: g, attempts }
+                    let (p, g) = if ka == FoliationKind::Placement {
+                        (ia, ib)
+                    } else {
+                        (ib, ia)
+                    };
+                    IntersectionSpec::PlacementGrasp {
+                        placement: p,
+                        grasp: g,
+                        attempts,
+                    }
                 }
             };
             intersections.push(spec);
         }
 
-        let sg = raw.start_goal.ok_or_else(|| c.missing("start_goal", "[start_goal] with foliation, start, goal, pairs"))?;
-        let sgf = sg.foliation.ok_or_else(|| c.missing("start_goal.foliation", "a placement foliation"))?;
+        let sg = raw.start_goal.ok_or_else(|| {
+            c.missing(
+                "start_goal",
+                "[start_goal] with foliation, start, goal, pairs",
+            )
+        })?;
+        let sgf = sg
+            .foliation
+            .ok_or_else(|| c.missing("start_goal.foliation", "a placement foliation"))?;
         let fi = find("start_goal.foliation", &sgf)?;
         if foliations[fi].kind != FoliationKind::Placement {
-            return Err(c.err("start_goal.foliation", format!("`{sgf}` is not a placement foliation")));
+            return Err(c.err(
+                "start_goal.foliation",
+                format!("`{sgf}` is not a placement foliation"),
+            ));
         }
         let n = foliations[fi].placements.len();
         let indices = |field: &str, v: Option<Vec<usize>>| -> Result<Vec<usize>, TaskError> {
@@ -496,7 +685,10 @@ impl TaskSpec {
                 return Err(c.err(field, "expected at least one placement index"));
             }
             if let Some(bad) = v.iter().find(|i| **i >= n) {
-                return Err(c.err(field, format!("placement {bad} does not exist (`{sgf}` has {n})")));
+                return Err(c.err(
+                    field,
+                    format!("placement {bad} does not exist (`{sgf}` has {n})"),
+                ));
             }
             Ok(v)
         };
@@ -516,7 +708,12 @@ impl TaskSpec {
             grasp_sets,
             foliations,
             intersections,
-            start_goal: StartGoalSpec { foliation: fi, start, goal, pairs: sg.pairs.unwrap_or(50) },
+            start_goal: StartGoalSpec {
+                foliation: fi,
+                start,
+                goal,
+                pairs: sg.pairs.unwrap_or(50),
+            },
             ik_restarts: raw.generation.ik_restarts.unwrap_or(8),
             approach,
         })

@@ -14,7 +14,8 @@ use rayon::prelude::*;
 use super::format::{IntersectionSpec, TaskSpec};
 use super::{grasps, TaskError};
 use crate::foliation::{
-    Action, Endpoint, Foliation, FoliationId, FoliationKind, GenerationStats, Intersection, IntersectionStats, ManifoldId, Problem,
+    Action, Endpoint, Foliation, FoliationId, FoliationKind, GenerationStats, Intersection,
+    IntersectionStats, ManifoldId, Problem,
 };
 use crate::world::{IkOptions, Robot, Scene, Validity, World};
 
@@ -29,7 +30,13 @@ fn rng_for(seed: u64, entry: u64, attempt: u64) -> ChaCha8Rng {
 
 /// Whether every state on the straight joint-space segment a → b is valid.
 pub fn segment_valid(world: &mut World, a: &[f64], b: &[f64]) -> bool {
-    let n = a.iter().zip(b).map(|(x, y)| ((x - y).abs() / CHECK_STEP).ceil() as usize).max().unwrap_or(0).max(1);
+    let n = a
+        .iter()
+        .zip(b)
+        .map(|(x, y)| ((x - y).abs() / CHECK_STEP).ceil() as usize)
+        .max()
+        .unwrap_or(0)
+        .max(1);
     let mut q = vec![0.0; a.len()];
     (0..=n).all(|k| {
         let s = k as f64 / n as f64;
@@ -54,7 +61,13 @@ struct Job {
 }
 
 /// Generates the problem of `spec` for `robot` in `scene` with `seed`.
-pub fn generate(spec: &TaskSpec, robot: &Robot, scene: &Scene, seed: u64, key: String) -> Result<Problem, TaskError> {
+pub fn generate(
+    spec: &TaskSpec,
+    robot: &Robot,
+    scene: &Scene,
+    seed: u64,
+    key: String,
+) -> Result<Problem, TaskError> {
     let started = Instant::now();
     let object = scene.object.as_ref().ok_or_else(|| TaskError::Field {
         file: spec.name.clone(),
@@ -79,7 +92,10 @@ pub fn generate(spec: &TaskSpec, robot: &Robot, scene: &Scene, seed: u64, key: S
         let list = grasps::generate(g, object, &mut rng).ok_or_else(|| TaskError::Field {
             file: spec.name.clone(),
             field: format!("grasps.{name}.shape"),
-            message: format!("the object `{}` has no shape named `{}`", object.name, g.shape),
+            message: format!(
+                "the object `{}` has no shape named `{}`",
+                object.name, g.shape
+            ),
         })?;
         sets.insert(name.clone(), list);
     }
@@ -108,7 +124,12 @@ pub fn generate(spec: &TaskSpec, robot: &Robot, scene: &Scene, seed: u64, key: S
             FoliationKind::Grasp => {
                 let g = sets[&f.grasps].clone();
                 kept.push((0..g.len()).collect());
-                foliations.push(Foliation::new(f.name.clone(), f.kind, g, f.tolerance.clone()));
+                foliations.push(Foliation::new(
+                    f.name.clone(),
+                    f.kind,
+                    g,
+                    f.tolerance.clone(),
+                ));
             }
         }
     }
@@ -119,7 +140,9 @@ pub fn generate(spec: &TaskSpec, robot: &Robot, scene: &Scene, seed: u64, key: S
         let mut rng = rng_for(seed, e as u64, u64::MAX);
         let mut candidates = Vec::new();
         match x {
-            IntersectionSpec::PlacementGrasp { placement, grasp, .. } => {
+            IntersectionSpec::PlacementGrasp {
+                placement, grasp, ..
+            } => {
                 let (pf, gf) = (&foliations[*placement], &foliations[*grasp]);
                 let tol = gf.tolerance.as_ref();
                 for (pi, p) in pf.co_parameters.iter().enumerate() {
@@ -130,8 +153,14 @@ pub fn generate(spec: &TaskSpec, robot: &Robot, scene: &Scene, seed: u64, key: S
                         candidates.push(Job {
                             entry: e,
                             attempt: 0,
-                            a: ManifoldId { foliation: FoliationId(*placement), co_parameter: pi },
-                            b: ManifoldId { foliation: FoliationId(*grasp), co_parameter: gi },
+                            a: ManifoldId {
+                                foliation: FoliationId(*placement),
+                                co_parameter: pi,
+                            },
+                            b: ManifoldId {
+                                foliation: FoliationId(*grasp),
+                                co_parameter: gi,
+                            },
                             object: *p,
                             grasp: *g,
                             placed: true,
@@ -139,14 +168,22 @@ pub fn generate(spec: &TaskSpec, robot: &Robot, scene: &Scene, seed: u64, key: S
                     }
                 }
             }
-            IntersectionSpec::GraspGrasp { a, b, object_poses, .. } => {
+            IntersectionSpec::GraspGrasp {
+                a, b, object_poses, ..
+            } => {
                 for o in object_poses {
                     for (gi, g) in foliations[*a].co_parameters.iter().enumerate() {
                         candidates.push(Job {
                             entry: e,
                             attempt: 0,
-                            a: ManifoldId { foliation: FoliationId(*a), co_parameter: gi },
-                            b: ManifoldId { foliation: FoliationId(*b), co_parameter: gi },
+                            a: ManifoldId {
+                                foliation: FoliationId(*a),
+                                co_parameter: gi,
+                            },
+                            b: ManifoldId {
+                                foliation: FoliationId(*b),
+                                co_parameter: gi,
+                            },
                             object: *o,
                             grasp: *g,
                             placed: false,
@@ -157,14 +194,26 @@ pub fn generate(spec: &TaskSpec, robot: &Robot, scene: &Scene, seed: u64, key: S
         }
         candidates.shuffle(&mut rng);
         let attempts = match x {
-            IntersectionSpec::PlacementGrasp { attempts, .. } | IntersectionSpec::GraspGrasp { attempts, .. } => *attempts,
+            IntersectionSpec::PlacementGrasp { attempts, .. }
+            | IntersectionSpec::GraspGrasp { attempts, .. } => *attempts,
         };
         candidates.truncate(attempts);
         let names = match x {
-            IntersectionSpec::PlacementGrasp { placement, grasp, .. } => [foliations[*placement].name.clone(), foliations[*grasp].name.clone()],
-            IntersectionSpec::GraspGrasp { a, b, .. } => [foliations[*a].name.clone(), foliations[*b].name.clone()],
+            IntersectionSpec::PlacementGrasp {
+                placement, grasp, ..
+            } => [
+                foliations[*placement].name.clone(),
+                foliations[*grasp].name.clone(),
+            ],
+            IntersectionSpec::GraspGrasp { a, b, .. } => {
+                [foliations[*a].name.clone(), foliations[*b].name.clone()]
+            }
         };
-        stats.intersections.push(IntersectionStats { between: names, found: 0, attempts: candidates.len() });
+        stats.intersections.push(IntersectionStats {
+            between: names,
+            found: 0,
+            attempts: candidates.len(),
+        });
         for (k, mut j) in candidates.into_iter().enumerate() {
             j.attempt = k;
             jobs.push(j);
@@ -180,7 +229,9 @@ pub fn generate(spec: &TaskSpec, robot: &Robot, scene: &Scene, seed: u64, key: S
     // that the intersections of one grasp manifold share an IK branch and can be joined inside it.
     let mut first_pose: BTreeMap<(usize, usize), Isometry3<f64>> = BTreeMap::new();
     for j in &jobs {
-        first_pose.entry((j.b.foliation.0, j.b.co_parameter)).or_insert(j.object);
+        first_pose
+            .entry((j.b.foliation.0, j.b.co_parameter))
+            .or_insert(j.object);
     }
     let seed_jobs: Vec<((usize, usize), Isometry3<f64>)> = first_pose.into_iter().collect();
     let seeds: BTreeMap<(usize, usize), Vec<f64>> = seed_jobs
@@ -191,8 +242,16 @@ pub fn generate(spec: &TaskSpec, robot: &Robot, scene: &Scene, seed: u64, key: S
                 let w = w.as_mut()?;
                 let ee = w.link_index(&ee_name).ok()?;
                 let grasp = foliations[*f].co_parameters[*g];
-                let opts = IkOptions { seed: seed ^ (*g as u64), attempts: ik_restarts, initial: Some(initial.clone()), ..Default::default() };
-                w.ik(ee, &(object * grasp), &opts).ok().flatten().map(|q| ((*f, *g), q))
+                let opts = IkOptions {
+                    seed: seed ^ (*g as u64),
+                    attempts: ik_restarts,
+                    initial: Some(initial.clone()),
+                    ..Default::default()
+                };
+                w.ik(ee, &(object * grasp), &opts)
+                    .ok()
+                    .flatten()
+                    .map(|q| ((*f, *g), q))
             },
         )
         .flatten()
@@ -214,7 +273,9 @@ pub fn generate(spec: &TaskSpec, robot: &Robot, scene: &Scene, seed: u64, key: S
                     field: "world".into(),
                     message: "could not build a worker's world".into(),
                 })?;
-                let start = seeds.get(&(job.b.foliation.0, job.b.co_parameter)).unwrap_or(&initial);
+                let start = seeds
+                    .get(&(job.b.foliation.0, job.b.co_parameter))
+                    .unwrap_or(&initial);
                 intersection_attempt(w, job, start, &ee_name, seed, ik_restarts, approach)
             },
         )
@@ -265,7 +326,13 @@ pub fn generate(spec: &TaskSpec, robot: &Robot, scene: &Scene, seed: u64, key: S
         if s == g {
             continue;
         }
-        let end = |i| Endpoint { manifold: ManifoldId { foliation: pf, co_parameter: i }, q: initial.clone() };
+        let end = |i| Endpoint {
+            manifold: ManifoldId {
+                foliation: pf,
+                co_parameter: i,
+            },
+            q: initial.clone(),
+        };
         start_goal.push((end(s), end(g)));
     }
     stats.time_s = started.elapsed().as_secs_f64();
@@ -305,8 +372,16 @@ fn intersection_attempt(
     }
     let ik_seed = rng_for(seed, job.entry as u64, job.attempt as u64).gen::<u64>();
     // The first restart starts from the grasp's seed configuration (see `generate`).
-    let opts = IkOptions { seed: ik_seed, attempts: restarts, collision_free: true, initial: Some(initial.to_vec()), ..Default::default() };
-    let Some(q) = w.ik(ee, &target, &opts)? else { return Ok(None) };
+    let opts = IkOptions {
+        seed: ik_seed,
+        attempts: restarts,
+        collision_free: true,
+        initial: Some(initial.to_vec()),
+        ..Default::default()
+    };
+    let Some(q) = w.ik(ee, &target, &opts)? else {
+        return Ok(None);
+    };
     if job.placed {
         // The grasp side of the intersection: the same configuration holding the object.
         w.attach_object(ee, &job.grasp.inverse())?;
@@ -316,12 +391,32 @@ fn intersection_attempt(
             return Ok(None);
         }
         let pre = target * Isometry3::translation(-approach, 0.0, 0.0);
-        let pre_opts = IkOptions { seed: ik_seed ^ 1, attempts: 1, collision_free: true, initial: Some(q.clone()), ..Default::default() };
-        let Some(qp) = w.ik(ee, &pre, &pre_opts)? else { return Ok(None) };
+        let pre_opts = IkOptions {
+            seed: ik_seed ^ 1,
+            attempts: 1,
+            collision_free: true,
+            initial: Some(q.clone()),
+            ..Default::default()
+        };
+        let Some(qp) = w.ik(ee, &pre, &pre_opts)? else {
+            return Ok(None);
+        };
         if !segment_valid(w, &qp, &q) {
             return Ok(None);
         }
-        return Ok(Some(Intersection { a: job.a, b: job.b, q, action: Action::GraspRelease, pre_grasp: Some(qp) }));
+        return Ok(Some(Intersection {
+            a: job.a,
+            b: job.b,
+            q,
+            action: Action::GraspRelease,
+            pre_grasp: Some(qp),
+        }));
     }
-    Ok(Some(Intersection { a: job.a, b: job.b, q, action: Action::Handover, pre_grasp: None }))
+    Ok(Some(Intersection {
+        a: job.a,
+        b: job.b,
+        q,
+        action: Action::Handover,
+        pre_grasp: None,
+    }))
 }

@@ -10,14 +10,24 @@ use crate::world::MovableObject;
 
 /// Samples `spec.count` grasps on the named shape of `object` (the first shape when unnamed).
 /// Returns `None` when the object has no such shape.
-pub fn generate(spec: &GraspSpec, object: &MovableObject, rng: &mut impl Rng) -> Option<Vec<Isometry3<f64>>> {
+pub fn generate(
+    spec: &GraspSpec,
+    object: &MovableObject,
+    rng: &mut impl Rng,
+) -> Option<Vec<Isometry3<f64>>> {
     let shape = if spec.shape.is_empty() {
         object.shapes.first()?
     } else {
         object.shapes.iter().find(|s| s.name == spec.shape)?
     };
     let mut out = Vec::with_capacity(spec.count);
-    let uniform = |rng: &mut dyn rand::RngCore, r: [f64; 2]| if r[0] == r[1] { r[0] } else { rng.gen_range(r[0]..r[1]) };
+    let uniform = |rng: &mut dyn rand::RngCore, r: [f64; 2]| {
+        if r[0] == r[1] {
+            r[0]
+        } else {
+            rng.gen_range(r[0]..r[1])
+        }
+    };
     let base = spec.count.div_ceil(if spec.flip { 2 } else { 1 });
     for _ in 0..base {
         let phi = uniform(rng, spec.azimuth);
@@ -57,7 +67,10 @@ mod tests {
             name: "cup".into(),
             shapes: vec![PosedShape {
                 name: "body".into(),
-                shape: Shape::Cylinder { radius: 0.04, length: 0.12 },
+                shape: Shape::Cylinder {
+                    radius: 0.04,
+                    length: 0.12,
+                },
                 pose: Isometry3::translation(0.0, 0.0, 0.06),
             }],
             placement: Isometry3::identity(),
@@ -99,7 +112,9 @@ mod tests {
     fn top_grasps_approach_downwards_and_unknown_shapes_are_none() {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(2);
         let g = generate(&spec(GraspGenerator::Top), &cup(), &mut rng).unwrap();
-        assert!(g.iter().all(|p| ((p.rotation * Vector3::x()) + Vector3::z()).norm() < 1e-9));
+        assert!(g
+            .iter()
+            .all(|p| ((p.rotation * Vector3::x()) + Vector3::z()).norm() < 1e-9));
         let mut s = spec(GraspGenerator::Top);
         s.shape = "handle".into();
         assert!(generate(&s, &cup(), &mut rng).is_none());

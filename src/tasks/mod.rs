@@ -12,18 +12,27 @@ mod grasps;
 
 use std::path::{Path, PathBuf};
 
-pub use format::{FoliationSpec, GraspGenerator, GraspSpec, IntersectionSpec, StartGoalSpec, TaskSpec};
+pub use format::{
+    FoliationSpec, GraspGenerator, GraspSpec, IntersectionSpec, StartGoalSpec, TaskSpec,
+};
 pub use generate::{generate, segment_valid};
 
 use crate::foliation::Problem;
 use crate::world::{Robot, Scene, WorldError};
 
 /// The seven paper tasks, in the order of the paper's Table I.
-pub const PAPER_TASKS: [&str; 7] =
-    ["slide_cup", "rearrange_shelf", "pour_water", "open_bottle", "open_door", "open_drawer", "navigate_maze"];
+pub const PAPER_TASKS: [&str; 7] = [
+    "slide_cup",
+    "rearrange_shelf",
+    "pour_water",
+    "open_bottle",
+    "open_door",
+    "open_drawer",
+    "navigate_maze",
+];
 
 /// Version of the generated problem format; part of the cache key.
-const PROBLEM_FORMAT: u32 = 1;
+const PROBLEM_FORMAT: u32 = 2;
 
 /// Errors of task files and problem generation.
 #[derive(Debug, thiserror::Error)]
@@ -95,15 +104,26 @@ impl TaskSource {
         }
         let path = Path::new(arg);
         if path.is_file() {
-            let text = std::fs::read_to_string(path).map_err(|e| TaskError::Io { path: arg.to_owned(), message: e.to_string() })?;
+            let text = std::fs::read_to_string(path).map_err(|e| TaskError::Io {
+                path: arg.to_owned(),
+                message: e.to_string(),
+            })?;
             return Ok(TaskSource {
                 file: arg.to_owned(),
-                name: path.file_stem().and_then(|s| s.to_str()).unwrap_or("task").to_owned(),
+                name: path
+                    .file_stem()
+                    .and_then(|s| s.to_str())
+                    .unwrap_or("task")
+                    .to_owned(),
                 text,
                 dir: path.parent().map(Path::to_path_buf).unwrap_or_default(),
             });
         }
-        Err(TaskError::Unknown { name: arg.to_owned(), robot: robot.to_owned(), known: crate::data::task_names(robot).join(", ") })
+        Err(TaskError::Unknown {
+            name: arg.to_owned(),
+            robot: robot.to_owned(),
+            known: crate::data::task_names(robot).join(", "),
+        })
     }
 
     /// Parses the task file.
@@ -150,12 +170,19 @@ pub fn problem_key(task: &TaskSource, robot: &Robot, scene: &Scene, seed: u64) -
 /// Where generated problems are cached: `$FOLIATED_CACHE`, else `.foliated-cache/` in the
 /// current directory.
 pub fn cache_dir() -> PathBuf {
-    std::env::var_os("FOLIATED_CACHE").map(PathBuf::from).unwrap_or_else(|| PathBuf::from(".foliated-cache"))
+    std::env::var_os("FOLIATED_CACHE")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(".foliated-cache"))
 }
 
 /// Generates (or reads from the cache) the problem of `task` for `robot` and `seed`.
 /// Returns the problem and whether it came from the cache.
-pub fn load_problem(robot: &Robot, task: &TaskSource, seed: u64, use_cache: bool) -> Result<(Problem, bool), TaskError> {
+pub fn load_problem(
+    robot: &Robot,
+    task: &TaskSource,
+    seed: u64,
+    use_cache: bool,
+) -> Result<(Problem, bool), TaskError> {
     let spec = task.spec()?;
     let scene = task.scene(&spec)?;
     let key = problem_key(task, robot, &scene, seed);

@@ -134,12 +134,20 @@ impl Robot {
         }
         let path = Path::new(arg);
         if !path.exists() {
-            return Err(WorldError::UnknownRobot { name: arg.to_owned(), known: crate::data::robot_names().join(", ") });
+            return Err(WorldError::UnknownRobot {
+                name: arg.to_owned(),
+                known: crate::data::robot_names().join(", "),
+            });
         }
         let read = |p: &Path| {
-            std::fs::read_to_string(p).map_err(|e| WorldError::Io { path: p.display().to_string(), message: e.to_string() })
+            std::fs::read_to_string(p).map_err(|e| WorldError::Io {
+                path: p.display().to_string(),
+                message: e.to_string(),
+            })
         };
-        let srdf_path = srdf.map(Path::to_path_buf).unwrap_or_else(|| path.with_extension("srdf"));
+        let srdf_path = srdf
+            .map(Path::to_path_buf)
+            .unwrap_or_else(|| path.with_extension("srdf"));
         if !srdf_path.exists() {
             return Err(WorldError::Io {
                 path: srdf_path.display().to_string(),
@@ -170,7 +178,11 @@ impl Robot {
         let (urdf_name, joints) = srdf::urdf_joints(urdf_file, urdf)?;
         let srdf = Srdf::parse(srdf_file, srdf, &joints)?;
         Ok(Robot {
-            name: if name.is_empty() { urdf_name } else { name.to_owned() },
+            name: if name.is_empty() {
+                urdf_name
+            } else {
+                name.to_owned()
+            },
             urdf_file: urdf_file.to_owned(),
             urdf: urdf.to_owned(),
             base_dir,
@@ -188,13 +200,19 @@ impl Robot {
                 .srdf
                 .fixed_joints
                 .iter()
-                .map(|(name, value)| ffi::NamedValue { name: name.clone(), value: *value })
+                .map(|(name, value)| ffi::NamedValue {
+                    name: name.clone(),
+                    value: *value,
+                })
                 .collect(),
             disabled_pairs: self
                 .srdf
                 .disabled_pairs
                 .iter()
-                .map(|(a, b)| ffi::NamePair { a: a.clone(), b: b.clone() })
+                .map(|(a, b)| ffi::NamePair {
+                    a: a.clone(),
+                    b: b.clone(),
+                })
                 .collect(),
         }
     }
@@ -300,7 +318,10 @@ pub(crate) fn to_ffi_pose(p: &Isometry3<f64>) -> ffi::Pose {
             rotation[3 * i + j] = m[(i, j)];
         }
     }
-    ffi::Pose { translation: [p.translation.x, p.translation.y, p.translation.z], rotation }
+    ffi::Pose {
+        translation: [p.translation.x, p.translation.y, p.translation.z],
+        rotation,
+    }
 }
 
 /// Builds an isometry from a translation and a row-major rotation matrix (re-orthonormalised).
@@ -313,12 +334,25 @@ pub fn pose_from_parts(t: [f64; 3], r: &[f64]) -> Isometry3<f64> {
 fn shape_spec(s: &PosedShape) -> ffi::ShapeSpec {
     let (kind, dims, mesh_path) = match &s.shape {
         Shape::Box { size } => (ffi::ShapeKind::Box, *size, String::new()),
-        Shape::Cylinder { radius, length } => (ffi::ShapeKind::Cylinder, [*radius, *length, 0.0], String::new()),
+        Shape::Cylinder { radius, length } => (
+            ffi::ShapeKind::Cylinder,
+            [*radius, *length, 0.0],
+            String::new(),
+        ),
         Shape::Sphere { radius } => (ffi::ShapeKind::Sphere, [*radius, 0.0, 0.0], String::new()),
-        Shape::Capsule { radius, length } => (ffi::ShapeKind::Capsule, [*radius, *length, 0.0], String::new()),
+        Shape::Capsule { radius, length } => (
+            ffi::ShapeKind::Capsule,
+            [*radius, *length, 0.0],
+            String::new(),
+        ),
         Shape::Mesh { file, scale } => (ffi::ShapeKind::Mesh, *scale, file.display().to_string()),
     };
-    ffi::ShapeSpec { kind, dims, mesh_path, pose: to_ffi_pose(&s.pose) }
+    ffi::ShapeSpec {
+        kind,
+        dims,
+        mesh_path,
+        pose: to_ffi_pose(&s.pose),
+    }
 }
 
 impl World {
@@ -327,8 +361,10 @@ impl World {
     /// # Errors
     /// [`WorldError::Shim`] when urdfdom rejects the URDF or the SRDF names what the URDF lacks.
     pub fn new(robot: &Robot) -> Result<World, WorldError> {
-        let inner = ffi::new_world(&robot.spec())
-            .map_err(|e| WorldError::Robot { file: robot.urdf_file.clone(), message: e.what().to_owned() })?;
+        let inner = ffi::new_world(&robot.spec()).map_err(|e| WorldError::Robot {
+            file: robot.urdf_file.clone(),
+            message: e.what().to_owned(),
+        })?;
         let b = inner.joint_bounds();
         let link_names = inner.link_names();
         Ok(World {
@@ -368,15 +404,22 @@ impl World {
 
     /// Index of a link by name.
     pub fn link_index(&self, name: &str) -> Result<usize, WorldError> {
-        self.link_names.iter().position(|l| l == name).ok_or_else(|| WorldError::UnknownLink {
-            name: name.to_owned(),
-            known: self.link_names.join(", "),
-        })
+        self.link_names
+            .iter()
+            .position(|l| l == name)
+            .ok_or_else(|| WorldError::UnknownLink {
+                name: name.to_owned(),
+                known: self.link_names.join(", "),
+            })
     }
 
     fn require(&self, q: &[f64]) -> Result<(), WorldError> {
         if q.len() != self.dof() {
-            return Err(WorldError::Dof { got: q.len(), expected: self.dof(), joints: self.joint_names.join(", ") });
+            return Err(WorldError::Dof {
+                got: q.len(),
+                expected: self.dof(),
+                joints: self.joint_names.join(", "),
+            });
         }
         Ok(())
     }
@@ -387,11 +430,17 @@ impl World {
         self.inner.pin_mut().remove_object();
         if let Some(o) = &scene.object {
             let shapes: Vec<_> = o.shapes.iter().map(shape_spec).collect();
-            self.inner.pin_mut().set_object(&o.name, &shapes, &o.allowed_contacts)?;
-            self.inner.pin_mut().place_object(&to_ffi_pose(&o.placement));
+            self.inner
+                .pin_mut()
+                .set_object(&o.name, &shapes, &o.allowed_contacts)?;
+            self.inner
+                .pin_mut()
+                .place_object(&to_ffi_pose(&o.placement));
         }
         for o in &scene.obstacles {
-            self.inner.pin_mut().add_obstacle(&o.name, &shape_spec(&o.geometry))?;
+            self.inner
+                .pin_mut()
+                .add_obstacle(&o.name, &shape_spec(&o.geometry))?;
         }
         Ok(())
     }
@@ -402,15 +451,26 @@ impl World {
     }
 
     /// Attaches the manipulated object to `link` with the fixed transform `object_in_link`.
-    pub fn attach_object(&mut self, link: usize, object_in_link: &Isometry3<f64>) -> Result<(), WorldError> {
-        Ok(self.inner.pin_mut().attach_object(link, &to_ffi_pose(object_in_link))?)
+    pub fn attach_object(
+        &mut self,
+        link: usize,
+        object_in_link: &Isometry3<f64>,
+    ) -> Result<(), WorldError> {
+        Ok(self
+            .inner
+            .pin_mut()
+            .attach_object(link, &to_ffi_pose(object_in_link))?)
     }
 
     /// Poses of all links in the root frame.
     pub fn fk(&mut self, q: &[f64]) -> Result<Vec<Isometry3<f64>>, WorldError> {
         self.require(q)?;
         self.inner.pin_mut().fk_all(q, &mut self.fk_buffer)?;
-        Ok(self.fk_buffer.chunks(12).map(|c| pose_from_parts([c[0], c[1], c[2]], &c[3..12])).collect())
+        Ok(self
+            .fk_buffer
+            .chunks(12)
+            .map(|c| pose_from_parts([c[0], c[1], c[2]], &c[3..12]))
+            .collect())
     }
 
     /// All link poses written into `out` (12 values per link: translation, then the rotation
@@ -454,12 +514,20 @@ impl World {
 
     /// Numerical IK (damped least squares with random restarts) for the pose of `link`.
     /// Returns the configuration, or `None` when no attempt converged (collision-free when asked).
-    pub fn ik(&mut self, link: usize, target: &Isometry3<f64>, opts: &IkOptions) -> Result<Option<Vec<f64>>, WorldError> {
+    pub fn ik(
+        &mut self,
+        link: usize,
+        target: &Isometry3<f64>,
+        opts: &IkOptions,
+    ) -> Result<Option<Vec<f64>>, WorldError> {
         if let Some(q) = &opts.initial {
             self.require(q)?;
         }
         if link >= self.link_names.len() {
-            return Err(WorldError::UnknownLink { name: link.to_string(), known: self.link_names.join(", ") });
+            return Err(WorldError::UnknownLink {
+                name: link.to_string(),
+                known: self.link_names.join(", "),
+            });
         }
         let r = self.inner.pin_mut().ik(&ffi::IkRequest {
             link,

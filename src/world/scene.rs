@@ -160,10 +160,19 @@ struct Ctx<'a> {
 
 impl Ctx<'_> {
     fn err(&self, field: &str, message: impl Into<String>) -> WorldError {
-        WorldError::Scene { file: self.file.to_owned(), field: field.to_owned(), message: message.into() }
+        WorldError::Scene {
+            file: self.file.to_owned(),
+            field: field.to_owned(),
+            message: message.into(),
+        }
     }
 
-    fn vec3(&self, field: &str, v: &Option<Vec<f64>>, default: [f64; 3]) -> Result<[f64; 3], WorldError> {
+    fn vec3(
+        &self,
+        field: &str,
+        v: &Option<Vec<f64>>,
+        default: [f64; 3],
+    ) -> Result<[f64; 3], WorldError> {
         match v {
             None => Ok(default),
             Some(v) if v.len() == 3 && v.iter().all(|x| x.is_finite()) => Ok([v[0], v[1], v[2]]),
@@ -180,14 +189,22 @@ impl Ctx<'_> {
     ) -> Result<Isometry3<f64>, WorldError> {
         let p = self.vec3(&format!("{field}.position"), position, [0.0; 3])?;
         let rotation = match (rpy, quaternion) {
-            (Some(_), Some(_)) => return Err(self.err(field, "give either `rpy` or `quaternion`, not both")),
+            (Some(_), Some(_)) => {
+                return Err(self.err(field, "give either `rpy` or `quaternion`, not both"))
+            }
             (_, Some(q)) => {
                 if q.len() != 4 || !q.iter().all(|x| x.is_finite()) {
-                    return Err(self.err(&format!("{field}.quaternion"), "expected 4 finite numbers [w, x, y, z]"));
+                    return Err(self.err(
+                        &format!("{field}.quaternion"),
+                        "expected 4 finite numbers [w, x, y, z]",
+                    ));
                 }
                 let q = Quaternion::new(q[0], q[1], q[2], q[3]);
                 if q.norm() < 1e-9 {
-                    return Err(self.err(&format!("{field}.quaternion"), "expected a non-zero quaternion"));
+                    return Err(self.err(
+                        &format!("{field}.quaternion"),
+                        "expected a non-zero quaternion",
+                    ));
                 }
                 UnitQuaternion::from_quaternion(q)
             }
@@ -196,7 +213,10 @@ impl Ctx<'_> {
                 UnitQuaternion::from_euler_angles(r[0], r[1], r[2])
             }
         };
-        Ok(Isometry3::from_parts(Translation3::new(p[0], p[1], p[2]), rotation))
+        Ok(Isometry3::from_parts(
+            Translation3::new(p[0], p[1], p[2]),
+            rotation,
+        ))
     }
 
     fn shape(&self, field: &str, s: &RawShape) -> Result<PosedShape, WorldError> {
@@ -204,21 +224,34 @@ impl Ctx<'_> {
             match v {
                 Some(x) if x > 0.0 && x.is_finite() => Ok(x),
                 Some(_) => Err(self.err(&format!("{field}.{name}"), "expected a positive number")),
-                None => Err(self.err(&format!("{field}.{name}"), format!("missing (required for a {})", s.shape))),
+                None => Err(self.err(
+                    &format!("{field}.{name}"),
+                    format!("missing (required for a {})", s.shape),
+                )),
             }
         };
         let unused = |names: &[(&str, bool)]| -> Result<(), WorldError> {
             match names.iter().find(|(_, present)| *present) {
-                Some((n, _)) => Err(self.err(&format!("{field}.{n}"), format!("not used by a {}", s.shape))),
+                Some((n, _)) => Err(self.err(
+                    &format!("{field}.{n}"),
+                    format!("not used by a {}", s.shape),
+                )),
                 None => Ok(()),
             }
         };
         let shape = match s.shape.as_str() {
             "box" => {
-                unused(&[("radius", s.radius.is_some()), ("length", s.length.is_some()), ("file", s.file.is_some())])?;
+                unused(&[
+                    ("radius", s.radius.is_some()),
+                    ("length", s.length.is_some()),
+                    ("file", s.file.is_some()),
+                ])?;
                 let size = self.vec3(&format!("{field}.size"), &s.size, [0.0; 3])?;
                 if s.size.is_none() || size.iter().any(|x| *x <= 0.0) {
-                    return Err(self.err(&format!("{field}.size"), "expected 3 positive numbers for a box"));
+                    return Err(self.err(
+                        &format!("{field}.size"),
+                        "expected 3 positive numbers for a box",
+                    ));
                 }
                 Shape::Box { size }
             }
@@ -226,36 +259,58 @@ impl Ctx<'_> {
                 unused(&[("size", s.size.is_some()), ("file", s.file.is_some())])?;
                 let radius = positive("radius", s.radius)?;
                 if s.shape == "cylinder" {
-                    Shape::Cylinder { radius, length: positive("length", s.length)? }
+                    Shape::Cylinder {
+                        radius,
+                        length: positive("length", s.length)?,
+                    }
                 } else {
                     let length = s.length.unwrap_or(0.0);
                     if !(length >= 0.0 && length.is_finite()) {
-                        return Err(self.err(&format!("{field}.length"), "expected a non-negative number"));
+                        return Err(
+                            self.err(&format!("{field}.length"), "expected a non-negative number")
+                        );
                     }
                     Shape::Capsule { radius, length }
                 }
             }
             "sphere" => {
-                unused(&[("size", s.size.is_some()), ("length", s.length.is_some()), ("file", s.file.is_some())])?;
-                Shape::Sphere { radius: positive("radius", s.radius)? }
+                unused(&[
+                    ("size", s.size.is_some()),
+                    ("length", s.length.is_some()),
+                    ("file", s.file.is_some()),
+                ])?;
+                Shape::Sphere {
+                    radius: positive("radius", s.radius)?,
+                }
             }
             "mesh" => {
-                let file = s.file.as_ref().ok_or_else(|| self.err(&format!("{field}.file"), "missing (required for a mesh)"))?;
+                let file = s.file.as_ref().ok_or_else(|| {
+                    self.err(&format!("{field}.file"), "missing (required for a mesh)")
+                })?;
                 let path = self.dir.join(file);
                 if !path.exists() {
-                    return Err(self.err(&format!("{field}.file"), format!("`{}` does not exist", path.display())));
+                    return Err(self.err(
+                        &format!("{field}.file"),
+                        format!("`{}` does not exist", path.display()),
+                    ));
                 }
-                Shape::Mesh { file: path, scale: self.vec3(&format!("{field}.scale"), &s.scale, [1.0; 3])? }
+                Shape::Mesh {
+                    file: path,
+                    scale: self.vec3(&format!("{field}.scale"), &s.scale, [1.0; 3])?,
+                }
             }
-            other => {
-                return Err(self.err(
-                    &format!("{field}.shape"),
-                    format!("`{other}` is not a shape (expected box, cylinder, sphere, capsule or mesh)"),
-                ))
-            }
+            other => return Err(self.err(
+                &format!("{field}.shape"),
+                format!(
+                    "`{other}` is not a shape (expected box, cylinder, sphere, capsule or mesh)"
+                ),
+            )),
         };
         if s.scale.is_some() && s.shape != "mesh" {
-            return Err(self.err(&format!("{field}.scale"), format!("not used by a {}", s.shape)));
+            return Err(self.err(
+                &format!("{field}.scale"),
+                format!("not used by a {}", s.shape),
+            ));
         }
         Ok(PosedShape {
             name: s.name.clone().unwrap_or_default(),
@@ -272,42 +327,70 @@ impl Scene {
     /// [`WorldError::Io`] when the file cannot be read, [`WorldError::Scene`] naming the file
     /// and the field when its content is malformed.
     pub fn from_file(path: &Path) -> Result<Scene, WorldError> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| WorldError::Io { path: path.display().to_string(), message: e.to_string() })?;
+        let text = std::fs::read_to_string(path).map_err(|e| WorldError::Io {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        })?;
         let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("scene");
-        Scene::parse(&path.display().to_string(), stem, &text, path.parent().unwrap_or(Path::new(".")))
+        Scene::parse(
+            &path.display().to_string(),
+            stem,
+            &text,
+            path.parent().unwrap_or(Path::new(".")),
+        )
     }
 
     /// A shipped scene by name (`slide_cup`, `pour_water`, ...), or a path to a scene file.
     pub fn resolve(arg: &str) -> Result<Scene, WorldError> {
         if let Some(text) = crate::data::scene(arg) {
-            return Scene::parse(&format!("data/scenes/{arg}.toml"), arg, text, Path::new("data/scenes"));
+            return Scene::parse(
+                &format!("data/scenes/{arg}.toml"),
+                arg,
+                text,
+                Path::new("data/scenes"),
+            );
         }
         let path = Path::new(arg);
         if path.exists() {
             return Scene::from_file(path);
         }
-        Err(WorldError::UnknownScene { name: arg.to_owned(), known: crate::data::scene_names().join(", ") })
+        Err(WorldError::UnknownScene {
+            name: arg.to_owned(),
+            known: crate::data::scene_names().join(", "),
+        })
     }
 
     /// Parses scene text; `file` names it in messages, `dir` resolves mesh paths.
-    pub fn parse(file: &str, default_name: &str, text: &str, dir: &Path) -> Result<Scene, WorldError> {
+    pub fn parse(
+        file: &str,
+        default_name: &str,
+        text: &str,
+        dir: &Path,
+    ) -> Result<Scene, WorldError> {
         let ctx = Ctx { file, dir };
         let raw: RawScene = toml::from_str(text).map_err(|e| WorldError::Scene {
             file: file.to_owned(),
             field: "toml".to_owned(),
             message: e.message().to_owned()
-                + &e.span().map(|s| format!(" (at byte {})", s.start)).unwrap_or_default(),
+                + &e.span()
+                    .map(|s| format!(" (at byte {})", s.start))
+                    .unwrap_or_default(),
         })?;
         let mut names = HashSet::new();
         let mut obstacles = Vec::new();
         for (i, o) in raw.obstacle.iter().enumerate() {
             let field = format!("obstacle[{i}]");
-            let name = o.name.clone().ok_or_else(|| ctx.err(&format!("{field}.name"), "missing"))?;
+            let name = o
+                .name
+                .clone()
+                .ok_or_else(|| ctx.err(&format!("{field}.name"), "missing"))?;
             if !names.insert(name.clone()) {
                 return Err(ctx.err(&format!("{field}.name"), format!("`{name}` is used twice")));
             }
-            obstacles.push(Obstacle { name, geometry: ctx.shape(&field, o)? });
+            obstacles.push(Obstacle {
+                name,
+                geometry: ctx.shape(&field, o)?,
+            });
         }
         let object = match &raw.object {
             None => None,
@@ -316,11 +399,17 @@ impl Scene {
                     return Err(ctx.err("object.shape", "expected at least one [[object.shape]]"));
                 }
                 if names.contains(&o.name) {
-                    return Err(ctx.err("object.name", format!("`{}` is also an obstacle name", o.name)));
+                    return Err(ctx.err(
+                        "object.name",
+                        format!("`{}` is also an obstacle name", o.name),
+                    ));
                 }
                 for (i, a) in o.allowed_contacts.iter().enumerate() {
                     if !names.contains(a) {
-                        return Err(ctx.err(&format!("object.allowed_contacts[{i}]"), format!("`{a}` is not an obstacle")));
+                        return Err(ctx.err(
+                            &format!("object.allowed_contacts[{i}]"),
+                            format!("`{a}` is not an obstacle"),
+                        ));
                     }
                 }
                 let shapes = o

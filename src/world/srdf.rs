@@ -40,7 +40,8 @@ pub(crate) struct UrdfJoint {
 
 /// Reads the joints of a URDF document (names, types, parent and child links).
 pub(crate) fn urdf_joints(file: &str, urdf: &str) -> Result<(String, Vec<UrdfJoint>), WorldError> {
-    let doc = roxmltree::Document::parse(urdf).map_err(|e| robot_err(file, format!("not XML: {e}")))?;
+    let doc =
+        roxmltree::Document::parse(urdf).map_err(|e| robot_err(file, format!("not XML: {e}")))?;
     let root = doc.root_element();
     if root.tag_name().name() != "robot" {
         return Err(robot_err(file, "the root element must be <robot>"));
@@ -48,13 +49,20 @@ pub(crate) fn urdf_joints(file: &str, urdf: &str) -> Result<(String, Vec<UrdfJoi
     let name = root.attribute("name").unwrap_or("robot").to_owned();
     let mut joints = Vec::new();
     for j in root.children().filter(|n| n.has_tag_name("joint")) {
-        let jname = j.attribute("name").ok_or_else(|| robot_err(file, "a <joint> has no `name`"))?;
+        let jname = j
+            .attribute("name")
+            .ok_or_else(|| robot_err(file, "a <joint> has no `name`"))?;
         let link_of = |tag: &str| -> Result<String, WorldError> {
             j.children()
                 .find(|c| c.has_tag_name(tag))
                 .and_then(|c| c.attribute("link"))
                 .map(str::to_owned)
-                .ok_or_else(|| robot_err(file, format!("joint `{jname}`: <{tag} link=\"..\"/> missing")))
+                .ok_or_else(|| {
+                    robot_err(
+                        file,
+                        format!("joint `{jname}`: <{tag} link=\"..\"/> missing"),
+                    )
+                })
         };
         joints.push(UrdfJoint {
             name: jname.to_owned(),
@@ -67,7 +75,10 @@ pub(crate) fn urdf_joints(file: &str, urdf: &str) -> Result<(String, Vec<UrdfJoi
 }
 
 fn robot_err(file: &str, message: impl Into<String>) -> WorldError {
-    WorldError::Robot { file: file.to_owned(), message: message.into() }
+    WorldError::Robot {
+        file: file.to_owned(),
+        message: message.into(),
+    }
 }
 
 impl Srdf {
@@ -77,22 +88,35 @@ impl Srdf {
     /// [`WorldError::Robot`] naming the file and the element when the XML is malformed, the group
     /// `arm` or the end effector is missing, or an element names an unknown joint or link.
     pub(crate) fn parse(file: &str, srdf: &str, joints: &[UrdfJoint]) -> Result<Srdf, WorldError> {
-        let doc = roxmltree::Document::parse(srdf).map_err(|e| robot_err(file, format!("not XML: {e}")))?;
+        let doc = roxmltree::Document::parse(srdf)
+            .map_err(|e| robot_err(file, format!("not XML: {e}")))?;
         let root = doc.root_element();
         if root.tag_name().name() != "robot" {
             return Err(robot_err(file, "the root element must be <robot>"));
         }
-        let mut out = Srdf { name: root.attribute("name").unwrap_or("robot").to_owned(), ..Default::default() };
-        let by_name: HashMap<&str, &UrdfJoint> = joints.iter().map(|j| (j.name.as_str(), j)).collect();
-        let links: std::collections::HashSet<&str> =
-            joints.iter().flat_map(|j| [j.parent.as_str(), j.child.as_str()]).collect();
+        let mut out = Srdf {
+            name: root.attribute("name").unwrap_or("robot").to_owned(),
+            ..Default::default()
+        };
+        let by_name: HashMap<&str, &UrdfJoint> =
+            joints.iter().map(|j| (j.name.as_str(), j)).collect();
+        let links: std::collections::HashSet<&str> = joints
+            .iter()
+            .flat_map(|j| [j.parent.as_str(), j.child.as_str()])
+            .collect();
         let attr = |n: roxmltree::Node, key: &str| -> Result<String, WorldError> {
             n.attribute(key).map(str::to_owned).ok_or_else(|| {
-                robot_err(file, format!("<{}> without `{key}` attribute", n.tag_name().name()))
+                robot_err(
+                    file,
+                    format!("<{}> without `{key}` attribute", n.tag_name().name()),
+                )
             })
         };
 
-        let groups: Vec<_> = root.children().filter(|n| n.has_tag_name("group")).collect();
+        let groups: Vec<_> = root
+            .children()
+            .filter(|n| n.has_tag_name("group"))
+            .collect();
         let arm = groups
             .iter()
             .find(|g| g.attribute("name") == Some("arm"))
@@ -102,7 +126,10 @@ impl Srdf {
                 "joint" => {
                     let name = attr(item, "name")?;
                     let j = by_name.get(name.as_str()).ok_or_else(|| {
-                        robot_err(file, format!("group `arm`: <joint name=\"{name}\"> is not a URDF joint"))
+                        robot_err(
+                            file,
+                            format!("group `arm`: <joint name=\"{name}\"> is not a URDF joint"),
+                        )
                     })?;
                     if j.kind != "fixed" {
                         out.group_joints.push(name);
@@ -114,18 +141,27 @@ impl Srdf {
                     out.group_joints.extend(chain(file, joints, &base, &tip)?);
                 }
                 other => {
-                    return Err(robot_err(file, format!("group `arm`: <{other}> not supported (use <joint> or <chain>)")))
+                    return Err(robot_err(
+                        file,
+                        format!("group `arm`: <{other}> not supported (use <joint> or <chain>)"),
+                    ))
                 }
             }
         }
         if out.group_joints.is_empty() {
             return Err(robot_err(file, "group `arm` has no movable joints"));
         }
-        if let Some(g) = groups.iter().find(|g| g.attribute("name") == Some("gripper")) {
+        if let Some(g) = groups
+            .iter()
+            .find(|g| g.attribute("name") == Some("gripper"))
+        {
             for l in g.children().filter(|n| n.has_tag_name("link")) {
                 let name = attr(l, "name")?;
                 if !links.contains(name.as_str()) {
-                    return Err(robot_err(file, format!("group `gripper`: link `{name}` is not a URDF link")));
+                    return Err(robot_err(
+                        file,
+                        format!("group `gripper`: link `{name}` is not a URDF link"),
+                    ));
                 }
                 out.gripper_links.push(name);
             }
@@ -136,13 +172,25 @@ impl Srdf {
             .ok_or_else(|| robot_err(file, "no <end_effector parent_link=\"..\"/>"))?;
         out.end_effector = attr(ee, "parent_link")?;
         if !links.contains(out.end_effector.as_str()) {
-            return Err(robot_err(file, format!("<end_effector>: parent_link `{}` is not a URDF link", out.end_effector)));
+            return Err(robot_err(
+                file,
+                format!(
+                    "<end_effector>: parent_link `{}` is not a URDF link",
+                    out.end_effector
+                ),
+            ));
         }
-        for d in root.children().filter(|n| n.has_tag_name("disable_collisions")) {
+        for d in root
+            .children()
+            .filter(|n| n.has_tag_name("disable_collisions"))
+        {
             let (a, b) = (attr(d, "link1")?, attr(d, "link2")?);
             for l in [&a, &b] {
                 if !links.contains(l.as_str()) {
-                    return Err(robot_err(file, format!("<disable_collisions>: `{l}` is not a URDF link")));
+                    return Err(robot_err(
+                        file,
+                        format!("<disable_collisions>: `{l}` is not a URDF link"),
+                    ));
                 }
             }
             out.disabled_pairs.push((a, b));
@@ -154,10 +202,18 @@ impl Srdf {
                 let name = attr(j, "name")?;
                 let raw = attr(j, "value")?;
                 let value: f64 = raw.trim().parse().map_err(|_| {
-                    robot_err(file, format!("group_state `{sname}`: joint `{name}` value `{raw}` is not a number"))
+                    robot_err(
+                        file,
+                        format!(
+                            "group_state `{sname}`: joint `{name}` value `{raw}` is not a number"
+                        ),
+                    )
                 })?;
                 if !by_name.contains_key(name.as_str()) {
-                    return Err(robot_err(file, format!("group_state `{sname}`: `{name}` is not a URDF joint")));
+                    return Err(robot_err(
+                        file,
+                        format!("group_state `{sname}`: `{name}` is not a URDF joint"),
+                    ));
                 }
                 values.insert(name, value);
             }
@@ -173,7 +229,10 @@ impl Srdf {
                         .iter()
                         .map(|j| {
                             values.get(j).copied().ok_or_else(|| {
-                                robot_err(file, format!("group_state `initial`: no value for `{j}`"))
+                                robot_err(
+                                    file,
+                                    format!("group_state `initial`: no value for `{j}`"),
+                                )
                             })
                         })
                         .collect::<Result<_, _>>()?;
@@ -186,7 +245,12 @@ impl Srdf {
 }
 
 /// The movable joints from `base` to `tip`, root first.
-fn chain(file: &str, joints: &[UrdfJoint], base: &str, tip: &str) -> Result<Vec<String>, WorldError> {
+fn chain(
+    file: &str,
+    joints: &[UrdfJoint],
+    base: &str,
+    tip: &str,
+) -> Result<Vec<String>, WorldError> {
     let mut out = Vec::new();
     let mut link = tip.to_owned();
     while link != base {

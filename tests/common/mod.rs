@@ -37,7 +37,10 @@ fn numbers(s: Option<&str>, default: [f64; 3]) -> [f64; 3] {
     match s {
         None => default,
         Some(s) => {
-            let v: Vec<f64> = s.split_whitespace().map(|x| x.parse().expect("number")).collect();
+            let v: Vec<f64> = s
+                .split_whitespace()
+                .map(|x| x.parse().expect("number"))
+                .collect();
             [v[0], v[1], v[2]]
         }
     }
@@ -47,12 +50,19 @@ impl OracleFk {
     pub fn from_urdf(text: &str) -> OracleFk {
         let doc = roxmltree::Document::parse(text).expect("reference URDF is XML");
         let mut parent = HashMap::new();
-        for j in doc.root_element().children().filter(|n| n.has_tag_name("joint")) {
+        for j in doc
+            .root_element()
+            .children()
+            .filter(|n| n.has_tag_name("joint"))
+        {
             let child = |tag: &str| j.children().find(|c| c.has_tag_name(tag));
             let origin = child("origin");
             let xyz = numbers(origin.and_then(|o| o.attribute("xyz")), [0.0; 3]);
             let rpy = numbers(origin.and_then(|o| o.attribute("rpy")), [0.0; 3]);
-            let axis = numbers(child("axis").and_then(|a| a.attribute("xyz")), [1.0, 0.0, 0.0]);
+            let axis = numbers(
+                child("axis").and_then(|a| a.attribute("xyz")),
+                [1.0, 0.0, 0.0],
+            );
             let joint = OracleJoint {
                 name: j.attribute("name").unwrap().to_owned(),
                 kind: j.attribute("type").unwrap().to_owned(),
@@ -62,8 +72,16 @@ impl OracleFk {
                 ),
                 axis: Vector3::new(axis[0], axis[1], axis[2]),
             };
-            let p = child("parent").unwrap().attribute("link").unwrap().to_owned();
-            let c = child("child").unwrap().attribute("link").unwrap().to_owned();
+            let p = child("parent")
+                .unwrap()
+                .attribute("link")
+                .unwrap()
+                .to_owned();
+            let c = child("child")
+                .unwrap()
+                .attribute("link")
+                .unwrap()
+                .to_owned();
             parent.insert(c, (p, joint));
         }
         OracleFk { parent }
@@ -74,7 +92,10 @@ impl OracleFk {
         let mut t = Isometry3::identity();
         let mut l = link.to_owned();
         while l != base {
-            let (p, j) = self.parent.get(&l).unwrap_or_else(|| panic!("`{base}` is not an ancestor of `{link}`"));
+            let (p, j) = self
+                .parent
+                .get(&l)
+                .unwrap_or_else(|| panic!("`{base}` is not an ancestor of `{link}`"));
             let v = values.get(&j.name).copied().unwrap_or(0.0);
             let motion = match j.kind.as_str() {
                 "revolute" | "continuous" => Isometry3::from_parts(
@@ -83,7 +104,10 @@ impl OracleFk {
                 ),
                 "prismatic" => {
                     let d = j.axis.normalize() * v;
-                    Isometry3::from_parts(Translation3::new(d.x, d.y, d.z), UnitQuaternion::identity())
+                    Isometry3::from_parts(
+                        Translation3::new(d.x, d.y, d.z),
+                        UnitQuaternion::identity(),
+                    )
                 }
                 _ => Isometry3::identity(),
             };
@@ -97,7 +121,8 @@ impl OracleFk {
 /// Largest absolute difference between two poses' translations and rotation matrices.
 pub fn pose_distance(a: &Isometry3<f64>, b: &Isometry3<f64>) -> f64 {
     let dt = (a.translation.vector - b.translation.vector).amax();
-    let dr = (a.rotation.to_rotation_matrix().matrix() - b.rotation.to_rotation_matrix().matrix()).amax();
+    let dr = (a.rotation.to_rotation_matrix().matrix() - b.rotation.to_rotation_matrix().matrix())
+        .amax();
     dt.max(dr)
 }
 
@@ -118,6 +143,9 @@ impl TestRng {
     }
 
     pub fn config(&mut self, bounds: &[(f64, f64)]) -> Vec<f64> {
-        bounds.iter().map(|&(lo, hi)| self.uniform(lo, hi)).collect()
+        bounds
+            .iter()
+            .map(|&(lo, hi)| self.uniform(lo, hi))
+            .collect()
     }
 }
