@@ -3,13 +3,13 @@
 //! intersections) plus MTG's penalties, and experience from successful motions in similar
 //! manifolds guiding the sampler toward their waypoints.
 
-use std::cmp::Ordering;
 use std::collections::{BinaryHeap, HashMap};
 
 use super::mtg::{ManifoldGraph, FAILURE_PENALTY, LEAD_PENALTY, SUCCESS_PENALTY};
 use super::{tasks_from_route, MotionTask, TaskPlanner};
 use crate::foliation::{Endpoint, ManifoldId, Problem};
 use crate::motion::{GaussianComponent, Guidance, MotionResult};
+use crate::repmap::leads::Item;
 
 /// Similarity from which a manifold's experience guides another (as Alg. 1's threshold).
 pub const EXPERIENCE_SIMILARITY: f64 = 0.3;
@@ -28,20 +28,6 @@ fn dist(a: &[f64], b: &[f64]) -> f64 {
         .map(|(x, y)| (x - y) * (x - y))
         .sum::<f64>()
         .sqrt()
-}
-
-#[derive(PartialEq)]
-struct Item(f64, usize);
-impl Eq for Item {}
-impl PartialOrd for Item {
-    fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
-        Some(self.cmp(o))
-    }
-}
-impl Ord for Item {
-    fn cmp(&self, o: &Self) -> Ordering {
-        o.0.total_cmp(&self.0).then(o.1.cmp(&self.1))
-    }
 }
 
 /// The ALEF planner.

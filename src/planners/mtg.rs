@@ -2,12 +2,12 @@
 //! manifolds joined by intersections, Dijkstra leads, and edge penalties spread by similarity to
 //! every edge between the same two foliations (`reference/implementation-facts.md`, "MTG").
 
-use std::cmp::Ordering;
 use std::collections::{BinaryHeap, HashMap};
 
 use super::{tasks_from_route, MotionTask, TaskPlanner};
 use crate::foliation::{Endpoint, FoliationId, ManifoldId, Problem};
 use crate::motion::MotionResult;
+use crate::repmap::leads::Item;
 
 /// Penalty added to every edge of a lead (reference code).
 pub const LEAD_PENALTY: f64 = 0.1;
@@ -101,20 +101,6 @@ impl ManifoldGraph {
 
     pub fn reset(&mut self) {
         self.weights.iter_mut().for_each(|w| *w = 0.0);
-    }
-}
-
-#[derive(PartialEq)]
-struct Item(f64, usize);
-impl Eq for Item {}
-impl PartialOrd for Item {
-    fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
-        Some(self.cmp(o))
-    }
-}
-impl Ord for Item {
-    fn cmp(&self, o: &Self) -> Ordering {
-        o.0.total_cmp(&self.0).then(o.1.cmp(&self.1))
     }
 }
 

@@ -7,8 +7,10 @@ use std::collections::BinaryHeap;
 use super::graph::{Edge, TaskGraph};
 use super::weights::{NodeWeights, RepMapParams};
 
+/// A (cost, node) entry of a Dijkstra heap, ordered so that `BinaryHeap` pops the cheapest
+/// first (ties by node, so the search is deterministic).
 #[derive(PartialEq)]
-struct Item(f64, usize);
+pub struct Item(pub f64, pub usize);
 impl Eq for Item {}
 impl PartialOrd for Item {
     fn partial_cmp(&self, o: &Self) -> Option<Ordering> {

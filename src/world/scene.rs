@@ -299,12 +299,14 @@ impl Ctx<'_> {
                     scale: self.vec3(&format!("{field}.scale"), &s.scale, [1.0; 3])?,
                 }
             }
-            other => return Err(self.err(
-                &format!("{field}.shape"),
-                format!(
+            other => {
+                return Err(self.err(
+                    &format!("{field}.shape"),
+                    format!(
                     "`{other}` is not a shape (expected box, cylinder, sphere, capsule or mesh)"
                 ),
-            )),
+                ))
+            }
         };
         if s.scale.is_some() && s.shape != "mesh" {
             return Err(self.err(
