@@ -26,6 +26,28 @@ fn require(path: &str, package: &str) {
     }
 }
 
+/// The files of `dir` ending in `.ext`, sorted, with their stems; each is watched for changes.
+fn files(
+    sorted: &dyn Fn(PathBuf) -> Vec<PathBuf>,
+    dir: PathBuf,
+    ext: &str,
+) -> Vec<(String, PathBuf)> {
+    sorted(dir)
+        .into_iter()
+        .filter(|f| f.extension().is_some_and(|x| x == ext))
+        .map(|f| {
+            println!("cargo:rerun-if-changed={}", f.display());
+            (
+                f.file_stem()
+                    .and_then(|n| n.to_str())
+                    .unwrap_or_default()
+                    .to_owned(),
+                f,
+            )
+        })
+        .collect()
+}
+
 /// Writes `$OUT_DIR/embedded.rs`: the shipped robots and scenes under `data/`, embedded in the
 /// library so that `--robot fetch` or `--scene slide_cup` work from any directory.
 fn embed_data() {
@@ -60,19 +82,11 @@ fn embed_data() {
     }
     out.push_str("];\n/// (name, TOML) of each scene under data/scenes/.\n");
     out.push_str("pub const SCENES: &[(&str, &str)] = &[\n");
-    for file in sorted(root.join("data/scenes")) {
-        if file.extension().is_some_and(|x| x == "toml") {
-            let name = file
-                .file_stem()
-                .and_then(|n| n.to_str())
-                .unwrap_or_default()
-                .to_owned();
-            println!("cargo:rerun-if-changed={}", file.display());
-            out.push_str(&format!(
-                "    ({name:?}, include_str!({:?})),\n",
-                file.display().to_string()
-            ));
-        }
+    for (name, file) in files(&sorted, root.join("data/scenes"), "toml") {
+        out.push_str(&format!(
+            "    ({name:?}, include_str!({:?})),\n",
+            file.display().to_string()
+        ));
     }
     out.push_str("];\n/// (robot, task name, TOML) of each task under data/tasks/<robot>/.\n");
     out.push_str("pub const TASKS: &[(&str, &str, &str)] = &[\n");
@@ -80,36 +94,20 @@ fn embed_data() {
         let Some(robot) = dir.file_name().and_then(|n| n.to_str()).map(str::to_owned) else {
             continue;
         };
-        for file in sorted(dir.clone()) {
-            if file.extension().is_some_and(|x| x == "toml") {
-                let name = file
-                    .file_stem()
-                    .and_then(|n| n.to_str())
-                    .unwrap_or_default()
-                    .to_owned();
-                println!("cargo:rerun-if-changed={}", file.display());
-                out.push_str(&format!(
-                    "    ({robot:?}, {name:?}, include_str!({:?})),\n",
-                    file.display().to_string()
-                ));
-            }
+        for (name, file) in files(&sorted, dir, "toml") {
+            out.push_str(&format!(
+                "    ({robot:?}, {name:?}, include_str!({:?})),\n",
+                file.display().to_string()
+            ));
         }
     }
     out.push_str("];\n/// (name, JSON) of each GMM under data/gmm/.\n");
     out.push_str("pub const GMMS: &[(&str, &str)] = &[\n");
-    for file in sorted(root.join("data/gmm")) {
-        if file.extension().is_some_and(|x| x == "json") {
-            let name = file
-                .file_stem()
-                .and_then(|n| n.to_str())
-                .unwrap_or_default()
-                .to_owned();
-            println!("cargo:rerun-if-changed={}", file.display());
-            out.push_str(&format!(
-                "    ({name:?}, include_str!({:?})),\n",
-                file.display().to_string()
-            ));
-        }
+    for (name, file) in files(&sorted, root.join("data/gmm"), "json") {
+        out.push_str(&format!(
+            "    ({name:?}, include_str!({:?})),\n",
+            file.display().to_string()
+        ));
     }
     out.push_str("];\n");
     let dest =

@@ -7,7 +7,9 @@ use foliated::foliation::{
     ManifoldId, PoseTolerance, Problem,
 };
 use foliated::gmm::{Component, ComponentId, Edge, FitMeta, Gmm};
-use foliated::planners::{by_name, solve, verify_solution, SolveOptions, PLANNERS};
+use foliated::planners::{
+    by_name, solve, verify_solution, SolveOptions, PLANNERS, VERIFY_STEP, VERIFY_TOLERANCE,
+};
 use foliated::repmap::dynamic::SubRoadmap;
 use foliated::repmap::guidance::build_guidance;
 use foliated::repmap::leads::shortest_lead;
@@ -348,8 +350,16 @@ fn every_planner_solves_slide_cup_on_fetch_and_the_solution_verifies() {
             }
         }
         assert!(r.success, "{name}: {:?}", r.failure);
-        verify_solution(&mut world, &problem, &start, &goal, &r.segments, 1e-3, 0.02)
-            .unwrap_or_else(|e| panic!("{name}: {e}"));
+        verify_solution(
+            &mut world,
+            &problem,
+            &start,
+            &goal,
+            &r.segments,
+            VERIFY_TOLERANCE,
+            VERIFY_STEP,
+        )
+        .unwrap_or_else(|e| panic!("{name}: {e}"));
         assert!(r.solution_length > 0.0 && r.segments.len() >= 3);
     }
 }
@@ -388,10 +398,28 @@ fn a_tampered_solution_fails_verification() {
     let mut bad = r.segments.clone();
     let k = bad[1].waypoints.len() / 2;
     bad[1].waypoints[k][1] += 0.3; // lifts the cup off the table
-    assert!(verify_solution(&mut world, &problem, &start, &goal, &bad, 1e-3, 0.02).is_err());
+    assert!(verify_solution(
+        &mut world,
+        &problem,
+        &start,
+        &goal,
+        &bad,
+        VERIFY_TOLERANCE,
+        VERIFY_STEP
+    )
+    .is_err());
     let mut bad = r.segments.clone();
     bad.swap(0, 2);
-    assert!(verify_solution(&mut world, &problem, &start, &goal, &bad, 1e-3, 0.02).is_err());
+    assert!(verify_solution(
+        &mut world,
+        &problem,
+        &start,
+        &goal,
+        &bad,
+        VERIFY_TOLERANCE,
+        VERIFY_STEP
+    )
+    .is_err());
 }
 
 #[test]

@@ -9,7 +9,9 @@ use serde::{Deserialize, Serialize};
 
 use crate::foliation::Problem;
 use crate::gmm::Gmm;
-use crate::planners::{by_name, solve, verify_solution, SolveOptions};
+use crate::planners::{
+    by_name, solve, verify_solution, SolveOptions, VERIFY_STEP, VERIFY_TOLERANCE,
+};
 use crate::repmap::RepMapParams;
 use crate::tasks::{load_problem, TaskSource};
 use crate::world::{Robot, Scene, World};
@@ -17,11 +19,6 @@ use crate::world::{Robot, Scene, World};
 /// Default time limit of one query in the bench (s). The paper had none; without one an MTG
 /// failure on a hard task runs 50 attempts and takes 50+ s, which dominates a Table I run.
 pub const DEFAULT_QUERY_TIME: f64 = 30.0;
-
-/// Tolerance (constraint units) and chord step (rad) of the independent solution check; the same
-/// figures `foliated plan` uses.
-const VERIFY_TOLERANCE: f64 = 1e-3;
-const VERIFY_STEP: f64 = 0.02;
 
 /// One row of `results.jsonl`: one query (start/goal pair) solved by one planner.
 ///

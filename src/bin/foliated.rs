@@ -146,8 +146,8 @@ fn plan(args: PlanArgs) -> Result<()> {
             &start,
             &goal,
             &result.segments,
-            1e-3,
-            0.02,
+            foliated::planners::VERIFY_TOLERANCE,
+            foliated::planners::VERIFY_STEP,
         )
         .err()
     } else {
@@ -967,8 +967,8 @@ fn demo(args: DemoArgs) -> Result<()> {
         &start,
         &goal,
         &result.segments,
-        1e-3,
-        0.02,
+        foliated::planners::VERIFY_TOLERANCE,
+        foliated::planners::VERIFY_STEP,
     )
     .map_err(|e| anyhow::anyhow!("the solution failed the independent check: {e}"))?;
     let caption = format!(

@@ -8,7 +8,10 @@ mod mtg;
 mod repmap;
 mod solve;
 
-pub use solve::{solve, verify_solution, Segment, SolveOptions, TimeSplit, TrialResult};
+pub use solve::{
+    solve, verify_solution, Segment, SolveOptions, TimeSplit, TrialResult, VERIFY_STEP,
+    VERIFY_TOLERANCE,
+};
 
 use crate::foliation::{Endpoint, ManifoldId, Problem};
 use crate::gmm::Gmm;

@@ -248,6 +248,12 @@ fn close(a: &[f64], b: &[f64]) -> bool {
     a.len() == b.len() && a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-6)
 }
 
+/// Constraint violation (m, rad beyond the tolerance band) a verified waypoint may have: ten times
+/// the projection tolerance.
+pub const VERIFY_TOLERANCE: f64 = 1e-3;
+/// Joint step (rad) at which [`verify_solution`] checks the chords between waypoints.
+pub const VERIFY_STEP: f64 = 0.02;
+
 /// Checks a solution independently of the planner that produced it: it starts at `start` and ends
 /// at `goal`, consecutive segments meet at an intersection of their two manifolds, every waypoint
 /// is collision-free and inside its manifold's constraint (within `tolerance`, from forward
