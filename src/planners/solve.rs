@@ -158,12 +158,15 @@ pub fn solve(
             time.motion_s += t.elapsed().as_secs_f64();
             if std::env::var_os("FOLIATED_TRACE").is_some() {
                 eprintln!(
-                    "attempt {attempt} task {i} {:?}: {:?} in {:.3} s ({:.3} s wall), {} samples",
+                    "attempt {attempt} task {i} {:?} (intersection {:?} -> {:?}): {:?} in {:.3} s ({:.3} s wall), {} samples {:?}",
                     task.manifold,
+                    task.entry,
+                    task.exit,
                     r.outcome,
                     r.time_s,
                     t.elapsed().as_secs_f64(),
-                    r.samples.len()
+                    r.samples.len(),
+                    r.samples.counts().last
                 );
             }
             result.motion_tasks += 1;
@@ -251,7 +254,8 @@ fn close(a: &[f64], b: &[f64]) -> bool {
 /// Constraint violation (m, rad beyond the tolerance band) a verified waypoint may have: ten times
 /// the projection tolerance.
 pub const VERIFY_TOLERANCE: f64 = 1e-3;
-/// Joint step (rad) at which [`verify_solution`] checks the chords between waypoints.
+/// Joint step (rad) at which [`verify_solution`] checks the chords between waypoints: twice the
+/// motion planner's default `check_step`, whose re-check then visits every point checked here.
 pub const VERIFY_STEP: f64 = 0.02;
 
 /// Checks a solution independently of the planner that produced it: it starts at `start` and ends

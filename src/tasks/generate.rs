@@ -259,7 +259,22 @@ pub fn generate(
         .into_iter()
         .collect();
 
-    let results: Vec<Result<Option<Intersection>, TaskError>> = jobs
+    // Intersections of one grasp manifold are found in order of their placements, each IK starting
+    // from the arm of the nearest intersection already found with that grasp, carried to the new
+    // object pose by small IK steps (continuation): the intersections of a grasp manifold then lie on
+    // one IK branch wherever the arm can follow, so a motion inside the manifold can join them.
+    let mut groups: BTreeMap<(usize, usize), Vec<usize>> = BTreeMap::new();
+    for (i, j) in jobs.iter().enumerate() {
+        groups
+            .entry((j.b.foliation.0, j.b.co_parameter))
+            .or_default()
+            .push(i);
+    }
+    for idx in groups.values_mut() {
+        idx.sort_by_key(|&i| (jobs[i].a.foliation.0, jobs[i].a.co_parameter, i));
+    }
+    let groups: Vec<((usize, usize), Vec<usize>)> = groups.into_iter().collect();
+    let mut results: Vec<(usize, Result<Option<Intersection>, TaskError>)> = groups
         .par_iter()
         .map_init(
             || {
@@ -267,19 +282,37 @@ pub fn generate(
                 w.set_scene(scene).ok()?;
                 Some(w)
             },
-            |w, job| {
-                let w = w.as_mut().ok_or_else(|| TaskError::Field {
-                    file: robot.urdf_file.clone(),
-                    field: "world".into(),
-                    message: "could not build a worker's world".into(),
-                })?;
-                let start = seeds
-                    .get(&(job.b.foliation.0, job.b.co_parameter))
-                    .unwrap_or(&initial);
-                intersection_attempt(w, job, start, &ee_name, seed, ik_restarts, approach)
+            |w, (key, idx)| {
+                let Some(w) = w.as_mut() else {
+                    let e = || TaskError::Field {
+                        file: robot.urdf_file.clone(),
+                        field: "world".into(),
+                        message: "could not build a worker's world".into(),
+                    };
+                    return idx.iter().map(|&i| (i, Err(e()))).collect::<Vec<_>>();
+                };
+                let seed_q = seeds.get(key).unwrap_or(&initial);
+                let mut found: Vec<(Isometry3<f64>, Vec<f64>)> = Vec::new();
+                let mut out = Vec::with_capacity(idx.len());
+                for &i in idx {
+                    let job = &jobs[i];
+                    let start = nearest_found(&found, &job.object)
+                        .and_then(|(from, q)| follow(w, &ee_name, from, &job.object, &job.grasp, q))
+                        .unwrap_or_else(|| seed_q.clone());
+                    let r =
+                        intersection_attempt(w, job, &start, &ee_name, seed, ik_restarts, approach);
+                    if let Ok(Some(x)) = &r {
+                        found.push((job.object, x.q.clone()));
+                    }
+                    out.push((i, r));
+                }
+                out
             },
         )
+        .flatten()
         .collect();
+    results.sort_by_key(|(i, _)| *i);
+    let results = results.into_iter().map(|(_, r)| r);
     let mut intersections = Vec::new();
     for (job, r) in jobs.iter().zip(results) {
         if let Some(x) = r? {
@@ -349,6 +382,54 @@ pub fn generate(
         key,
         stats,
     })
+}
+
+/// The intersection found so far whose object pose is nearest `object` (translation in m plus a
+/// tenth of the rotation angle in rad), with its configuration.
+fn nearest_found<'a>(
+    found: &'a [(Isometry3<f64>, Vec<f64>)],
+    object: &Isometry3<f64>,
+) -> Option<(&'a Isometry3<f64>, &'a Vec<f64>)> {
+    let d = |p: &Isometry3<f64>| {
+        let rel = p.inverse() * object;
+        rel.translation.vector.norm() + 0.1 * rel.rotation.angle()
+    };
+    found
+        .iter()
+        .min_by(|a, b| d(&a.0).total_cmp(&d(&b.0)))
+        .map(|(p, q)| (p, q))
+}
+
+/// Largest object-pose step of [`follow`]: 2 cm, 0.1 rad.
+const FOLLOW_STEP: (f64, f64) = (0.02, 0.1);
+
+/// Carries the arm holding the object with `grasp` at `q` from object pose `from` to `to` by small
+/// IK steps, each starting where the last ended; `None` when a step has no solution nearby.
+fn follow(
+    w: &mut World,
+    ee_name: &str,
+    from: &Isometry3<f64>,
+    to: &Isometry3<f64>,
+    grasp: &Isometry3<f64>,
+    q: &[f64],
+) -> Option<Vec<f64>> {
+    let ee = w.link_index(ee_name).ok()?;
+    let rel = from.inverse() * to;
+    let steps = (rel.translation.vector.norm() / FOLLOW_STEP.0)
+        .max(rel.rotation.angle() / FOLLOW_STEP.1)
+        .ceil()
+        .max(1.0) as usize;
+    let mut q = q.to_vec();
+    for k in 1..=steps {
+        let pose = from.lerp_slerp(to, k as f64 / steps as f64);
+        let opts = IkOptions {
+            attempts: 1,
+            initial: Some(q.clone()),
+            ..Default::default()
+        };
+        q = w.ik(ee, &(pose * grasp), &opts).ok().flatten()?;
+    }
+    Some(q)
 }
 
 /// One intersection attempt: IK for the gripper at object·grasp, collision-free, and (for a
