@@ -17,10 +17,12 @@
 //! - [`planners`]: the six task planners and the shared attempt loop.
 //! - [`motion`]: planning inside one manifold (pose constraints, guided sampling, sample records).
 //! - [`bench`]: the Table I harness: trial runner, metrics, reports (markdown, SVG, OMPL log).
+//! - [`capi`]: the C ABI of `include/foliated.h` for C and C++ applications.
 #![deny(unsafe_code)]
 #![warn(missing_docs)]
 
 pub mod bench;
+pub mod capi;
 pub mod data;
 mod error;
 #[allow(unsafe_code)]

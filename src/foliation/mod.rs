@@ -36,6 +36,9 @@ pub enum FoliationKind {
     Placement,
     /// The object is held with a grasp; its pose is constrained.
     Grasp,
+    /// An application's own foliation (C ABI): co-parameters are indices whose meaning, and the
+    /// constraint of each manifold, belong to the application; the similarity is given.
+    Custom,
 }
 
 /// Per-axis tolerances of the held object's pose about a reference pose (DESIGN.md,

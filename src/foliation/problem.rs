@@ -104,6 +104,7 @@ impl Problem {
                 let link = world.link_index(&self.end_effector)?;
                 world.attach_object(link, &c.inverse())
             }
+            FoliationKind::Custom => Ok(()),
         }
     }
 
@@ -144,6 +145,9 @@ struct FoliationFile {
     kind: FoliationKind,
     co_parameters: Vec<Isometry3<f64>>,
     tolerance: Option<PoseTolerance>,
+    /// Custom foliations only: the given similarity, row-major.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    similarity: Option<Vec<f64>>,
 }
 
 impl Foliation {
@@ -160,12 +164,27 @@ impl Foliation {
             FoliationKind::Grasp => {
                 Similarity::grasp_kernel(&co_parameters, super::similarity::GRASP_SIGMA)
             }
+            FoliationKind::Custom => Similarity::identity(co_parameters.len()),
         };
         Foliation {
             name,
             kind,
             co_parameters,
             tolerance,
+            similarity,
+        }
+    }
+}
+
+impl Foliation {
+    /// An application's own foliation of `similarity.len()` manifolds (co-parameters are indices;
+    /// the constraint of each manifold is the application's).
+    pub fn custom(name: String, similarity: Similarity) -> Foliation {
+        Foliation {
+            name,
+            kind: FoliationKind::Custom,
+            co_parameters: vec![Isometry3::identity(); similarity.len()],
+            tolerance: None,
             similarity,
         }
     }
@@ -183,6 +202,7 @@ mod foliations_serde {
                 kind: f.kind,
                 co_parameters: f.co_parameters.clone(),
                 tolerance: f.tolerance.clone(),
+                similarity: (f.kind == FoliationKind::Custom).then(|| f.similarity.to_matrix()),
             })
             .collect();
         files.serialize(s)
@@ -190,9 +210,16 @@ mod foliations_serde {
 
     pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<Foliation>, D::Error> {
         let files = Vec::<FoliationFile>::deserialize(d)?;
-        Ok(files
+        files
             .into_iter()
-            .map(|f| Foliation::new(f.name, f.kind, f.co_parameters, f.tolerance))
-            .collect())
+            .map(|f| match (f.kind, f.similarity) {
+                (FoliationKind::Custom, Some(m)) => {
+                    Similarity::from_matrix(f.co_parameters.len(), &m)
+                        .map(|s| Foliation::custom(f.name, s))
+                        .map_err(serde::de::Error::custom)
+                }
+                _ => Ok(Foliation::new(f.name, f.kind, f.co_parameters, f.tolerance)),
+            })
+            .collect()
     }
 }

@@ -72,6 +72,44 @@ impl Similarity {
         out
     }
 
+    /// A similarity given as a row-major `n × n` matrix: symmetric, values in [0, 1], ones on the
+    /// diagonal; values below [`SIMILARITY_CUTOFF`] become 0. Says what is wrong otherwise.
+    pub fn from_matrix(n: usize, values: &[f64]) -> Result<Similarity, String> {
+        if values.len() != n * n {
+            return Err(format!(
+                "the similarity matrix has {} values, expected {n} × {n} = {}",
+                values.len(),
+                n * n
+            ));
+        }
+        let mut out = Similarity::identity(n);
+        for i in 0..n {
+            for j in 0..n {
+                let v = values[i * n + j];
+                if !(0.0..=1.0).contains(&v) {
+                    return Err(format!("similarity ({i}, {j}) = {v} is outside [0, 1]"));
+                }
+                if i == j && v != 1.0 {
+                    return Err(format!(
+                        "similarity ({i}, {i}) = {v}, expected 1 on the diagonal"
+                    ));
+                }
+                if (v - values[j * n + i]).abs() > 1e-12 {
+                    return Err(format!(
+                        "the similarity matrix is not symmetric at ({i}, {j})"
+                    ));
+                }
+                out.values[i * n + j] = if v < SIMILARITY_CUTOFF { 0.0 } else { v as f32 };
+            }
+        }
+        Ok(out)
+    }
+
+    /// The matrix, row-major.
+    pub fn to_matrix(&self) -> Vec<f64> {
+        self.values.iter().map(|&v| f64::from(v)).collect()
+    }
+
     /// Number of co-parameters.
     pub fn len(&self) -> usize {
         self.n
@@ -143,6 +181,18 @@ mod tests {
         assert_eq!(s.get(far.0, far.1), 0.0);
         // Grasp 0 is closer to grasp 1 than to grasp 6.
         assert!(s.get(0, 1) > s.get(0, 6));
+    }
+
+    #[test]
+    fn from_matrix_checks_shape_range_diagonal_and_symmetry() {
+        let ok = Similarity::from_matrix(2, &[1.0, 0.5, 0.5, 1.0]).unwrap();
+        assert_eq!(ok.get(0, 1), 0.5);
+        assert_eq!(ok.to_matrix(), vec![1.0, 0.5, 0.5, 1.0]);
+        let err = |v: &[f64]| Similarity::from_matrix(2, v).unwrap_err();
+        assert!(err(&[1.0, 0.5, 0.5]).contains("expected 2 × 2"));
+        assert!(err(&[1.0, 1.5, 1.5, 1.0]).contains("outside [0, 1]"));
+        assert!(err(&[0.5, 0.5, 0.5, 1.0]).contains("diagonal"));
+        assert!(err(&[1.0, 0.5, 0.4, 1.0]).contains("not symmetric"));
     }
 
     #[test]

@@ -383,6 +383,35 @@ pub struct SampleRecords {
 }
 
 impl SampleRecords {
+    /// No records, of configurations with `dof` joints.
+    pub fn with_dof(dof: usize) -> SampleRecords {
+        SampleRecords {
+            dof,
+            ..Default::default()
+        }
+    }
+
+    /// Appends a record; an [`Stage::After`] record must follow the [`Stage::Before`] record of
+    /// its sample. Says what is wrong when `q` has the wrong length or the order is broken.
+    pub fn push(&mut self, q: &[f64], stage: Stage, status: SampleStatus) -> Result<(), String> {
+        if q.len() != self.dof {
+            return Err(format!(
+                "a sample has {} values, expected {}",
+                q.len(),
+                self.dof
+            ));
+        }
+        if stage == Stage::After && self.tags.last().is_none_or(|&t| t >= 8) {
+            return Err(
+                "an after-projection record must follow its before-projection record".into(),
+            );
+        }
+        self.q.extend_from_slice(q);
+        self.tags
+            .push(status as u8 + if stage == Stage::After { 8 } else { 0 });
+        Ok(())
+    }
+
     /// Number of records.
     pub fn len(&self) -> usize {
         self.tags.len()

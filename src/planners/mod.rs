@@ -9,8 +9,8 @@ mod repmap;
 mod solve;
 
 pub use solve::{
-    solve, verify_solution, Segment, SolveOptions, TimeSplit, TrialResult, VERIFY_STEP,
-    VERIFY_TOLERANCE,
+    motion_failure, motion_seed, path_length, solve, solve_with, verify_solution, MotionBackend,
+    Segment, SolveOptions, TimeSplit, TrialResult, WorldMotion, VERIFY_STEP, VERIFY_TOLERANCE,
 };
 
 use crate::foliation::{Endpoint, ManifoldId, Problem};

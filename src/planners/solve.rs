@@ -90,7 +90,8 @@ pub struct TrialResult {
     pub segments: Vec<Segment>,
 }
 
-fn motion_failure(reason: String) -> MotionResult {
+/// A motion result that failed for `reason` (nothing sampled).
+pub fn motion_failure(reason: String) -> MotionResult {
     MotionResult {
         outcome: Outcome::PathRejected { reason },
         path: Vec::new(),
@@ -104,10 +105,70 @@ fn motion_failure(reason: String) -> MotionResult {
     }
 }
 
+/// Plans the motion tasks of the attempt loop: the one-manifold planner behind [`solve_with`].
+/// [`WorldMotion`] plans in our FCL world with OMPL; the C ABI (`include/foliated.h`) plans with
+/// an application's own constraints and collision checker.
+pub trait MotionBackend {
+    /// Plans `task` (motion task `index` of attempt `attempt`) within `opts.motion_time`, seeded
+    /// with `seed`. Never panics: every failure is a [`MotionResult`] that is not solved.
+    fn plan(
+        &mut self,
+        problem: &Problem,
+        task: &MotionTask,
+        opts: &SolveOptions,
+        seed: u64,
+        index: usize,
+    ) -> MotionResult;
+}
+
+/// The motion backend of our own world: OMPL's constrained spaces over FCL collision checking.
+pub struct WorldMotion<'a>(pub &'a mut World);
+
+impl MotionBackend for WorldMotion<'_> {
+    fn plan(
+        &mut self,
+        problem: &Problem,
+        task: &MotionTask,
+        opts: &SolveOptions,
+        seed: u64,
+        index: usize,
+    ) -> MotionResult {
+        plan_task(self.0, problem, task, opts, seed, index)
+    }
+}
+
+/// The seed of motion task `index` of attempt `attempt` of a query seeded with `seed`.
+pub fn motion_seed(seed: u64, attempt: usize, index: usize) -> u64 {
+    seed.wrapping_mul(1_000_003)
+        .wrapping_add((attempt * 64 + index) as u64)
+}
+
 /// Solves one query with `planner`, whose experience is reset first unless `keep_experience`.
 /// `world` must hold the problem's scene.
 pub fn solve(
     world: &mut World,
+    problem: &Problem,
+    planner: &mut dyn TaskPlanner,
+    start: &Endpoint,
+    goal: &Endpoint,
+    opts: &SolveOptions,
+    keep_experience: bool,
+) -> TrialResult {
+    let mut backend = WorldMotion(world);
+    solve_with(
+        &mut backend,
+        problem,
+        planner,
+        start,
+        goal,
+        opts,
+        keep_experience,
+    )
+}
+
+/// [`solve`] with any motion backend.
+pub fn solve_with(
+    backend: &mut dyn MotionBackend,
     problem: &Problem,
     planner: &mut dyn TaskPlanner,
     start: &Endpoint,
@@ -154,7 +215,7 @@ pub fn solve(
         let mut ok = true;
         for (i, task) in tasks.iter().enumerate() {
             let t = Instant::now();
-            let r = plan_task(world, problem, task, opts, attempt, i);
+            let r = backend.plan(problem, task, opts, motion_seed(opts.seed, attempt, i), i);
             time.motion_s += t.elapsed().as_secs_f64();
             if std::env::var_os("FOLIATED_TRACE").is_some() {
                 eprintln!(
@@ -209,7 +270,7 @@ fn plan_task(
     problem: &Problem,
     task: &MotionTask,
     opts: &SolveOptions,
-    attempt: usize,
+    seed: u64,
     index: usize,
 ) -> MotionResult {
     if let Err(e) = problem.prepare_world(world, task.manifold) {
@@ -221,10 +282,7 @@ fn plan_task(
         goals: vec![task.goal.clone()],
         space: task.space,
         time_limit: opts.motion_time,
-        seed: opts
-            .seed
-            .wrapping_mul(1_000_003)
-            .wrapping_add((attempt * 64 + index) as u64),
+        seed,
         guidance: task.guidance.clone(),
         options: opts.motion,
     };

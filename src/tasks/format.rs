@@ -493,6 +493,12 @@ impl TaskSpec {
                 None => return Err(c.missing(format!("{field}.kind"), "placement or grasp")),
             };
             let spec = match kind {
+                FoliationKind::Custom => {
+                    return Err(c.err(
+                        format!("{field}.kind"),
+                        "custom foliations are built through the C ABI, not in task files",
+                    ))
+                }
                 FoliationKind::Placement => {
                     if f.grasps.is_some()
                         || f.reference.is_some()

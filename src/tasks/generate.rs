@@ -121,6 +121,13 @@ pub fn generate(
                 foliations.push(Foliation::new(f.name.clone(), f.kind, cp, None));
                 kept.push(idx);
             }
+            FoliationKind::Custom => {
+                return Err(TaskError::Field {
+                    file: spec.name.clone(),
+                    field: format!("foliation `{}`", f.name),
+                    message: "custom foliations cannot be generated from a task file".into(),
+                })
+            }
             FoliationKind::Grasp => {
                 let g = sets[&f.grasps].clone();
                 kept.push((0..g.len()).collect());

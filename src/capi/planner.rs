@@ -1,0 +1,360 @@
+//! `foliated_planner_*` and `foliated_options_default`: the six task planners over a problem,
+//! solving with our world or with the application's motion planner.
+
+use std::ffi::{c_char, c_void, CStr};
+use std::time::Instant;
+
+use super::{
+    call, check_out, foliated_gmm, foliated_motion_result, foliated_motion_task, foliated_problem,
+    foliated_solution, free, handle, handle_mut, put_handle, sized_ref, text, Done, Fail,
+    FOLIATED_ERROR_NOT_FOUND, FOLIATED_ERROR_UNSUPPORTED, FOLIATED_OK,
+};
+use crate::foliation::Problem;
+use crate::motion::{MotionResult, Outcome};
+use crate::planners::{
+    by_name, motion_failure, path_length, solve, solve_with, verify_solution, MotionBackend,
+    MotionTask, PlannerError, SolveOptions, TaskPlanner, TrialResult, VERIFY_STEP,
+    VERIFY_TOLERANCE,
+};
+use crate::repmap::RepMapParams;
+use crate::world::World;
+
+/// `foliated_options`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy)]
+pub struct foliated_options {
+    /// sizeof this struct.
+    pub struct_size: usize,
+    /// Attempts per query.
+    pub max_attempts: u32,
+    /// Keep experience across queries (1) or not (0).
+    pub keep_experience: i32,
+    /// Time limit of one motion task (s).
+    pub motion_time: f64,
+    /// Time limit of the query (s); <= 0 for none.
+    pub query_time: f64,
+    /// Seed.
+    pub seed: u64,
+}
+
+impl Default for foliated_options {
+    fn default() -> Self {
+        let d = SolveOptions::default();
+        foliated_options {
+            struct_size: std::mem::size_of::<foliated_options>(),
+            max_attempts: d.max_attempts as u32,
+            keep_experience: 0,
+            motion_time: d.motion_time,
+            query_time: d.query_time.unwrap_or(0.0),
+            seed: d.seed,
+        }
+    }
+}
+
+/// `foliated_motion_fn`.
+pub type foliated_motion_fn = Option<
+    unsafe extern "C" fn(
+        user_data: *mut c_void,
+        task: *const foliated_motion_task,
+        result: *mut foliated_motion_result,
+    ) -> i32,
+>;
+
+/// `foliated_planner`: a task planner with its experience, its problem and (for a problem
+/// loaded from a task) its world.
+pub struct foliated_planner {
+    problem: foliated_problem,
+    planner: Box<dyn TaskPlanner>,
+    world: Option<World>,
+}
+
+/// `foliated_planner_create`.
+#[no_mangle]
+pub unsafe extern "C" fn foliated_planner_create(
+    name: *const c_char,
+    problem: *const foliated_problem,
+    gmm: *const foliated_gmm,
+    out: *mut *mut foliated_planner,
+) -> i32 {
+    call("foliated_planner_create", || -> Done {
+        // SAFETY: pointers as the header documents; `gmm` may be NULL.
+        unsafe { check_out(out)? };
+        let name = unsafe { text(name, "name")? };
+        let p = unsafe { handle(problem, "problem")? };
+        let g = unsafe { gmm.as_ref() }.map(|g| &g.gmm);
+        if p.problem.foliations.is_empty() {
+            return Err(Fail::invalid("the problem has no foliations"));
+        }
+        let params = RepMapParams::for_robot(&p.problem.robot);
+        let planner = by_name(name, &p.problem, g, &params).map_err(|e| match e {
+            PlannerError::Unknown(_) => Fail::new(FOLIATED_ERROR_NOT_FOUND, e.to_string()),
+            PlannerError::Gmm { .. } => Fail::invalid(e.to_string()),
+        })?;
+        let handle = foliated_planner {
+            problem: p.clone(),
+            planner,
+            world: None,
+        };
+        // SAFETY: `out` checked above.
+        unsafe { put_handle(out, handle) };
+        Ok(())
+    })
+}
+
+/// `foliated_options_default`.
+#[no_mangle]
+pub unsafe extern "C" fn foliated_options_default(options: *mut foliated_options) -> i32 {
+    call("foliated_options_default", || -> Done {
+        // SAFETY: pointers as the header documents; the whole struct is written.
+        unsafe { super::put(options, foliated_options::default(), "options") }
+    })
+}
+
+/// Reads and checks the options (defaults for NULL).
+unsafe fn options(p: *const foliated_options) -> Result<(SolveOptions, bool), Fail> {
+    let o = if p.is_null() {
+        foliated_options::default()
+    } else {
+        // SAFETY: non-null, size checked by `sized_ref`.
+        *unsafe { sized_ref(p, "options")? }
+    };
+    if o.max_attempts == 0 {
+        return Err(Fail::invalid(
+            "`options.max_attempts` is 0, expected at least 1",
+        ));
+    }
+    if !(o.motion_time.is_finite() && o.motion_time > 0.0) {
+        return Err(Fail::invalid(format!(
+            "`options.motion_time` is {}, expected a positive number of seconds",
+            o.motion_time
+        )));
+    }
+    if o.query_time.is_nan() {
+        return Err(Fail::invalid("`options.query_time` is NaN"));
+    }
+    Ok((
+        SolveOptions {
+            max_attempts: o.max_attempts as usize,
+            motion_time: o.motion_time,
+            query_time: (o.query_time > 0.0).then_some(o.query_time),
+            seed: o.seed,
+            ..SolveOptions::default()
+        },
+        o.keep_experience != 0,
+    ))
+}
+
+fn query(problem: &Problem, query: usize) -> Result<(usize, usize), Fail> {
+    if query >= problem.start_goal.len() {
+        return Err(Fail::invalid(format!(
+            "`query` is {query}, but the problem has {} queries",
+            problem.start_goal.len()
+        )));
+    }
+    Ok((query, problem.joints.len()))
+}
+
+/// `foliated_planner_solve`.
+#[no_mangle]
+pub unsafe extern "C" fn foliated_planner_solve(
+    planner: *mut foliated_planner,
+    query_index: usize,
+    options: *const foliated_options,
+    out: *mut *mut foliated_solution,
+) -> i32 {
+    call("foliated_planner_solve", || -> Done {
+        // SAFETY: pointers as the header documents.
+        unsafe { check_out(out)? };
+        let p = unsafe { handle_mut(planner, "planner")? };
+        let (opts, keep) = unsafe { self::options(options)? };
+        let (q, dof) = query(&p.problem.problem, query_index)?;
+        let Some(source) = &p.problem.world else {
+            return Err(Fail::new(
+                FOLIATED_ERROR_UNSUPPORTED,
+                "the problem was built by the application: solve it with foliated_planner_solve_with",
+            ));
+        };
+        if p.world.is_none() {
+            let mut w = World::new(&source.robot).map_err(|e| Fail::invalid(e.to_string()))?;
+            w.set_scene(&source.scene)
+                .map_err(|e| Fail::invalid(e.to_string()))?;
+            p.world = Some(w);
+        }
+        let world = p.world.as_mut().ok_or_else(|| Fail::invalid("no world"))?;
+        let problem = &p.problem.problem;
+        let (start, goal) = problem.start_goal[q].clone();
+        let mut result = solve(
+            world,
+            problem,
+            p.planner.as_mut(),
+            &start,
+            &goal,
+            &opts,
+            keep,
+        );
+        if result.success {
+            if let Err(e) = verify_solution(
+                world,
+                problem,
+                &start,
+                &goal,
+                &result.segments,
+                VERIFY_TOLERANCE,
+                VERIFY_STEP,
+            ) {
+                result.success = false;
+                result.failure = Some(format!("the solution failed the independent check: {e}"));
+            }
+        }
+        // SAFETY: `out` checked above.
+        unsafe { put_handle(out, foliated_solution::new(result, dof)) };
+        Ok(())
+    })
+}
+
+/// The application's motion planner behind [`solve_with`]: one callback per motion task.
+struct Callback {
+    motion: unsafe extern "C" fn(
+        *mut c_void,
+        *const foliated_motion_task,
+        *mut foliated_motion_result,
+    ) -> i32,
+    user_data: *mut c_void,
+    bounds: Vec<(f64, f64)>,
+    /// The first status other than FOLIATED_OK the callback returned, with the message then.
+    aborted: Option<(i32, String)>,
+}
+
+fn close(a: &[f64], b: &[f64]) -> bool {
+    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| (x - y).abs() <= 1e-6)
+}
+
+impl MotionBackend for Callback {
+    fn plan(
+        &mut self,
+        _problem: &Problem,
+        task: &MotionTask,
+        opts: &SolveOptions,
+        seed: u64,
+        index: usize,
+    ) -> MotionResult {
+        if self.aborted.is_some() {
+            return motion_failure("the query was aborted by the motion callback".into());
+        }
+        let started = Instant::now();
+        let handle = foliated_motion_task {
+            manifold: task.manifold,
+            start: task.start.clone(),
+            goal: task.goal.clone(),
+            guidance: task.guidance.clone(),
+            space: task.space,
+            time_limit: opts.motion_time,
+            seed,
+            index,
+            bounds: self.bounds.clone(),
+        };
+        let mut reply = foliated_motion_result::new(self.bounds.len());
+        // SAFETY: the application's callback, called with the user data it registered and two
+        // handles that live until it returns; the header forbids unwinding out of it.
+        let status = unsafe { (self.motion)(self.user_data, &handle, &mut reply) };
+        if status != FOLIATED_OK {
+            // SAFETY: foliated_last_error returns a valid NUL-terminated string.
+            let message = unsafe { CStr::from_ptr(super::foliated_last_error()) }
+                .to_string_lossy()
+                .into_owned();
+            self.aborted = Some((status, message));
+            return motion_failure("the motion callback returned an error".into());
+        }
+        let time_s = started.elapsed().as_secs_f64();
+        let (outcome, path) = match reply.path {
+            Some(path) if !close(&path[0], &task.start) => (
+                Outcome::PathRejected {
+                    reason: "the reported path does not begin at the task's start".into(),
+                },
+                Vec::new(),
+            ),
+            Some(path) if !close(&path[path.len() - 1], &task.goal) => (
+                Outcome::PathRejected {
+                    reason: "the reported path does not end at the task's goal".into(),
+                },
+                Vec::new(),
+            ),
+            Some(path) => (Outcome::Solved, path),
+            None => match reply.failure {
+                Some(reason) => (Outcome::PathRejected { reason }, Vec::new()),
+                None => (Outcome::Timeout, Vec::new()),
+            },
+        };
+        MotionResult {
+            length: path_length(&path),
+            goal_index: (outcome == Outcome::Solved).then_some(0),
+            outcome,
+            path,
+            time_s,
+            samples: reply.samples,
+            draws: Default::default(),
+            charts_usable: Vec::new(),
+            atlas_charts: 0,
+        }
+    }
+}
+
+/// `foliated_planner_solve_with`.
+#[no_mangle]
+pub unsafe extern "C" fn foliated_planner_solve_with(
+    planner: *mut foliated_planner,
+    query_index: usize,
+    options: *const foliated_options,
+    motion: foliated_motion_fn,
+    user_data: *mut c_void,
+    out: *mut *mut foliated_solution,
+) -> i32 {
+    let mut aborted = None;
+    let status = call("foliated_planner_solve_with", || -> Done {
+        // SAFETY: pointers as the header documents.
+        unsafe { check_out(out)? };
+        let p = unsafe { handle_mut(planner, "planner")? };
+        let (opts, keep) = unsafe { self::options(options)? };
+        let motion =
+            motion.ok_or_else(|| Fail::new(super::FOLIATED_ERROR_NULL, "`motion` is NULL"))?;
+        let (q, dof) = query(&p.problem.problem, query_index)?;
+        let mut backend = Callback {
+            motion,
+            user_data,
+            bounds: p.problem.bounds.clone(),
+            aborted: None,
+        };
+        let problem = &p.problem.problem;
+        let (start, goal) = problem.start_goal[q].clone();
+        let result: TrialResult = solve_with(
+            &mut backend,
+            problem,
+            p.planner.as_mut(),
+            &start,
+            &goal,
+            &opts,
+            keep,
+        );
+        if let Some(a) = backend.aborted {
+            aborted = Some(a);
+            return Ok(());
+        }
+        // SAFETY: `out` checked above.
+        unsafe { put_handle(out, foliated_solution::new(result, dof)) };
+        Ok(())
+    });
+    match aborted {
+        // The callback's own status and message (foliated_last_error still holds it, prefixed).
+        Some((s, m)) => call("foliated_planner_solve_with", || {
+            Err(Fail::new(s, format!("the motion callback failed: {m}")))
+        }),
+        None => status,
+    }
+}
+
+/// `foliated_planner_free`.
+#[no_mangle]
+pub unsafe extern "C" fn foliated_planner_free(planner: *mut foliated_planner) {
+    // SAFETY: a handle from foliated_planner_create, released once.
+    unsafe { free(planner) }
+}
