@@ -98,10 +98,27 @@ std::vector<ConstraintRow> PoseConstraint::rows_for(const std::array<double, 3> 
     return rows;
 }
 
+std::vector<ConstraintRow> PoseConstraint::split_inequalities(std::vector<ConstraintRow> &rows,
+                                                              std::size_t dof)
+{
+    std::vector<ConstraintRow> out;
+    while (rows.size() >= dof)
+    {
+        auto widest =
+            std::max_element(rows.begin(), rows.end(),
+                             [](const ConstraintRow &a, const ConstraintRow &b) { return a.band < b.band; });
+        if (widest == rows.end() || widest->band <= 0.0)
+            break;  // only equality rows are left: over-constrained, from_data says so
+        out.push_back(*widest);
+        rows.erase(widest);
+    }
+    return out;
+}
+
 PoseConstraint::PoseConstraint(const Kinematics &kinematics, std::size_t link,
                                const Eigen::Isometry3d &object_in_link, const Eigen::Isometry3d &reference,
                                const std::vector<ConstraintRow> &rows, double tolerance,
-                               unsigned int max_iterations)
+                               unsigned int max_iterations, std::vector<ConstraintRow> inequalities)
     : ompl::base::Constraint(static_cast<unsigned int>(kinematics.dof()),
                              static_cast<unsigned int>(rows.size()), tolerance),
       kin_(kinematics),
@@ -110,6 +127,7 @@ PoseConstraint::PoseConstraint(const Kinematics &kinematics, std::size_t link,
       reference_(reference),
       reference_rt_(reference.linear().transpose()),
       rows_(rows),
+      inequalities_(std::move(inequalities)),
       poses_(kinematics.num_links()),
       link_jac_(6, kinematics.dof()),
       f_(rows.size()),
@@ -139,7 +157,8 @@ PoseConstraint::PoseConstraint(const Kinematics &kinematics, std::size_t link,
 std::shared_ptr<PoseConstraint> PoseConstraint::from_data(const Kinematics &kinematics,
                                                           const ConstraintData &data)
 {
-    const auto rows = rows_for(data.position_tolerance, data.orientation_tolerance);
+    auto rows = rows_for(data.position_tolerance, data.orientation_tolerance);
+    auto inequalities = split_inequalities(rows, kinematics.dof());
     if (rows.size() >= kinematics.dof())
         throw std::invalid_argument("the constraint has " + std::to_string(rows.size()) +
                                     " rows but the robot only " + std::to_string(kinematics.dof()) +
@@ -150,7 +169,7 @@ std::shared_ptr<PoseConstraint> PoseConstraint::from_data(const Kinematics &kine
         throw std::invalid_argument("max_iterations must be positive");
     return std::make_shared<PoseConstraint>(kinematics, data.link, isometry_of(data.object_in_link),
                                             isometry_of(data.reference), rows, data.tolerance,
-                                            data.max_iterations);
+                                            data.max_iterations, std::move(inequalities));
 }
 
 void PoseConstraint::object_pose(const double *q) const
@@ -238,7 +257,7 @@ bool PoseConstraint::project(Eigen::Ref<Eigen::VectorXd> x) const
         function(x, f_);
         norm2 = f_.squaredNorm();
     }
-    if (!(norm2 <= tol2) || !x.allFinite())
+    if (!(norm2 <= tol2) || !x.allFinite() || !within_inequalities(x.data()))
         return false;
     for (std::size_t j = 0; j < continuous_.size(); ++j)
         if (continuous_[j] && std::abs(x[static_cast<Eigen::Index>(j)]) > kPi)
@@ -260,14 +279,37 @@ double PoseConstraint::distance(const Eigen::Ref<const Eigen::VectorXd> &x) cons
 bool PoseConstraint::isSatisfied(const Eigen::Ref<const Eigen::VectorXd> &x) const
 {
     function(x, f_);
-    return f_.allFinite() && f_.squaredNorm() <= tolerance_ * tolerance_;
+    return f_.allFinite() && f_.squaredNorm() <= tolerance_ * tolerance_ && within_inequalities(x.data());
+}
+
+bool PoseConstraint::within_inequalities(const double *q) const
+{
+    if (inequalities_.empty())
+        return true;
+    errors(q, err_);
+    for (const auto &r : inequalities_)
+        if (!(std::abs(err_[r.axis]) <= r.band))
+            return false;
+    return true;
 }
 
 double PoseConstraint::violation(const double *q) const
 {
     const Eigen::Map<const Eigen::VectorXd> x(q, static_cast<Eigen::Index>(kin_.dof()));
     function(x, f_);
-    return f_.allFinite() ? f_.norm() : std::numeric_limits<double>::infinity();
+    if (!f_.allFinite())
+        return std::numeric_limits<double>::infinity();
+    double sum = f_.squaredNorm();
+    if (!inequalities_.empty())
+    {
+        errors(q, err_);
+        for (const auto &r : inequalities_)
+        {
+            const double excess = std::max(0.0, std::abs(err_[r.axis]) - r.band);
+            sum += excess * excess;
+        }
+    }
+    return std::sqrt(sum);
 }
 
 bool PoseConstraint::full_rank(const double *q) const
@@ -283,11 +325,16 @@ bool PoseConstraint::full_rank(const double *q) const
            s.minCoeff() > kMinSingularValue;
 }
 
-std::size_t constraint_codimension(const ConstraintData &data)
+std::size_t constraint_codimension(const ConstraintData &data, std::size_t dof)
 {
-    return guarded(
-        "constraint_codimension",
-        [&] { return PoseConstraint::rows_for(data.position_tolerance, data.orientation_tolerance).size(); });
+    return guarded("constraint_codimension",
+                   [&]
+                   {
+                       auto rows =
+                           PoseConstraint::rows_for(data.position_tolerance, data.orientation_tolerance);
+                       PoseConstraint::split_inequalities(rows, dof);
+                       return rows.size();
+                   });
 }
 
 void constraint_evaluate(const World &world, const ConstraintData &data, rust::Slice<const double> q,

@@ -63,10 +63,18 @@ public:
     static std::vector<ConstraintRow> rows_for(const std::array<double, 3> &position_tolerance,
                                                const std::array<double, 3> &orientation_tolerance);
 
+    /// Splits `rows` for a robot of `dof` joints: when there are at least as many rows as joints (the
+    /// manifold would have no dimension), the widest dead-band rows move to the returned inequalities, widest
+    /// first, until dof - 1 rows are left. An inequality |e| <= t is not a row of F: project() and
+    /// isSatisfied() check it (a projection that ends outside it fails), so the manifold is {F = 0} within
+    /// the bands.
+    static std::vector<ConstraintRow> split_inequalities(std::vector<ConstraintRow> &rows, std::size_t dof);
+
     /// `tolerance` is OMPL's projection tolerance on |F| (row units), `max_iterations` its Newton limit.
     PoseConstraint(const Kinematics &kinematics, std::size_t link, const Eigen::Isometry3d &object_in_link,
                    const Eigen::Isometry3d &reference, const std::vector<ConstraintRow> &rows,
-                   double tolerance, unsigned int max_iterations);
+                   double tolerance, unsigned int max_iterations,
+                   std::vector<ConstraintRow> inequalities = {});
 
     /// Builds the constraint from the bridge's description (throws std::runtime_error on a bad one).
     static std::shared_ptr<PoseConstraint> from_data(const Kinematics &kinematics,
@@ -94,6 +102,8 @@ public:
     /// (an atlas chart can be built there).
     bool full_rank(const double *q) const;
     const std::vector<ConstraintRow> &rows() const { return rows_; }
+    /// Whether q is within every inequality (see split_inequalities).
+    bool within_inequalities(const double *q) const;
 
 private:
     void object_pose(const double *q) const;
@@ -104,6 +114,7 @@ private:
     const Eigen::Isometry3d reference_;
     const Eigen::Matrix3d reference_rt_;  // R_ref^T
     const std::vector<ConstraintRow> rows_;
+    const std::vector<ConstraintRow> inequalities_;
 
     // Work buffers, sized in the constructor.
     mutable std::vector<Eigen::Isometry3d> poses_;
@@ -123,8 +134,8 @@ private:
 
 // Bridged entry points (src/ffi.rs), for tests and benchmarks of the constraint alone.
 
-/// Number of rows of the constraint (its co-dimension).
-std::size_t constraint_codimension(const ConstraintData &data);
+/// Number of rows of the constraint (its co-dimension) for a robot of `dof` joints.
+std::size_t constraint_codimension(const ConstraintData &data, std::size_t dof);
 /// F(q) into `values` (codim) and its Jacobian into `jacobian` (codim x dof, row-major).
 void constraint_evaluate(const World &world, const ConstraintData &data, rust::Slice<const double> q,
                          rust::Slice<double> values, rust::Slice<double> jacobian);

@@ -255,7 +255,7 @@ pub(crate) mod bridge {
         include!("foliated/cpp/constraint.h");
         include!("foliated/cpp/manifold_planner.h");
 
-        fn constraint_codimension(data: &ConstraintData) -> Result<usize>;
+        fn constraint_codimension(data: &ConstraintData, dof: usize) -> Result<usize>;
         fn constraint_evaluate(
             world: &World,
             data: &ConstraintData,

@@ -178,6 +178,7 @@ fn an_over_constrained_manifold_is_refused() {
     let mut s = slide("ur5");
     let mut c = s.spec.clone();
     c.position_tolerance = Some([Some(0.0); 3]);
+    c.orientation_tolerance = Some([Some(0.0); 3]);
     let mut req = base(&s);
     req.constraint = Some(c);
     let e = plan(&mut s, &req).unwrap_err();
@@ -185,6 +186,22 @@ fn an_over_constrained_manifold_is_refused() {
         matches!(e, MotionError::OverConstrained { rows: 6, dof: 6 }),
         "{e:?}"
     );
+}
+
+#[test]
+fn six_rows_with_a_band_on_six_joints_leave_the_band_as_an_inequality() {
+    // Turning a lid with UR5: five tight rows and a wide yaw band. The band is no row of F, so the
+    // manifold has one dimension; with the yaw also tight there is nothing left to move.
+    let s = slide("ur5");
+    let mut c = s.spec.clone();
+    c.position_tolerance = Some([Some(0.0008); 3]);
+    c.orientation_tolerance = Some([Some(0.01), Some(0.01), Some(1.5708)]);
+    assert_eq!(c.rows(), 6);
+    assert_eq!(c.codimension(6), 5);
+    assert_eq!(c.codimension(7), 6);
+    c.orientation_tolerance = Some([Some(0.0); 3]);
+    c.position_tolerance = Some([Some(0.0); 3]);
+    assert_eq!(c.codimension(6), 6);
 }
 
 #[test]

@@ -212,6 +212,25 @@ impl ConstraintSpec {
             .count()
     }
 
+    /// Rows of F for a robot of `dof` joints: [`ConstraintSpec::rows`], except that when there are
+    /// at least `dof` of them the widest dead bands become inequalities (checked, not rows) until
+    /// `dof - 1` rows are left, or only equality rows are (`cpp/constraint.h`,
+    /// `split_inequalities`). E.g. turning a lid with UR5 (6 joints): 5 tight rows and the yaw band
+    /// give a 1-dimensional manifold within the band.
+    pub fn codimension(&self, dof: usize) -> usize {
+        let rows = self.rows();
+        let equalities = self
+            .axes()
+            .iter()
+            .filter(|a| matches!(a, AxisKind::Equality))
+            .count();
+        if rows >= dof {
+            equalities.max(dof.saturating_sub(1))
+        } else {
+            rows
+        }
+    }
+
     /// Checks the spec against a world and returns the link's index.
     ///
     /// # Errors
@@ -320,7 +339,7 @@ impl ConstraintSpec {
     ) -> Result<(Vec<f64>, DMatrix<f64>), MotionError> {
         let link = self.validate(world)?;
         check_dof("q", q, world)?;
-        let rows = self.rows();
+        let rows = self.codimension(world.dof());
         if rows == 0 {
             return Ok((Vec::new(), DMatrix::zeros(0, world.dof())));
         }

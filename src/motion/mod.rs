@@ -667,13 +667,13 @@ pub fn plan_in_manifold(
     let (constrained, data) = match &request.constraint {
         Some(spec) => {
             let link = spec.validate(world)?;
-            let rows = spec.rows();
+            let rows = spec.codimension(dof);
             if rows >= dof {
                 return Err(MotionError::OverConstrained { rows, dof });
             }
             let data = spec.to_ffi(link, o.tolerance, o.max_iterations);
             // The axis rules are written twice (here and in cpp/constraint.cpp): make sure they agree.
-            let shim_rows = ffi::constraint_codimension(&data)?;
+            let shim_rows = ffi::constraint_codimension(&data, dof)?;
             if shim_rows != rows {
                 return Err(MotionError::Shim(format!(
                     "constraint classification differs: {rows} rows in Rust, {shim_rows} in C++"
