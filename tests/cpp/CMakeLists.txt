@@ -1,0 +1,52 @@
+# The C/C++ clients of `foliated`, built as an outside project would build them: find_package(Foliated)
+# and link Foliated::foliated. tests/cpp_client.rs configures, builds and runs this project.
+#
+#   cargo build --release --lib
+#   cmake -S tests/cpp -B build/cpp -DFoliated_DIR=$PWD/cmake    # or CMAKE_PREFIX_PATH=<install prefix>
+#   cmake --build build/cpp && ctest --test-dir build/cpp --output-on-failure
+#
+# Options: FOLIATED_SANITIZE=ON builds with AddressSanitizer (and LeakSanitizer); FOLIATED_USE_STATIC=ON
+# (read by FoliatedConfig.cmake) links libfoliated.a instead of libfoliated.so.
+
+cmake_minimum_required(VERSION 3.16)
+project(foliated_cpp_examples CXX)
+enable_testing()
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+    set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+endif()
+
+# AddressSanitizer, with LeakSanitizer when run under ASAN_OPTIONS=detect_leaks=1. atlas_guided runs clean
+# under both (OMPL 1.5.2 and boost included), so no suppressions file is used.
+option(FOLIATED_SANITIZE "Build the examples with AddressSanitizer (-fsanitize=address)" OFF)
+if(FOLIATED_SANITIZE)
+    add_compile_options(-fsanitize=address -fno-omit-frame-pointer)
+    add_link_options(-fsanitize=address -fno-omit-frame-pointer)
+endif()
+
+find_package(Foliated 0.1 REQUIRED)
+
+# The examples, one executable per source file <name>.cpp, each linking Foliated::foliated:
+#   atlas_guided     a stock OMPL planner sampling through foliated::GuidedStateSampler (C++ headers only)
+#   foliated_repmap  (to be added with the C ABI) the FoliatedRepMap planner through include/foliated.h
+set(FOLIATED_EXAMPLES
+    atlas_guided
+    # foliated_repmap
+)
+
+foreach(example IN LISTS FOLIATED_EXAMPLES)
+    add_executable(${example} ${example}.cpp)
+    target_link_libraries(${example} PRIVATE Foliated::foliated)
+    if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+        target_compile_options(${example} PRIVATE -Wall -Wextra)
+    endif()
+    add_test(NAME ${example} COMMAND ${example})
+endforeach()
+
+# The same example again, writing an OMPL benchmark log that ompl_benchmark_statistics reads.
+if(TARGET atlas_guided)
+    add_test(NAME atlas_guided_benchmark COMMAND atlas_guided ${CMAKE_CURRENT_BINARY_DIR}/atlas_guided.log)
+endif()

@@ -1,0 +1,377 @@
+//! The C++ clients of `tests/cpp/`, built with CMake as an outside project builds them: the source-tree
+//! package (`-DFoliated_DIR=<repo>/cmake`), the same under AddressSanitizer and LeakSanitizer, the
+//! installed package (`cmake -DPREFIX=... -P cmake/install.cmake`), and OMPL's benchmark database
+//! holding both `foliated bench`'s and `atlas_guided`'s experiments.
+//!
+//! They link `target/release/libfoliated.{so,a}`, which `cargo test` does not build: run
+//! `cargo build --release --lib` first (`./run test` does). Work directories live under
+//! `target/cpp-client/`, one per configuration, recreated by each run.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::sync::OnceLock;
+
+fn repo() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// A fresh (emptied) directory `target/cpp-client/<name>`.
+fn fresh(name: &str) -> PathBuf {
+    let dir = repo().join("target/cpp-client").join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir)
+        .unwrap_or_else(|e| panic!("cannot create {}: {e}", dir.display()));
+    dir
+}
+
+/// Panics with the command to run when the libraries the CMake package points at are missing.
+fn require_libraries() {
+    for lib in ["libfoliated.a", "libfoliated.so"] {
+        let path = repo().join("target/release").join(lib);
+        assert!(
+            path.exists(),
+            "{} is missing: run `cargo build --release --lib` first (`./run test` does it before \
+             `cargo test`)",
+            path.display()
+        );
+    }
+}
+
+/// What a successful command printed.
+struct Ran {
+    stdout: String,
+    /// The command line, its stdout and its stderr, for messages.
+    log: String,
+}
+
+/// Runs `cmd`; `Err` (with the command line and its output) when it cannot start or fails.
+fn run(cmd: &mut Command) -> Result<Ran, String> {
+    let out = cmd
+        .output()
+        .map_err(|e| format!("cannot start {cmd:?}: {e}"))?;
+    let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
+    let log = format!(
+        "$ {cmd:?}\n--- stdout\n{stdout}--- stderr\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    if out.status.success() {
+        Ok(Ran { stdout, log })
+    } else {
+        Err(format!("failed with {}\n{log}", out.status))
+    }
+}
+
+/// Like [`run`], panicking with the output on failure.
+fn check(cmd: &mut Command) -> Ran {
+    run(cmd).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// Configures `tests/cpp` into `build` with `options`, then builds every example.
+fn configure_and_build(build: &Path, options: &[String]) -> Result<String, String> {
+    let configured = run(Command::new("cmake")
+        .arg("-S")
+        .arg(repo().join("tests/cpp"))
+        .arg("-B")
+        .arg(build)
+        .args(options))?;
+    let built = run(Command::new("cmake")
+        .arg("--build")
+        .arg(build)
+        .args(["--parallel", "2"]))?;
+    Ok(configured.log + &built.log)
+}
+
+fn source_tree_package() -> String {
+    format!("-DFoliated_DIR={}", repo().join("cmake").display())
+}
+
+/// The source-tree build of `tests/cpp`, shared by the tests that need it (built once per process).
+fn normal_build() -> &'static Path {
+    static BUILD: OnceLock<Result<PathBuf, String>> = OnceLock::new();
+    require_libraries();
+    let built = BUILD.get_or_init(|| {
+        let dir = fresh("normal");
+        configure_and_build(&dir, &[source_tree_package()]).map(|_| dir)
+    });
+    match built {
+        Ok(dir) => dir,
+        Err(e) => panic!("building tests/cpp against the source tree failed:\n{e}"),
+    }
+}
+
+/// Runs the CMake project's tests (ctest) in `build`, with `env` added; returns ctest's output.
+fn ctest(build: &Path, env: &[(&str, &str)]) -> String {
+    let mut cmd = Command::new("ctest");
+    cmd.current_dir(build)
+        .args(["--output-on-failure", "--no-tests=error"]);
+    for (k, v) in env {
+        cmd.env(k, v);
+    }
+    check(&mut cmd).log
+}
+
+/// Runs `sqlite3 db sql`, returning what it printed.
+fn sqlite(db: &Path, sql: &str) -> String {
+    check(Command::new("sqlite3").arg(db).arg(sql)).stdout
+}
+
+#[test]
+fn package_version_is_the_crate_version() {
+    let file = repo().join("cmake/FoliatedConfigVersion.cmake");
+    let text = std::fs::read_to_string(&file).expect("cmake/FoliatedConfigVersion.cmake exists");
+    let expected = format!("set(PACKAGE_VERSION \"{}\")", env!("CARGO_PKG_VERSION"));
+    assert!(
+        text.contains(&expected),
+        "{} must contain `{expected}` (the version in Cargo.toml)",
+        file.display()
+    );
+}
+
+#[test]
+fn package_version_compatibility() {
+    // find_package(Foliated <requested> [EXACT]) reads PACKAGE_VERSION_COMPATIBLE / _EXACT.
+    let dir = fresh("version");
+    let script = dir.join("probe.cmake");
+    std::fs::write(
+        &script,
+        "string(REPLACE \".\" \";\" parts \"${PACKAGE_FIND_VERSION}\")\n\
+         list(GET parts 0 PACKAGE_FIND_VERSION_MAJOR)\n\
+         list(GET parts 1 PACKAGE_FIND_VERSION_MINOR)\n\
+         include(\"${VERSION_FILE}\")\n\
+         message(\"compatible=${PACKAGE_VERSION_COMPATIBLE} exact=${PACKAGE_VERSION_EXACT}\")\n",
+    )
+    .unwrap();
+    let version_file = repo().join("cmake/FoliatedConfigVersion.cmake");
+    let probe = |requested: &str| {
+        let out = check(
+            Command::new("cmake")
+                .arg(format!("-DPACKAGE_FIND_VERSION={requested}"))
+                .arg(format!("-DVERSION_FILE={}", version_file.display()))
+                .arg("-P")
+                .arg(&script),
+        );
+        out.log
+            .lines()
+            .find(|l| l.starts_with("compatible="))
+            .unwrap_or_default()
+            .to_owned()
+    };
+    let v = env!("CARGO_PKG_VERSION");
+    let [major, minor, patch]: [u32; 3] = {
+        let parts: Vec<u32> = v.split('.').map(|p| p.parse().unwrap()).collect();
+        parts
+            .try_into()
+            .expect("Cargo.toml's version is MAJOR.MINOR.PATCH")
+    };
+    assert_eq!(probe(v), "compatible=TRUE exact=TRUE", "{v}");
+    let exact = if patch == 0 { "TRUE" } else { "FALSE" };
+    assert_eq!(
+        probe(&format!("{major}.{minor}")),
+        format!("compatible=TRUE exact={exact}"),
+    );
+    // A newer minor (a breaking one below 1.0) and a newer major are not met.
+    assert_eq!(
+        probe(&format!("{major}.{}", minor + 1)),
+        "compatible=FALSE exact=FALSE"
+    );
+    assert_eq!(
+        probe(&format!("{}.0", major + 1)),
+        "compatible=FALSE exact=FALSE"
+    );
+}
+
+#[test]
+fn missing_library_is_named_with_the_command_that_builds_it() {
+    // A source-tree layout whose target/release is empty.
+    let fake = fresh("missing-library");
+    for (from, to) in [
+        ("cmake/FoliatedConfig.cmake", "cmake/FoliatedConfig.cmake"),
+        (
+            "cmake/FoliatedConfigVersion.cmake",
+            "cmake/FoliatedConfigVersion.cmake",
+        ),
+        (
+            "include/foliated/GuidedStateSampler.h",
+            "include/foliated/GuidedStateSampler.h",
+        ),
+        ("Cargo.toml", "Cargo.toml"),
+    ] {
+        let dest = fake.join(to);
+        std::fs::create_dir_all(dest.parent().unwrap()).unwrap();
+        std::fs::copy(repo().join(from), &dest).unwrap();
+    }
+    let err = configure_and_build(
+        &fake.join("build"),
+        &[format!("-DFoliated_DIR={}", fake.join("cmake").display())],
+    )
+    .expect_err("configuring against a tree without libraries must fail");
+    // CMake wraps messages at 80 columns.
+    let err = err.split_whitespace().collect::<Vec<_>>().join(" ");
+    assert!(
+        err.contains("libfoliated.so is missing") && err.contains("cargo build --release --lib"),
+        "the error should name the library and the command that builds it:\n{err}"
+    );
+}
+
+#[test]
+fn source_tree_package_builds_and_runs() {
+    let build = normal_build();
+    let out = ctest(build, &[]);
+    assert!(
+        out.contains("100% tests passed"),
+        "ctest should run and pass every example:\n{out}"
+    );
+}
+
+#[test]
+fn examples_run_clean_under_address_sanitizer() {
+    require_libraries();
+    let build = fresh("asan");
+    if let Err(e) = configure_and_build(
+        &build,
+        &[source_tree_package(), "-DFOLIATED_SANITIZE=ON".to_owned()],
+    ) {
+        panic!("building tests/cpp with FOLIATED_SANITIZE=ON failed:\n{e}");
+    }
+    let flags = std::fs::read_to_string(build.join("CMakeFiles/atlas_guided.dir/flags.make"))
+        .unwrap_or_default();
+    assert!(
+        flags.contains("-fsanitize=address"),
+        "FOLIATED_SANITIZE=ON should compile with -fsanitize=address:\n{flags}"
+    );
+    // ASan (and LSan, at exit) make the process exit non-zero on any error or leak.
+    ctest(&build, &[("ASAN_OPTIONS", "detect_leaks=1")]);
+}
+
+#[test]
+fn installed_package_builds_and_runs() {
+    require_libraries();
+    let prefix = fresh("prefix");
+    check(
+        Command::new("cmake")
+            .arg(format!("-DPREFIX={}", prefix.display()))
+            .arg("-P")
+            .arg(repo().join("cmake/install.cmake")),
+    );
+    for file in [
+        "include/foliated.h",
+        "include/foliated/GuidedStateSampler.h",
+        "lib/libfoliated.so",
+        "lib/libfoliated.a",
+        "lib/cmake/Foliated/FoliatedConfig.cmake",
+        "lib/cmake/Foliated/FoliatedConfigVersion.cmake",
+    ] {
+        assert!(
+            prefix.join(file).exists(),
+            "install.cmake did not write {file}"
+        );
+    }
+    // The static variant here: the source-tree test covers the shared one.
+    let build = fresh("installed");
+    check(
+        Command::new("cmake")
+            .arg("-S")
+            .arg(repo().join("tests/cpp"))
+            .arg("-B")
+            .arg(&build)
+            .arg(format!("-DCMAKE_PREFIX_PATH={}", prefix.display()))
+            .arg("-DFOLIATED_USE_STATIC=ON"),
+    );
+    let cache = std::fs::read_to_string(build.join("CMakeCache.txt")).unwrap_or_default();
+    let found = format!(
+        "Foliated_DIR:PATH={}",
+        prefix.join("lib/cmake/Foliated").display()
+    );
+    assert!(
+        cache.contains(&found),
+        "the package should be found in the prefix ({found})"
+    );
+    check(Command::new("cmake").arg("--build").arg(&build).args([
+        "--target",
+        "atlas_guided",
+        "--parallel",
+        "2",
+    ]));
+    let link = std::fs::read_to_string(build.join("CMakeFiles/atlas_guided.dir/link.txt"))
+        .unwrap_or_default();
+    assert!(
+        link.contains(&prefix.join("lib/libfoliated.a").display().to_string()),
+        "FOLIATED_USE_STATIC=ON should link the installed libfoliated.a:\n{link}"
+    );
+    check(&mut Command::new(build.join("atlas_guided")));
+}
+
+#[test]
+fn benchmark_database_holds_both_experiments() {
+    let build = normal_build();
+    let dir = fresh("benchmark");
+    let atlas_log = dir.join("atlas_guided.log");
+    check(Command::new(build.join("atlas_guided")).arg(&atlas_log));
+    let bench = dir.join("bench");
+    check(
+        Command::new(env!("CARGO_BIN_EXE_foliated"))
+            .args(["bench", "--robot", "fetch", "--tasks", "slide_cup"])
+            .args(["--planners", "repmap", "--trials", "1", "--out"])
+            .arg(&bench),
+    );
+    let foliated_log = bench.join("benchmark.log");
+    let experiment = |log: &Path| {
+        std::fs::read_to_string(log)
+            .unwrap_or_else(|e| panic!("cannot read {}: {e}", log.display()))
+            .lines()
+            .find_map(|l| l.strip_prefix("Experiment ").map(str::to_owned))
+            .unwrap_or_else(|| panic!("{} names no experiment", log.display()))
+    };
+    let (foliated_name, atlas_name) = (experiment(&foliated_log), experiment(&atlas_log));
+    assert_ne!(foliated_name, atlas_name);
+
+    let db = dir.join("results.db");
+    check(
+        Command::new("ompl_benchmark_statistics")
+            .arg(&foliated_log)
+            .arg(&atlas_log)
+            .arg("-d")
+            .arg(&db),
+    );
+    let runs = sqlite(
+        &db,
+        "SELECT e.name, COUNT(r.id) FROM experiments e LEFT JOIN runs r ON r.experimentid = e.id \
+         GROUP BY e.id ORDER BY e.id;",
+    );
+    for name in [&foliated_name, &atlas_name] {
+        let count = runs
+            .lines()
+            .find_map(|l| l.strip_prefix(&format!("{name}|")))
+            .and_then(|n| n.trim().parse::<u32>().ok());
+        assert!(
+            count.is_some_and(|n| n > 0),
+            "experiment {name} should be in the database with runs; experiments|runs:\n{runs}"
+        );
+    }
+    // atlas_guided logs how many samples each run drew through the guided sampler.
+    let guided = sqlite(
+        &db,
+        "SELECT p.name, MIN(r.guided_samples), MAX(r.guided_samples) FROM runs r \
+         JOIN plannerConfigs p ON p.id = r.plannerid WHERE r.guided_samples IS NOT NULL \
+         GROUP BY p.name ORDER BY p.name;",
+    );
+    let row = |planner: &str| -> (u64, u64) {
+        let fields: Vec<u64> = guided
+            .lines()
+            .find_map(|l| l.strip_prefix(&format!("geometric_{planner}|")))
+            .unwrap_or_else(|| panic!("no runs of {planner}:\n{guided}"))
+            .split('|')
+            .map(|v| v.trim().parse().unwrap_or_else(|_| panic!("{guided}")))
+            .collect();
+        (fields[0], fields[1])
+    };
+    assert_eq!(
+        row("RRTConnect_atlas_sampler"),
+        (0, 0),
+        "the stock runs must not sample through the guided sampler:\n{guided}"
+    );
+    assert!(
+        row("RRTConnect_guided_sampler").0 > 0,
+        "every guided run must draw guided samples:\n{guided}"
+    );
+}
