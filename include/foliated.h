@@ -1,13 +1,13 @@
 /* foliated: motion planning in foliated manifolds (FoliatedRepMap, MTG, ALEF), C ABI.
  *
- * BSD-3-Clause, part of the `foliated` project. Link with -lfoliated (libfoliated.so or libfoliated.a, built by
- * `cargo build --release --lib`); from CMake, `find_package(Foliated)` and `Foliated::foliated`.
+ * BSD-3-Clause, part of the `foliated` project. Link with -lfoliated (libfoliated.so or libfoliated.a, built
+ * by `cargo build --release --lib`); from CMake, `find_package(Foliated)` and `Foliated::foliated`.
  *
  * Conventions
  * - Every function returns a foliated_status; FOLIATED_OK (0) is success. On any other status,
  *   foliated_last_error() returns a message naming the argument and what was expected.
- * - Handles are opaque and created by a *_create / *_load / *_fit function and released by the matching *_free
- *   function (which accepts NULL). A handle may be used from one thread at a time.
+ * - Handles are opaque and created by a *_create / *_load / *_fit function and released by the matching
+ * *_free function (which accepts NULL). A handle may be used from one thread at a time.
  * - Arrays are passed with their length; a length that does not match (configurations of the wrong dof, a
  *   buffer too small) is rejected with FOLIATED_ERROR_SIZE. Structs passed by pointer carry their own size in
  *   `struct_size` (set it to sizeof the struct); a mismatch is FOLIATED_ERROR_SIZE.
@@ -15,10 +15,11 @@
  *
  * A problem (paper Sec. IV) is a set of foliations, each a family of manifolds indexed by a co-parameter; a
  * manifold is a foliated_manifold {foliation, co_parameter}; intersections are configurations valid in two
- * manifolds; a query is a start and a goal configuration in their manifolds. A problem is either loaded from a
- * shipped task (robot model, scene and constraints of the paper's tasks; solved with foliated_planner_solve) or
- * built by the application (its own constraints and collision checking; solved with foliated_planner_solve_with,
- * which calls back the application to plan each motion task, e.g. with OMPL: see include/foliated/FoliatedPlanner.h).
+ * manifolds; a query is a start and a goal configuration in their manifolds. A problem is either loaded from
+ * a shipped task (robot model, scene and constraints of the paper's tasks; solved with
+ * foliated_planner_solve) or built by the application (its own constraints and collision checking; solved
+ * with foliated_planner_solve_with, which calls back the application to plan each motion task, e.g. with
+ * OMPL: see include/foliated/FoliatedPlanner.h).
  */
 #ifndef FOLIATED_H_
 #define FOLIATED_H_
@@ -27,13 +28,15 @@
 #include <stdint.h>
 
 #ifdef __cplusplus
-extern "C" {
+extern "C"
+{
 #endif
 
-/* ---- Status, errors, version ------------------------------------------------------------------------------- */
+    /* ---- Status, errors, version
+     * ------------------------------------------------------------------------------- */
 
-/** Result of every call: FOLIATED_OK or one of the FOLIATED_ERROR_* codes. */
-typedef int32_t foliated_status;
+    /** Result of every call: FOLIATED_OK or one of the FOLIATED_ERROR_* codes. */
+    typedef int32_t foliated_status;
 
 /** Success. */
 #define FOLIATED_OK 0
@@ -45,7 +48,8 @@ typedef int32_t foliated_status;
 #define FOLIATED_ERROR_INVALID 3
 /** A robot, task, GMM or planner name is unknown, or a file could not be read. */
 #define FOLIATED_ERROR_NOT_FOUND 4
-/** The call is not possible on this handle (e.g. foliated_planner_solve on a problem built by the application). */
+/** The call is not possible on this handle (e.g. foliated_planner_solve on a problem built by the
+ * application). */
 #define FOLIATED_ERROR_UNSUPPORTED 5
 /** An internal failure (a bug): the message says where. */
 #define FOLIATED_ERROR_INTERNAL 6
@@ -54,209 +58,225 @@ typedef int32_t foliated_status;
     foliated_abi_version() of the library it runs with. */
 #define FOLIATED_ABI_VERSION 1u
 
-/** The ABI version of the library. */
-uint32_t foliated_abi_version(void);
+    /** The ABI version of the library. */
+    uint32_t foliated_abi_version(void);
 
-/** The library's version string, e.g. "0.1.0" (static storage). */
-const char *foliated_version(void);
+    /** The library's version string, e.g. "0.1.0" (static storage). */
+    const char *foliated_version(void);
 
-/** The message of the last call on this thread that did not return FOLIATED_OK ("" if none). Valid until the next
-    call into the library on this thread. */
-const char *foliated_last_error(void);
+    /** The message of the last call on this thread that did not return FOLIATED_OK ("" if none). Valid until
+       the next call into the library on this thread. */
+    const char *foliated_last_error(void);
 
-/* ---- Problems ---------------------------------------------------------------------------------------------- */
+    /* ---- Problems
+     * ---------------------------------------------------------------------------------------------- */
 
-/** A foliated problem. */
-typedef struct foliated_problem foliated_problem;
+    /** A foliated problem. */
+    typedef struct foliated_problem foliated_problem;
 
-/** A manifold M<foliation, co_parameter>. */
-typedef struct foliated_manifold
-{
-    /** Index of the foliation in its problem. */
-    size_t foliation;
-    /** Index of the co-parameter in its foliation. */
-    size_t co_parameter;
-} foliated_manifold;
+    /** A manifold M<foliation, co_parameter>. */
+    typedef struct foliated_manifold
+    {
+        /** Index of the foliation in its problem. */
+        size_t foliation;
+        /** Index of the co-parameter in its foliation. */
+        size_t co_parameter;
+    } foliated_manifold;
 
-/** Loads a shipped task (`slide_cup`, ..., or a task file path) for a shipped robot (`fetch`, `ur5`, or a URDF
-    path with its SRDF beside it) and generates its problem with `seed` (cached on disk like `foliated task
-    generate`). */
-foliated_status foliated_problem_load(const char *robot, const char *task, uint64_t seed, foliated_problem **out);
+    /** Loads a shipped task (`slide_cup`, ..., or a task file path) for a shipped robot (`fetch`, `ur5`, or a
+       URDF path with its SRDF beside it) and generates its problem with `seed` (cached on disk like `foliated
+       task generate`). */
+    foliated_status foliated_problem_load(const char *robot, const char *task, uint64_t seed,
+                                          foliated_problem **out);
 
-/** An empty problem of the application's own: `dof` joints bounded by `lower[i] <= q[i] <= upper[i]`. */
-foliated_status foliated_problem_create(const double *lower, const double *upper, size_t dof,
-                                        foliated_problem **out);
+    /** An empty problem of the application's own: `dof` joints bounded by `lower[i] <= q[i] <= upper[i]`. */
+    foliated_status foliated_problem_create(const double *lower, const double *upper, size_t dof,
+                                            foliated_problem **out);
 
-/** Adds a foliation of `co_parameters` manifolds to a problem made by foliated_problem_create. `similarity` is the
-    row-major co_parameters x co_parameters matrix s(i, j) (symmetric, in [0, 1], ones on the diagonal;
-    `similarity_len` = co_parameters^2), or NULL with similarity_len 0 for the identity (manifolds unrelated).
-    Writes the new foliation's index to `foliation` (may be NULL). */
-foliated_status foliated_problem_add_foliation(foliated_problem *problem, const char *name, size_t co_parameters,
-                                               const double *similarity, size_t similarity_len,
-                                               size_t *foliation);
+    /** Adds a foliation of `co_parameters` manifolds to a problem made by foliated_problem_create.
+       `similarity` is the row-major co_parameters x co_parameters matrix s(i, j) (symmetric, in [0, 1], ones
+       on the diagonal; `similarity_len` = co_parameters^2), or NULL with similarity_len 0 for the identity
+       (manifolds unrelated). Writes the new foliation's index to `foliation` (may be NULL). */
+    foliated_status foliated_problem_add_foliation(foliated_problem *problem, const char *name,
+                                                   size_t co_parameters, const double *similarity,
+                                                   size_t similarity_len, size_t *foliation);
 
-/** Adds an intersection: configuration `q` (dof values) valid in manifolds `a` and `b` of different foliations. */
-foliated_status foliated_problem_add_intersection(foliated_problem *problem, foliated_manifold a,
-                                                  foliated_manifold b, const double *q, size_t dof);
+    /** Adds an intersection: configuration `q` (dof values) valid in manifolds `a` and `b` of different
+     * foliations. */
+    foliated_status foliated_problem_add_intersection(foliated_problem *problem, foliated_manifold a,
+                                                      foliated_manifold b, const double *q, size_t dof);
 
-/** Adds a query: from `start` (dof values) in manifold `start_manifold` to `goal` in `goal_manifold`. Writes its
-    index to `query` (may be NULL). */
-foliated_status foliated_problem_add_query(foliated_problem *problem, foliated_manifold start_manifold,
-                                           const double *start, foliated_manifold goal_manifold,
-                                           const double *goal, size_t dof, size_t *query);
+    /** Adds a query: from `start` (dof values) in manifold `start_manifold` to `goal` in `goal_manifold`.
+       Writes its index to `query` (may be NULL). */
+    foliated_status foliated_problem_add_query(foliated_problem *problem, foliated_manifold start_manifold,
+                                               const double *start, foliated_manifold goal_manifold,
+                                               const double *goal, size_t dof, size_t *query);
 
-/** Facts about a problem. */
-typedef struct foliated_problem_info
-{
-    /** Set to sizeof(foliated_problem_info) before the call. */
-    size_t struct_size;
-    /** Joints. */
-    size_t dof;
-    /** Foliations. */
-    size_t foliations;
-    /** Manifolds over all foliations. */
-    size_t manifolds;
-    /** Intersections. */
-    size_t intersections;
-    /** Queries (start/goal pairs). */
-    size_t queries;
-    /** 1 when loaded from a task (solvable by foliated_planner_solve), 0 when built by the application. */
-    int32_t has_world;
-} foliated_problem_info;
+    /** Facts about a problem. */
+    typedef struct foliated_problem_info
+    {
+        /** Set to sizeof(foliated_problem_info) before the call. */
+        size_t struct_size;
+        /** Joints. */
+        size_t dof;
+        /** Foliations. */
+        size_t foliations;
+        /** Manifolds over all foliations. */
+        size_t manifolds;
+        /** Intersections. */
+        size_t intersections;
+        /** Queries (start/goal pairs). */
+        size_t queries;
+        /** 1 when loaded from a task (solvable by foliated_planner_solve), 0 when built by the application.
+         */
+        int32_t has_world;
+    } foliated_problem_info;
 
-/** Fills `info` (whose struct_size must be set). */
-foliated_status foliated_problem_get_info(const foliated_problem *problem, foliated_problem_info *info);
+    /** Fills `info` (whose struct_size must be set). */
+    foliated_status foliated_problem_get_info(const foliated_problem *problem, foliated_problem_info *info);
 
-/** Number of co-parameters of foliation `foliation`. */
-foliated_status foliated_problem_foliation_size(const foliated_problem *problem, size_t foliation, size_t *size);
+    /** Number of co-parameters of foliation `foliation`. */
+    foliated_status foliated_problem_foliation_size(const foliated_problem *problem, size_t foliation,
+                                                    size_t *size);
 
-/** Releases a problem (NULL is ignored). */
-void foliated_problem_free(foliated_problem *problem);
+    /** Releases a problem (NULL is ignored). */
+    void foliated_problem_free(foliated_problem *problem);
 
-/* ---- GMMs (the repetition roadmap's distributions) ------------------------------------------------------- */
+    /* ---- GMMs (the repetition roadmap's distributions)
+     * ------------------------------------------------------- */
 
-/** A Gaussian mixture over configurations with its component graph. */
-typedef struct foliated_gmm foliated_gmm;
+    /** A Gaussian mixture over configurations with its component graph. */
+    typedef struct foliated_gmm foliated_gmm;
 
-/** Loads a shipped GMM (`fetch-k91`, `ur5-k127`, ...) or a GMM file written by `foliated gmm fit`. */
-foliated_status foliated_gmm_load(const char *name_or_path, foliated_gmm **out);
+    /** Loads a shipped GMM (`fetch-k91`, `ur5-k127`, ...) or a GMM file written by `foliated gmm fit`. */
+    foliated_status foliated_gmm_load(const char *name_or_path, foliated_gmm **out);
 
-/** Fits a GMM of `components` components (Dirichlet-process prior) to `path_count` paths of configurations: path i
-    has `path_lengths[i]` waypoints; `configurations` holds all waypoints, row-major, `configuration_count` x `dof`
-    (configuration_count = the sum of path_lengths). Consecutive waypoints of a path give the component graph's
-    edges. Deterministic for a seed. */
-foliated_status foliated_gmm_fit(const double *configurations, size_t configuration_count, size_t dof,
-                                 const size_t *path_lengths, size_t path_count, size_t components, uint64_t seed,
-                                 foliated_gmm **out);
+    /** Fits a GMM of `components` components (Dirichlet-process prior) to `path_count` paths of
+       configurations: path i has `path_lengths[i]` waypoints; `configurations` holds all waypoints,
+       row-major, `configuration_count` x `dof` (configuration_count = the sum of path_lengths). Consecutive
+       waypoints of a path give the component graph's edges. Deterministic for a seed. */
+    foliated_status foliated_gmm_fit(const double *configurations, size_t configuration_count, size_t dof,
+                                     const size_t *path_lengths, size_t path_count, size_t components,
+                                     uint64_t seed, foliated_gmm **out);
 
-/** Number of components and joints of a GMM. */
-foliated_status foliated_gmm_size(const foliated_gmm *gmm, size_t *components, size_t *dof);
+    /** Number of components and joints of a GMM. */
+    foliated_status foliated_gmm_size(const foliated_gmm *gmm, size_t *components, size_t *dof);
 
-/** Releases a GMM (NULL is ignored). */
-void foliated_gmm_free(foliated_gmm *gmm);
+    /** Releases a GMM (NULL is ignored). */
+    void foliated_gmm_free(foliated_gmm *gmm);
 
-/* ---- Planners ------------------------------------------------------------------------------------------------ */
+    /* ---- Planners
+     * ------------------------------------------------------------------------------------------------ */
 
-/** A task planner with its experience. */
-typedef struct foliated_planner foliated_planner;
+    /** A task planner with its experience. */
+    typedef struct foliated_planner foliated_planner;
 
-/** Creates planner `name` (`mtg`, `alef`, `repmap`, `repmap-dynamic`, `repmap-atlas`, `repmap-atlas-dynamic`) for
-    `problem` (copied). The `repmap*` planners need a `gmm` of the problem's dof (copied); the baselines take NULL. */
-foliated_status foliated_planner_create(const char *name, const foliated_problem *problem, const foliated_gmm *gmm,
-                                        foliated_planner **out);
+    /** Creates planner `name` (`mtg`, `alef`, `repmap`, `repmap-dynamic`, `repmap-atlas`,
+       `repmap-atlas-dynamic`) for `problem` (copied). The `repmap*` planners need a `gmm` of the problem's
+       dof (copied); the baselines take NULL. */
+    foliated_status foliated_planner_create(const char *name, const foliated_problem *problem,
+                                            const foliated_gmm *gmm, foliated_planner **out);
 
-/** Limits and seed of one query. */
-typedef struct foliated_options
-{
-    /** Set to sizeof(foliated_options); foliated_options_default sets it. */
-    size_t struct_size;
-    /** Attempts (leads) per query; default 50. */
-    uint32_t max_attempts;
-    /** Keep the planner's experience from earlier queries (1) or reset it first (0, the paper's benchmark); default 0. */
-    int32_t keep_experience;
-    /** Time limit of one motion task (s); default 1. */
-    double motion_time;
-    /** Time limit of the whole query (s); <= 0 for none (default). */
-    double query_time;
-    /** Seed of every random choice of the query; default 0. */
-    uint64_t seed;
-} foliated_options;
+    /** Limits and seed of one query. */
+    typedef struct foliated_options
+    {
+        /** Set to sizeof(foliated_options); foliated_options_default sets it. */
+        size_t struct_size;
+        /** Attempts (leads) per query; default 50. */
+        uint32_t max_attempts;
+        /** Keep the planner's experience from earlier queries (1) or reset it first (0, the paper's
+         * benchmark); default 0. */
+        int32_t keep_experience;
+        /** Time limit of one motion task (s); default 1. */
+        double motion_time;
+        /** Time limit of the whole query (s); <= 0 for none (default). */
+        double query_time;
+        /** Seed of every random choice of the query; default 0. */
+        uint64_t seed;
+    } foliated_options;
 
-/** Fills `options` with the defaults (including struct_size). */
-foliated_status foliated_options_default(foliated_options *options);
+    /** Fills `options` with the defaults (including struct_size). */
+    foliated_status foliated_options_default(foliated_options *options);
 
-/** A solution (or the record of a failed query). */
-typedef struct foliated_solution foliated_solution;
+    /** A solution (or the record of a failed query). */
+    typedef struct foliated_solution foliated_solution;
 
-/** Solves query `query` of a problem loaded from a task, planning every motion task in the task's robot and scene
-    with OMPL and FCL; the solution is verified independently before success is reported. `options` may be NULL
-    (defaults). A query that finds no solution is not an error: *out reports success 0 and why. */
-foliated_status foliated_planner_solve(foliated_planner *planner, size_t query, const foliated_options *options,
-                                       foliated_solution **out);
+    /** Solves query `query` of a problem loaded from a task, planning every motion task in the task's robot
+       and scene with OMPL and FCL; the solution is verified independently before success is reported.
+       `options` may be NULL (defaults). A query that finds no solution is not an error: *out reports success
+       0 and why. */
+    foliated_status foliated_planner_solve(foliated_planner *planner, size_t query,
+                                           const foliated_options *options, foliated_solution **out);
 
-/** A motion task handed to the application's motion planner (borrowed for the duration of the callback). */
-typedef struct foliated_motion_task foliated_motion_task;
+    /** A motion task handed to the application's motion planner (borrowed for the duration of the callback).
+     */
+    typedef struct foliated_motion_task foliated_motion_task;
 
-/** What the application's motion planner reports for one task (borrowed for the duration of the callback). */
-typedef struct foliated_motion_result foliated_motion_result;
+    /** What the application's motion planner reports for one task (borrowed for the duration of the
+     * callback). */
+    typedef struct foliated_motion_result foliated_motion_result;
 
-/** The application's motion planner: plan `task` (read it with foliated_motion_task_*), record the outcome in
-    `result` (foliated_motion_result_*), return FOLIATED_OK. Any other status aborts the query with that status. It
-    must not throw or longjmp across the library. */
-typedef foliated_status (*foliated_motion_fn)(void *user_data, const foliated_motion_task *task,
-                                              foliated_motion_result *result);
+    /** The application's motion planner: plan `task` (read it with foliated_motion_task_*), record the
+       outcome in `result` (foliated_motion_result_*), return FOLIATED_OK. Any other status aborts the query
+       with that status. It must not throw or longjmp across the library. */
+    typedef foliated_status (*foliated_motion_fn)(void *user_data, const foliated_motion_task *task,
+                                                  foliated_motion_result *result);
 
-/** Solves query `query` of any problem, calling `motion` for every motion task of every attempt. The solution's
-    segments are what the callbacks reported; checking them against the application's constraints is the
-    application's part. `options` may be NULL. */
-foliated_status foliated_planner_solve_with(foliated_planner *planner, size_t query, const foliated_options *options,
-                                            foliated_motion_fn motion, void *user_data, foliated_solution **out);
+    /** Solves query `query` of any problem, calling `motion` for every motion task of every attempt. The
+       solution's segments are what the callbacks reported; checking them against the application's
+       constraints is the application's part. `options` may be NULL. */
+    foliated_status foliated_planner_solve_with(foliated_planner *planner, size_t query,
+                                                const foliated_options *options, foliated_motion_fn motion,
+                                                void *user_data, foliated_solution **out);
 
-/** Releases a planner (NULL is ignored). */
-void foliated_planner_free(foliated_planner *planner);
+    /** Releases a planner (NULL is ignored). */
+    void foliated_planner_free(foliated_planner *planner);
 
-/* ---- Motion tasks (inside the callback) -------------------------------------------------------------------- */
+    /* ---- Motion tasks (inside the callback)
+     * -------------------------------------------------------------------- */
 
-/** Facts of a motion task. */
-typedef struct foliated_motion_task_info
-{
-    /** Set to sizeof(foliated_motion_task_info) before the call. */
-    size_t struct_size;
-    /** The manifold to plan in. */
-    foliated_manifold manifold;
-    /** Joints. */
-    size_t dof;
-    /** Time limit (s). */
-    double time_limit;
-    /** Seed for the motion planner's random choices. */
-    uint64_t seed;
-    /** 1 when the planner asks for an atlas (AtlasStateSpace), 0 for projection (ProjectedStateSpace). */
-    int32_t use_atlas;
-    /** Index of this task in its lead (0 = from the query's start). */
-    size_t index;
-    /** Chart seeds of the guidance (foliated_motion_task_chart). */
-    size_t charts;
-    /** Gaussian components of the guidance. */
-    size_t gaussians;
-} foliated_motion_task_info;
+    /** Facts of a motion task. */
+    typedef struct foliated_motion_task_info
+    {
+        /** Set to sizeof(foliated_motion_task_info) before the call. */
+        size_t struct_size;
+        /** The manifold to plan in. */
+        foliated_manifold manifold;
+        /** Joints. */
+        size_t dof;
+        /** Time limit (s). */
+        double time_limit;
+        /** Seed for the motion planner's random choices. */
+        uint64_t seed;
+        /** 1 when the planner asks for an atlas (AtlasStateSpace), 0 for projection (ProjectedStateSpace). */
+        int32_t use_atlas;
+        /** Index of this task in its lead (0 = from the query's start). */
+        size_t index;
+        /** Chart seeds of the guidance (foliated_motion_task_chart). */
+        size_t charts;
+        /** Gaussian components of the guidance. */
+        size_t gaussians;
+    } foliated_motion_task_info;
 
-/** Fills `info` (whose struct_size must be set). */
-foliated_status foliated_motion_task_get_info(const foliated_motion_task *task, foliated_motion_task_info *info);
+    /** Fills `info` (whose struct_size must be set). */
+    foliated_status foliated_motion_task_get_info(const foliated_motion_task *task,
+                                                  foliated_motion_task_info *info);
 
-/** The start configuration (dof values). */
-foliated_status foliated_motion_task_start(const foliated_motion_task *task, double *q, size_t dof);
+    /** The start configuration (dof values). */
+    foliated_status foliated_motion_task_start(const foliated_motion_task *task, double *q, size_t dof);
 
-/** The goal configuration (dof values). */
-foliated_status foliated_motion_task_goal(const foliated_motion_task *task, double *q, size_t dof);
+    /** The goal configuration (dof values). */
+    foliated_status foliated_motion_task_goal(const foliated_motion_task *task, double *q, size_t dof);
 
-/** Chart seed `i` of the guidance: its origin (dof values, to be projected onto the manifold) and weight. */
-foliated_status foliated_motion_task_chart(const foliated_motion_task *task, size_t i, double *origin, size_t dof,
-                                           double *weight);
+    /** Chart seed `i` of the guidance: its origin (dof values, to be projected onto the manifold) and weight.
+     */
+    foliated_status foliated_motion_task_chart(const foliated_motion_task *task, size_t i, double *origin,
+                                               size_t dof, double *weight);
 
-/** Records the path found: `waypoint_count` configurations, row-major (`len` = waypoint_count * dof), from the
-    task's start to its goal. Marks the task solved. */
-foliated_status foliated_motion_result_set_path(foliated_motion_result *result, const double *waypoints,
-                                                size_t waypoint_count, size_t len);
+    /** Records the path found: `waypoint_count` configurations, row-major (`len` = waypoint_count * dof),
+       from the task's start to its goal. Marks the task solved. */
+    foliated_status foliated_motion_result_set_path(foliated_motion_result *result, const double *waypoints,
+                                                    size_t waypoint_count, size_t len);
 
 /** Sample stage: the raw sample. */
 #define FOLIATED_STAGE_BEFORE 0
@@ -274,77 +294,83 @@ foliated_status foliated_motion_result_set_path(foliated_motion_result *result, 
 /** The projection did not reach a valid point of the manifold (after projection only). */
 #define FOLIATED_SAMPLE_PROJECTION_FAILED 4
 
-/** Records one sample the motion planner drew (the FoliatedRepMap planners learn from them, Eq. 1). */
-foliated_status foliated_motion_result_add_sample(foliated_motion_result *result, const double *q, size_t dof,
-                                                  int32_t stage, int32_t status);
+    /** Records one sample the motion planner drew (the FoliatedRepMap planners learn from them, Eq. 1). */
+    foliated_status foliated_motion_result_add_sample(foliated_motion_result *result, const double *q,
+                                                      size_t dof, int32_t stage, int32_t status);
 
-/** Records that the task failed, with a reason (may be NULL). A result without a path is a failure. */
-foliated_status foliated_motion_result_set_failure(foliated_motion_result *result, const char *reason);
+    /** Records that the task failed, with a reason (may be NULL). A result without a path is a failure. */
+    foliated_status foliated_motion_result_set_failure(foliated_motion_result *result, const char *reason);
 
-/* ---- Guided sampling (inside the callback) ----------------------------------------------------------------- */
+    /* ---- Guided sampling (inside the callback)
+     * ----------------------------------------------------------------- */
 
-/** The guidance of one motion task as a seeded sampler: every random choice of the paper's guided sampling. */
-typedef struct foliated_sampler foliated_sampler;
+    /** The guidance of one motion task as a seeded sampler: every random choice of the paper's guided
+     * sampling. */
+    typedef struct foliated_sampler foliated_sampler;
 
-/** A sampler for `task`'s guidance, seeded with the task's seed. `lower`/`upper` are not needed: the problem's
-    bounds are used for uniform draws. */
-foliated_status foliated_sampler_create(const foliated_motion_task *task, foliated_sampler **out);
+    /** A sampler for `task`'s guidance, seeded with the task's seed. `lower`/`upper` are not needed: the
+       problem's bounds are used for uniform draws. */
+    foliated_status foliated_sampler_create(const foliated_motion_task *task, foliated_sampler **out);
 
-/** Tells the sampler which chart seeds became charts (`usable[i]` = 1; `count` = the task's charts) and the radius of
-    their tangent balls; chart draws need this call. */
-foliated_status foliated_sampler_set_charts(foliated_sampler *sampler, const uint8_t *usable, size_t count,
-                                            double radius);
+    /** Tells the sampler which chart seeds became charts (`usable[i]` = 1; `count` = the task's charts) and
+       the radius of their tangent balls; chart draws need this call. */
+    foliated_status foliated_sampler_set_charts(foliated_sampler *sampler, const uint8_t *usable,
+                                                size_t count, double radius);
 
-/** Draws one raw sample: either a configuration into `q` (dof values; *chart = -1) or a point of the tangent space
-    of chart *chart into `u` (k values, the manifold's dimension; k may be 0 when no charts are used). */
-foliated_status foliated_sampler_draw(foliated_sampler *sampler, double *q, size_t dof, double *u, size_t k,
-                                      int64_t *chart);
+    /** Draws one raw sample: either a configuration into `q` (dof values; *chart = -1) or a point of the
+       tangent space of chart *chart into `u` (k values, the manifold's dimension; k may be 0 when no charts
+       are used). */
+    foliated_status foliated_sampler_draw(foliated_sampler *sampler, double *q, size_t dof, double *u,
+                                          size_t k, int64_t *chart);
 
-/** Releases a sampler (NULL is ignored). */
-void foliated_sampler_free(foliated_sampler *sampler);
+    /** Releases a sampler (NULL is ignored). */
+    void foliated_sampler_free(foliated_sampler *sampler);
 
-/* ---- Solutions ----------------------------------------------------------------------------------------------- */
+    /* ---- Solutions
+     * ----------------------------------------------------------------------------------------------- */
 
-/** Figures of one query. */
-typedef struct foliated_solution_info
-{
-    /** Set to sizeof(foliated_solution_info) before the call. */
-    size_t struct_size;
-    /** 1 when a solution was found (and, for foliated_planner_solve, verified). */
-    int32_t success;
-    /** Segments (one per manifold visited). */
-    size_t segments;
-    /** Joints. */
-    size_t dof;
-    /** Wall clock of the query (s). */
-    double planning_time_s;
-    /** Sum of joint-space segment lengths. */
-    double solution_length;
-    /** Time computing leads, planning motions, updating the planner (s). */
-    double lead_s, motion_s, update_s;
-    /** Leads tried and motion tasks planned. */
-    size_t attempts, motion_tasks;
-    /** Samples drawn by all motion tasks. */
-    size_t samples;
-    /** Roadmap nodes in use and in all. */
-    size_t roadmap_used, roadmap_total;
-} foliated_solution_info;
+    /** Figures of one query. */
+    typedef struct foliated_solution_info
+    {
+        /** Set to sizeof(foliated_solution_info) before the call. */
+        size_t struct_size;
+        /** 1 when a solution was found (and, for foliated_planner_solve, verified). */
+        int32_t success;
+        /** Segments (one per manifold visited). */
+        size_t segments;
+        /** Joints. */
+        size_t dof;
+        /** Wall clock of the query (s). */
+        double planning_time_s;
+        /** Sum of joint-space segment lengths. */
+        double solution_length;
+        /** Time computing leads, planning motions, updating the planner (s). */
+        double lead_s, motion_s, update_s;
+        /** Leads tried and motion tasks planned. */
+        size_t attempts, motion_tasks;
+        /** Samples drawn by all motion tasks. */
+        size_t samples;
+        /** Roadmap nodes in use and in all. */
+        size_t roadmap_used, roadmap_total;
+    } foliated_solution_info;
 
-/** Fills `info` (whose struct_size must be set). */
-foliated_status foliated_solution_get_info(const foliated_solution *solution, foliated_solution_info *info);
+    /** Fills `info` (whose struct_size must be set). */
+    foliated_status foliated_solution_get_info(const foliated_solution *solution,
+                                               foliated_solution_info *info);
 
-/** Why the query failed: a message in static-for-the-handle storage, "" on success. */
-const char *foliated_solution_failure(const foliated_solution *solution);
+    /** Why the query failed: a message in static-for-the-handle storage, "" on success. */
+    const char *foliated_solution_failure(const foliated_solution *solution);
 
-/** Segment `i`: its manifold and number of waypoints. */
-foliated_status foliated_solution_segment(const foliated_solution *solution, size_t i, foliated_manifold *manifold,
-                                          size_t *waypoint_count);
+    /** Segment `i`: its manifold and number of waypoints. */
+    foliated_status foliated_solution_segment(const foliated_solution *solution, size_t i,
+                                              foliated_manifold *manifold, size_t *waypoint_count);
 
-/** The waypoints of segment `i`, row-major into `out` (`len` = waypoint_count * dof). */
-foliated_status foliated_solution_waypoints(const foliated_solution *solution, size_t i, double *out, size_t len);
+    /** The waypoints of segment `i`, row-major into `out` (`len` = waypoint_count * dof). */
+    foliated_status foliated_solution_waypoints(const foliated_solution *solution, size_t i, double *out,
+                                                size_t len);
 
-/** Releases a solution (NULL is ignored). */
-void foliated_solution_free(foliated_solution *solution);
+    /** Releases a solution (NULL is ignored). */
+    void foliated_solution_free(foliated_solution *solution);
 
 #ifdef __cplusplus
 }

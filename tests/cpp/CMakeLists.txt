@@ -31,10 +31,10 @@ find_package(Foliated 0.1 REQUIRED)
 
 # The examples, one executable per source file <name>.cpp, each linking Foliated::foliated:
 #   atlas_guided     a stock OMPL planner sampling through foliated::GuidedStateSampler (C++ headers only)
-#   foliated_repmap  (to be added with the C ABI) the FoliatedRepMap planner through include/foliated.h
+#   foliated_repmap  FoliatedRepMap on its own problem through include/foliated.h and FoliatedPlanner.h
 set(FOLIATED_EXAMPLES
     atlas_guided
-    # foliated_repmap
+    foliated_repmap
 )
 
 foreach(example IN LISTS FOLIATED_EXAMPLES)
