@@ -195,7 +195,7 @@ fn six_rows_with_a_band_on_six_joints_leave_the_band_as_an_inequality() {
     let s = slide("ur5");
     let mut c = s.spec.clone();
     c.position_tolerance = Some([Some(0.0008); 3]);
-    c.orientation_tolerance = Some([Some(0.01), Some(0.01), Some(1.5708)]);
+    c.orientation_tolerance = Some([Some(0.01), Some(0.01), Some(1.6)]);
     assert_eq!(c.rows(), 6);
     assert_eq!(c.codimension(6), 5);
     assert_eq!(c.codimension(7), 6);
