@@ -308,8 +308,8 @@ extern "C"
      * sampling. */
     typedef struct foliated_sampler foliated_sampler;
 
-    /** A sampler for `task`'s guidance, seeded with the task's seed. `lower`/`upper` are not needed: the
-       problem's bounds are used for uniform draws. */
+    /** A sampler for `task`'s guidance, seeded with the task's seed; uniform draws are within the problem's
+       joint bounds. */
     foliated_status foliated_sampler_create(const foliated_motion_task *task, foliated_sampler **out);
 
     /** Tells the sampler which chart seeds became charts (`usable[i]` = 1; `count` = the task's charts) and

@@ -9,9 +9,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::foliation::Problem;
 use crate::gmm::Gmm;
-use crate::planners::{
-    by_name, solve, verify_solution, SolveOptions, VERIFY_STEP, VERIFY_TOLERANCE,
-};
+use crate::planners::{by_name, solve, verification_error, SolveOptions};
 use crate::repmap::RepMapParams;
 use crate::tasks::{load_problem, TaskSource};
 use crate::world::{Robot, Scene, World};
@@ -188,23 +186,11 @@ pub fn run_prepared(
         ..opts.clone()
     };
     let result = solve(&mut world, problem, p.as_mut(), &start, &goal, &opts, false);
-    let check = if result.success {
-        verify_solution(
-            &mut world,
-            problem,
-            &start,
-            &goal,
-            &result.segments,
-            VERIFY_TOLERANCE,
-            VERIFY_STEP,
-        )
-    } else {
-        Err(String::new())
-    };
-    let verified = result.success && check.is_ok();
-    let failure = match (&result.failure, result.success, check) {
-        (_, true, Err(e)) => Some(format!("the solution failed the independent check: {e}")),
-        (f, _, _) => f.clone(),
+    let check = verification_error(&mut world, problem, &start, &goal, &result);
+    let verified = result.success && check.is_none();
+    let failure = match check {
+        Some(e) => Some(format!("the solution failed the independent check: {e}")),
+        None => result.failure.clone(),
     };
     TrialRecord {
         robot: robot.to_owned(),

@@ -87,7 +87,7 @@ struct PlanArgs {
 }
 
 fn plan(args: PlanArgs) -> Result<()> {
-    use foliated::planners::{by_name, solve, verify_solution, SolveOptions};
+    use foliated::planners::{by_name, solve, verification_error, SolveOptions};
     let robot = Robot::resolve(&args.robot, None)?;
     let source = foliated::tasks::TaskSource::resolve(&robot.name, &args.task)?;
     let (problem, _) = foliated::tasks::load_problem(&robot, &source, args.seed, true)?;
@@ -139,20 +139,7 @@ fn plan(args: PlanArgs) -> Result<()> {
         &opts,
         false,
     );
-    let verified = if result.success {
-        verify_solution(
-            &mut world,
-            &problem,
-            &start,
-            &goal,
-            &result.segments,
-            foliated::planners::VERIFY_TOLERANCE,
-            foliated::planners::VERIFY_STEP,
-        )
-        .err()
-    } else {
-        None
-    };
+    let verified = verification_error(&mut world, &problem, &start, &goal, &result);
     let segments: Vec<Value> = result
         .segments
         .iter()
@@ -912,7 +899,7 @@ fn task_command(cmd: TaskCommand) -> Result<()> {
 }
 
 fn demo(args: DemoArgs) -> Result<()> {
-    use foliated::planners::{by_name, solve, verify_solution, SolveOptions};
+    use foliated::planners::{by_name, solve, verification_error, SolveOptions};
     // The main job: Fetch pushes a cup through the maze (paper Sec. VI-A, Table XI) with the full
     // planner (FoliatedRepMap with Atlas + Dynamic roadmap) on the shipped GMM (K = 91).
     let (task, planner_name) = ("navigate_maze", "repmap-atlas-dynamic");
@@ -961,16 +948,9 @@ fn demo(args: DemoArgs) -> Result<()> {
             result.failure.unwrap_or_default()
         );
     }
-    verify_solution(
-        &mut world,
-        &problem,
-        &start,
-        &goal,
-        &result.segments,
-        foliated::planners::VERIFY_TOLERANCE,
-        foliated::planners::VERIFY_STEP,
-    )
-    .map_err(|e| anyhow::anyhow!("the solution failed the independent check: {e}"))?;
+    if let Some(e) = verification_error(&mut world, &problem, &start, &goal, &result) {
+        bail!("the solution failed the independent check: {e}");
+    }
     let caption = format!(
         "Fetch, {task}, {planner_name}: {} segments, length {:.2} rad, planned in {:.2} s",
         result.segments.len(),

@@ -12,9 +12,8 @@ use super::{
 use crate::foliation::Problem;
 use crate::motion::{MotionResult, Outcome};
 use crate::planners::{
-    by_name, motion_failure, path_length, solve, solve_with, verify_solution, MotionBackend,
-    MotionTask, PlannerError, SolveOptions, TaskPlanner, TrialResult, VERIFY_STEP,
-    VERIFY_TOLERANCE,
+    by_name, close, motion_failure, path_length, solve, solve_with, verification_error,
+    MotionBackend, MotionTask, PlannerError, SolveOptions, TaskPlanner, TrialResult,
 };
 use crate::repmap::RepMapParams;
 use crate::world::World;
@@ -144,14 +143,15 @@ unsafe fn options(p: *const foliated_options) -> Result<(SolveOptions, bool), Fa
     ))
 }
 
-fn query(problem: &Problem, query: usize) -> Result<(usize, usize), Fail> {
+/// Checks the query index; returns the problem's dof.
+fn query(problem: &Problem, query: usize) -> Result<usize, Fail> {
     if query >= problem.start_goal.len() {
         return Err(Fail::invalid(format!(
             "`query` is {query}, but the problem has {} queries",
             problem.start_goal.len()
         )));
     }
-    Ok((query, problem.joints.len()))
+    Ok(problem.joints.len())
 }
 
 /// `foliated_planner_solve`.
@@ -167,7 +167,7 @@ pub unsafe extern "C" fn foliated_planner_solve(
         unsafe { check_out(out)? };
         let p = unsafe { handle_mut(planner, "planner")? };
         let (opts, keep) = unsafe { self::options(options)? };
-        let (q, dof) = query(&p.problem.problem, query_index)?;
+        let dof = query(&p.problem.problem, query_index)?;
         let Some(source) = &p.problem.world else {
             return Err(Fail::new(
                 FOLIATED_ERROR_UNSUPPORTED,
@@ -182,7 +182,7 @@ pub unsafe extern "C" fn foliated_planner_solve(
         }
         let world = p.world.as_mut().ok_or_else(|| Fail::invalid("no world"))?;
         let problem = &p.problem.problem;
-        let (start, goal) = problem.start_goal[q].clone();
+        let (start, goal) = problem.start_goal[query_index].clone();
         let mut result = solve(
             world,
             problem,
@@ -192,19 +192,9 @@ pub unsafe extern "C" fn foliated_planner_solve(
             &opts,
             keep,
         );
-        if result.success {
-            if let Err(e) = verify_solution(
-                world,
-                problem,
-                &start,
-                &goal,
-                &result.segments,
-                VERIFY_TOLERANCE,
-                VERIFY_STEP,
-            ) {
-                result.success = false;
-                result.failure = Some(format!("the solution failed the independent check: {e}"));
-            }
+        if let Some(e) = verification_error(world, problem, &start, &goal, &result) {
+            result.success = false;
+            result.failure = Some(format!("the solution failed the independent check: {e}"));
         }
         // SAFETY: `out` checked above.
         unsafe { put_handle(out, foliated_solution::new(result, dof)) };
@@ -223,10 +213,6 @@ struct Callback {
     bounds: Vec<(f64, f64)>,
     /// The first status other than FOLIATED_OK the callback returned, with the message then.
     aborted: Option<(i32, String)>,
-}
-
-fn close(a: &[f64], b: &[f64]) -> bool {
-    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| (x - y).abs() <= 1e-6)
 }
 
 impl MotionBackend for Callback {
@@ -317,7 +303,7 @@ pub unsafe extern "C" fn foliated_planner_solve_with(
         let (opts, keep) = unsafe { self::options(options)? };
         let motion =
             motion.ok_or_else(|| Fail::new(super::FOLIATED_ERROR_NULL, "`motion` is NULL"))?;
-        let (q, dof) = query(&p.problem.problem, query_index)?;
+        let dof = query(&p.problem.problem, query_index)?;
         let mut backend = Callback {
             motion,
             user_data,
@@ -325,7 +311,7 @@ pub unsafe extern "C" fn foliated_planner_solve_with(
             aborted: None,
         };
         let problem = &p.problem.problem;
-        let (start, goal) = problem.start_goal[q].clone();
+        let (start, goal) = problem.start_goal[query_index].clone();
         let result: TrialResult = solve_with(
             &mut backend,
             problem,

@@ -7,9 +7,8 @@ use super::{
     Fail, FOLIATED_ERROR_NOT_FOUND,
 };
 use crate::bench::Prepared;
-use crate::foliation::Action;
 use crate::foliation::{
-    Endpoint, Foliation, FoliationId, GenerationStats, Intersection, ManifoldId, Problem,
+    Action, Endpoint, Foliation, FoliationId, GenerationStats, Intersection, ManifoldId, Problem,
     Similarity,
 };
 use crate::world::{Robot, Scene, World};

@@ -109,8 +109,8 @@ pub fn motion_failure(reason: String) -> MotionResult {
 /// [`WorldMotion`] plans in our FCL world with OMPL; the C ABI (`include/foliated.h`) plans with
 /// an application's own constraints and collision checker.
 pub trait MotionBackend {
-    /// Plans `task` (motion task `index` of attempt `attempt`) within `opts.motion_time`, seeded
-    /// with `seed`. Never panics: every failure is a [`MotionResult`] that is not solved.
+    /// Plans `task` (motion task `index` of its lead) within `opts.motion_time`, seeded with
+    /// `seed` ([`motion_seed`]). Never panics: every failure is a [`MotionResult`] that is not solved.
     fn plan(
         &mut self,
         problem: &Problem,
@@ -305,7 +305,8 @@ pub fn path_length(path: &[Vec<f64>]) -> f64 {
         .sum()
 }
 
-fn close(a: &[f64], b: &[f64]) -> bool {
+/// Whether two configurations are equal within 1e-6 per joint.
+pub(crate) fn close(a: &[f64], b: &[f64]) -> bool {
     a.len() == b.len() && a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-6)
 }
 
@@ -315,6 +316,30 @@ pub const VERIFY_TOLERANCE: f64 = 1e-3;
 /// Joint step (rad) at which [`verify_solution`] checks the chords between waypoints: twice the
 /// motion planner's default `check_step`, whose re-check then visits every point checked here.
 pub const VERIFY_STEP: f64 = 0.02;
+
+/// [`verify_solution`] of a successful `result` with [`VERIFY_TOLERANCE`] and [`VERIFY_STEP`]:
+/// why its solution fails the check, or `None` when it passes (or the query failed anyway).
+pub fn verification_error(
+    world: &mut World,
+    problem: &Problem,
+    start: &Endpoint,
+    goal: &Endpoint,
+    result: &TrialResult,
+) -> Option<String> {
+    if !result.success {
+        return None;
+    }
+    verify_solution(
+        world,
+        problem,
+        start,
+        goal,
+        &result.segments,
+        VERIFY_TOLERANCE,
+        VERIFY_STEP,
+    )
+    .err()
+}
 
 /// Checks a solution independently of the planner that produced it: it starts at `start` and ends
 /// at `goal`, consecutive segments meet at an intersection of their two manifolds, every waypoint
