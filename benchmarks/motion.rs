@@ -3,14 +3,16 @@
 //! rate printed), and one constrained RRT-Connect solve of the slide-cup motion on Fetch
 //! (projected and atlas space) and on UR5 (target: Fetch projected median <= 100 ms).
 
+#[path = "../tests/common/mod.rs"]
+mod common;
 #[path = "../tests/motion_support.rs"]
 mod support;
 
+use common::TestRng as Rng;
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use foliated::motion::{
     plan_in_manifold, MotionRequest, SpaceKind, DEFAULT_MAX_ITERATIONS, DEFAULT_TOLERANCE,
 };
-use support::Rng;
 
 fn bench(c: &mut Criterion) {
     let mut s = support::slide("fetch");

@@ -2,15 +2,8 @@
 
 mod common;
 
+use common::{foliated, rejects};
 use std::path::PathBuf;
-use std::process::{Command, Output};
-
-fn foliated(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_foliated"))
-        .args(args)
-        .output()
-        .expect("the binary runs")
-}
 
 fn json(args: &[&str]) -> serde_json::Value {
     let out = foliated(args);
@@ -20,30 +13,6 @@ fn json(args: &[&str]) -> serde_json::Value {
         String::from_utf8_lossy(&out.stderr)
     );
     serde_json::from_slice(&out.stdout).expect("stdout is JSON")
-}
-
-/// Runs a command that must fail with status 2 and one stderr line containing `needle`.
-fn rejects(args: &[&str], needle: &str) {
-    let out = foliated(args);
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(
-        out.status.code(),
-        Some(2),
-        "{args:?} should exit 2; stderr: {err}"
-    );
-    assert!(
-        out.stdout.is_empty(),
-        "{args:?} printed to stdout on bad input"
-    );
-    assert!(
-        err.contains(needle),
-        "{args:?}: stderr `{err}` lacks `{needle}`"
-    );
-    assert_eq!(
-        err.trim_end().lines().count(),
-        1,
-        "{args:?}: expected one line, got `{err}`"
-    );
 }
 
 fn scratch(name: &str, content: &str) -> PathBuf {

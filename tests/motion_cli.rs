@@ -1,20 +1,14 @@
 //! `foliated motion`: the JSON contract of DESIGN.md, the slide-cup motion on both robots from
 //! the command line, and status 2 with one line on bad input.
 
+mod common;
 #[path = "motion_support.rs"]
 mod support;
 
+use common::{foliated, rejects};
 use std::path::PathBuf;
-use std::process::{Command, Output};
 
 use foliated::motion::ConstraintSpec;
-
-fn foliated(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_foliated"))
-        .args(args)
-        .output()
-        .expect("the binary runs")
-}
 
 fn scratch(name: &str, content: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("foliated-motion-cli-{}", std::process::id()));
@@ -29,29 +23,6 @@ fn joined(q: &[f64]) -> String {
         .map(|v| format!("{v}"))
         .collect::<Vec<_>>()
         .join(",")
-}
-
-fn rejects(args: &[&str], needle: &str) {
-    let out = foliated(args);
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(
-        out.status.code(),
-        Some(2),
-        "{args:?} should exit 2; stderr: {err}"
-    );
-    assert!(
-        out.stdout.is_empty(),
-        "{args:?} printed to stdout on bad input"
-    );
-    assert!(
-        err.contains(needle),
-        "{args:?}: stderr `{err}` lacks `{needle}`"
-    );
-    assert_eq!(
-        err.trim_end().lines().count(),
-        1,
-        "{args:?}: expected one line, got `{err}`"
-    );
 }
 
 /// Writes `spec` to a file of its own (tests run in parallel; each needs its own name).

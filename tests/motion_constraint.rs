@@ -2,15 +2,16 @@
 //! central finite differences, the per-axis semantics (equality, dead band, free), projection from
 //! perturbed on-manifold points, and agreement with an evaluation from FK poses alone.
 
+mod common;
 #[path = "motion_support.rs"]
 mod support;
 
+use common::TestRng as Rng;
 use foliated::motion::{
     AxisKind, ConstraintSpec, Frame, DEFAULT_MAX_ITERATIONS, DEFAULT_TOLERANCE,
 };
 use foliated::world::{Robot, World};
 use nalgebra::{DMatrix, Isometry3, Translation3, UnitQuaternion, Vector3};
-use support::Rng;
 
 fn world(name: &str) -> World {
     World::new(&Robot::resolve(name, None).unwrap()).unwrap()

@@ -213,27 +213,3 @@ pub fn length(path: &[Vec<f64>]) -> f64 {
         })
         .sum()
 }
-
-/// A small deterministic generator (splitmix64).
-pub struct Rng(pub u64);
-
-impl Rng {
-    pub fn next_f64(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E3779B97F4A7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58476D1CE4E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D049BB133111EB);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    }
-
-    pub fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.next_f64()
-    }
-
-    pub fn config(&mut self, bounds: &[(f64, f64)]) -> Vec<f64> {
-        bounds
-            .iter()
-            .map(|&(lo, hi)| self.uniform(lo, hi))
-            .collect()
-    }
-}

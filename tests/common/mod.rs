@@ -149,3 +149,35 @@ impl TestRng {
             .collect()
     }
 }
+
+/// Runs the `foliated` binary with `args`.
+pub fn foliated(args: &[&str]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_foliated"))
+        .args(args)
+        .output()
+        .expect("the binary runs")
+}
+
+/// Runs a command that must fail with status 2 and one stderr line containing `needle`.
+pub fn rejects(args: &[&str], needle: &str) {
+    let out = foliated(args);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(
+        out.status.code(),
+        Some(2),
+        "{args:?} should exit 2; stderr: {err}"
+    );
+    assert!(
+        out.stdout.is_empty(),
+        "{args:?} printed to stdout on bad input"
+    );
+    assert!(
+        err.contains(needle),
+        "{args:?}: stderr `{err}` lacks `{needle}`"
+    );
+    assert_eq!(
+        err.trim_end().lines().count(),
+        1,
+        "{args:?}: expected one line, got `{err}`"
+    );
+}
