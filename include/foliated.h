@@ -265,8 +265,17 @@ extern "C"
     /** The start configuration (dof values). */
     foliated_status foliated_motion_task_start(const foliated_motion_task *task, double *q, size_t dof);
 
-    /** The goal configuration (dof values). */
+    /** The first goal configuration (dof values): foliated_motion_task_goal_at(task, 0, ...). */
     foliated_status foliated_motion_task_goal(const foliated_motion_task *task, double *q, size_t dof);
+
+    /** Number of goals of the task (at least 1). A motion task may have several goals (every candidate
+       intersection toward the query's goal, as in the paper's authors' framework): the path reported must
+       end at one of them, and the goal it ends at decides the next manifold. */
+    foliated_status foliated_motion_task_goal_count(const foliated_motion_task *task, size_t *count);
+
+    /** Goal `i` (< foliated_motion_task_goal_count) of the task (dof values), cheapest first. */
+    foliated_status foliated_motion_task_goal_at(const foliated_motion_task *task, size_t i, double *q,
+                                                 size_t dof);
 
     /** Chart seed `i` of the guidance: its origin (dof values, to be projected onto the manifold) and weight.
      */
@@ -274,7 +283,8 @@ extern "C"
                                                size_t dof, double *weight);
 
     /** Records the path found: `waypoint_count` configurations, row-major (`len` = waypoint_count * dof),
-       from the task's start to its goal. Marks the task solved. */
+       from the task's start to one of its goals (the goal it ends at is the goal reached). Marks the task
+       solved. */
     foliated_status foliated_motion_result_set_path(foliated_motion_result *result, const double *waypoints,
                                                     size_t waypoint_count, size_t len);
 

@@ -256,7 +256,7 @@ fn guidance_uses_the_task_components_and_no_atlas_means_beta_zero() {
         m,
         &[0, 1, 2],
         &[0.0],
-        &[3.0],
+        &[&[3.0]],
         &p,
     );
     assert_eq!(guide.components.len(), 3);
@@ -292,7 +292,7 @@ fn guidance_uses_the_task_components_and_no_atlas_means_beta_zero() {
         m,
         &[1],
         &[0.0],
-        &[3.0],
+        &[&[3.0]],
         &p,
     );
     assert_eq!(

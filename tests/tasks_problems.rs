@@ -100,10 +100,53 @@ fn reachable(p: &Problem, start: ManifoldId, goal: ManifoldId) -> bool {
     false
 }
 
+/// Intersections of one grasp manifold whose gripper poses are equal (a handover at a pose another
+/// intersection of the grasp already holds, as pour → pour-done and pour-done → place) must be one
+/// configuration: on different IK branches a motion between them is a self-motion across the arm's
+/// branches, which the motion planner rarely finds. Returns the number of such pairs checked.
+fn same_pose_pairs_share_a_branch(robot: &Robot, p: &Problem) -> usize {
+    let mut w = World::new(robot).unwrap();
+    let ee = w.link_index(&p.end_effector).unwrap();
+    let poses: Vec<_> = p
+        .intersections
+        .iter()
+        .map(|x| w.link_pose(&x.q, ee).unwrap())
+        .collect();
+    let mut checked = 0;
+    for (i, x) in p.intersections.iter().enumerate() {
+        for (j, y) in p.intersections.iter().enumerate().skip(i + 1) {
+            let shared = [x.a, x.b]
+                .into_iter()
+                .find(|m| (*m == y.a || *m == y.b) && p.foliation(m.foliation).kind == FoliationKind::Grasp);
+            let Some(m) = shared else { continue };
+            if common::pose_distance(&poses[i], &poses[j]) > 1e-4 {
+                continue;
+            }
+            checked += 1;
+            let gap = x
+                .q
+                .iter()
+                .zip(&y.q)
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, f64::max);
+            assert!(
+                gap < 1e-2,
+                "{} {}: intersections {i} and {j} of {m:?} hold the same gripper pose on different IK \
+                 branches ({gap:.3} rad apart)",
+                robot.name,
+                p.task
+            );
+        }
+    }
+    checked
+}
+
 fn check_all(robot_name: &str) {
     let robot = Robot::resolve(robot_name, None).unwrap();
+    let mut handovers = 0;
     for task in PAPER_TASKS {
         let p = problem(&robot, task, 0);
+        handovers += same_pose_pairs_share_a_branch(&robot, &p);
         assert!(
             !p.intersections.is_empty(),
             "{robot_name} {task}: no intersections"
@@ -130,6 +173,8 @@ fn check_all(robot_name: &str) {
             }
         }
     }
+    // pour_water's pour → pour-done → place handovers hold one pose: the check above saw them.
+    assert!(handovers > 10, "{robot_name}: only {handovers} same-pose handover pairs");
 }
 
 #[test]

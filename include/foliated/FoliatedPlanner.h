@@ -9,6 +9,7 @@
 #include <ompl/base/Constraint.h>
 #include <ompl/base/SpaceInformation.h>
 #include <ompl/base/StateValidityChecker.h>
+#include <ompl/base/goals/GoalStates.h>
 #include <ompl/base/spaces/RealVectorStateSpace.h>
 #include <ompl/base/spaces/constraint/ConstrainedStateSpace.h>
 #include <ompl/base/spaces/constraint/ProjectedStateSpace.h>
@@ -214,9 +215,13 @@ private:
         const std::size_t n = info.dof;
         if (n != lower_.size())
             throw Error(FOLIATED_ERROR_SIZE, "FoliatedPlanner: the task's dof differs from the bounds");
-        Eigen::VectorXd start(static_cast<Eigen::Index>(n)), goal(static_cast<Eigen::Index>(n));
+        Eigen::VectorXd start(static_cast<Eigen::Index>(n));
         check(foliated_motion_task_start(task, start.data(), n));
-        check(foliated_motion_task_goal(task, goal.data(), n));
+        std::size_t goal_count = 0;
+        check(foliated_motion_task_goal_count(task, &goal_count));
+        std::vector<Eigen::VectorXd> goals(goal_count, Eigen::VectorXd(static_cast<Eigen::Index>(n)));
+        for (std::size_t g = 0; g < goal_count; ++g)
+            check(foliated_motion_task_goal_at(task, g, goals[g].data(), n));
 
         auto ambient = std::make_shared<ob::RealVectorStateSpace>(static_cast<unsigned int>(n));
         ob::RealVectorBounds bounds(static_cast<unsigned int>(n));
@@ -292,13 +297,20 @@ private:
             { return std::make_shared<GuidedStateSampler>(s, source, charts, recorder); });
 
         og::SimpleSetup ss(si);
-        ob::ScopedState<> a(space), b(space);
+        ob::ScopedState<> a(space);
         for (std::size_t j = 0; j < n; ++j)
-        {
             values(si.get(), a.get())[j] = start[static_cast<Eigen::Index>(j)];
-            values(si.get(), b.get())[j] = goal[static_cast<Eigen::Index>(j)];
+        ss.setStartState(a);
+        // Every goal of the task: the first one reached ends the search (the task planner reads which).
+        auto goal_states = std::make_shared<ob::GoalStates>(si);
+        for (const Eigen::VectorXd &g : goals)
+        {
+            ob::ScopedState<> b(space);
+            for (std::size_t j = 0; j < n; ++j)
+                values(si.get(), b.get())[j] = g[static_cast<Eigen::Index>(j)];
+            goal_states->addState(b);
         }
-        ss.setStartAndGoalStates(a, b);
+        ss.setGoal(goal_states);
         auto rrt = std::make_shared<og::RRTConnect>(si);
         if (range_ > 0.0)
             rrt->setRange(range_);
@@ -311,6 +323,14 @@ private:
             return;  // no path: a timeout
         }
         og::PathGeometric path = ss.getSolutionPath();
+        // The goal reached: the nearest of the task's goals to the path's last state.
+        const Eigen::Map<const Eigen::VectorXd> end(values(si.get(), path.getState(path.getStateCount() - 1)),
+                                                    static_cast<Eigen::Index>(n));
+        std::size_t reached = 0;
+        for (std::size_t g = 1; g < goals.size(); ++g)
+            if ((goals[g] - end).squaredNorm() < (goals[reached] - end).squaredNorm())
+                reached = g;
+        const Eigen::VectorXd &goal = goals[reached];
         path.interpolate();
         std::vector<double> flat;
         for (std::size_t i = 0; i < path.getStateCount(); ++i)

@@ -1,5 +1,7 @@
-//! Aggregation of trial rows into the Table I figures: success rate, median planning time and
-//! median solution length per (robot, task, planner).
+//! Aggregation of trial rows into the Table I figures, as the paper reports them: success rate,
+//! **mean** planning time and mean solution length over the successful trials (the paper's
+//! Table I), with the medians beside them, a 95 % Wilson interval for the success rate and a 95 %
+//! Student-t interval for the mean time.
 
 use std::collections::BTreeMap;
 
@@ -27,6 +29,68 @@ pub fn median(xs: &[f64]) -> Option<f64> {
     })
 }
 
+/// Mean of the finite values of `xs`; `None` when there are none.
+///
+/// # Example
+/// ```
+/// assert_eq!(foliated::bench::mean(&[1.0, 2.0, 6.0]), Some(3.0));
+/// assert_eq!(foliated::bench::mean(&[]), None);
+/// ```
+pub fn mean(xs: &[f64]) -> Option<f64> {
+    let v: Vec<f64> = xs.iter().copied().filter(|x| x.is_finite()).collect();
+    (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
+}
+
+/// Two-sided 97.5 % quantile of Student's t with `df` degrees of freedom (df 1..30 tabulated,
+/// the normal 1.96 beyond).
+fn t975(df: usize) -> f64 {
+    const T: [f64; 30] = [
+        12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179,
+        2.160, 2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064, 2.060,
+        2.056, 2.052, 2.048, 2.045, 2.042,
+    ];
+    match df {
+        0 => f64::NAN,
+        1..=30 => T[df - 1],
+        31..=60 => 2.000 + (2.042 - 2.000) * (60 - df) as f64 / 30.0,
+        _ => 1.96,
+    }
+}
+
+/// Half-width of the 95 % confidence interval of the mean of `xs` (Student t); `None` for fewer
+/// than two values.
+pub fn mean_ci95(xs: &[f64]) -> Option<f64> {
+    let v: Vec<f64> = xs.iter().copied().filter(|x| x.is_finite()).collect();
+    let n = v.len();
+    if n < 2 {
+        return None;
+    }
+    let m = v.iter().sum::<f64>() / n as f64;
+    let var = v.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / (n - 1) as f64;
+    Some(t975(n - 1) * (var / n as f64).sqrt())
+}
+
+/// The 95 % Wilson score interval of a success rate, in percent: (low, high).
+///
+/// # Example
+/// ```
+/// let (lo, hi) = foliated::bench::wilson95(20, 20);
+/// assert!((lo - 83.89).abs() < 0.01 && hi == 100.0);
+/// ```
+pub fn wilson95(successes: usize, trials: usize) -> (f64, f64) {
+    if trials == 0 {
+        return (0.0, 100.0);
+    }
+    let (n, z) = (trials as f64, 1.959_964);
+    let p = successes as f64 / n;
+    let centre = (p + z * z / (2.0 * n)) / (1.0 + z * z / n);
+    let half = z * (p * (1.0 - p) / n + z * z / (4.0 * n * n)).sqrt() / (1.0 + z * z / n);
+    (
+        (100.0 * (centre - half)).max(0.0),
+        (100.0 * (centre + half)).min(100.0),
+    )
+}
+
 /// The figures of one (robot, task, planner) cell of Table I.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Summary {
@@ -44,14 +108,25 @@ pub struct Summary {
     pub errors: usize,
     /// 100 · successes / trials.
     pub success_pct: f64,
-    /// Median planning time of the successful trials (s), as in the paper; `None` without one.
+    /// 95 % Wilson interval of the success rate (%): (low, high).
+    pub success_ci95: (f64, f64),
+    /// Trials whose planner claimed a solution (verified or not).
+    pub claimed: usize,
+    /// Mean planning time of the successful trials (s), as the paper's Table I; `None` without one.
+    pub mean_time_s: Option<f64>,
+    /// Half-width of the 95 % interval of the mean time (s); `None` below two successes.
+    pub mean_time_ci95: Option<f64>,
+    /// Median planning time of the successful trials (s); `None` without one.
     pub median_time_s: Option<f64>,
+    /// Mean solution length of the successful trials (rad), as the paper's Table I.
+    pub mean_length: Option<f64>,
     /// Median solution length of the successful trials (rad); `None` without one.
     pub median_length: Option<f64>,
 }
 
-/// Groups rows by (robot, task, planner) and summarises each group. Medians are over successful
-/// trials only (a failed trial has no solution length, and its time is the time limit).
+/// Groups rows by (robot, task, planner) and summarises each group. Means and medians are over
+/// successful trials only (a failed trial has no solution length, and its time is the time limit),
+/// as in the paper.
 pub fn summarize(rows: &[TrialRecord]) -> Vec<Summary> {
     let mut groups: BTreeMap<(String, String, String), Vec<&TrialRecord>> = BTreeMap::new();
     for r in rows {
@@ -78,7 +153,12 @@ pub fn summarize(rows: &[TrialRecord]) -> Vec<Summary> {
                 } else {
                     100.0 * ok.len() as f64 / rs.len() as f64
                 },
+                success_ci95: wilson95(ok.len(), rs.len()),
+                claimed: rs.iter().filter(|r| r.claimed).count(),
+                mean_time_s: mean(&times),
+                mean_time_ci95: mean_ci95(&times),
                 median_time_s: median(&times),
+                mean_length: mean(&lengths),
                 median_length: median(&lengths),
             }
         })
@@ -97,6 +177,7 @@ mod tests {
             Some("no lead".into())
         };
         r.success = success;
+        r.claimed = success;
         r.verified = success;
         r.planning_time_s = time;
         r.solution_length = length;
@@ -129,6 +210,9 @@ mod tests {
         assert_eq!(alef.success_pct, 75.0);
         assert_eq!(alef.median_time_s, Some(2.0));
         assert_eq!(alef.median_length, Some(12.0));
+        // The paper's figure is the mean over successes: (1 + 3 + 2) / 3, not the median.
+        assert_eq!(alef.mean_time_s, Some(2.0));
+        assert_eq!(alef.mean_length, Some(12.0));
         let mtg = s.iter().find(|x| x.planner == "mtg").unwrap();
         assert_eq!(
             (mtg.success_pct, mtg.median_time_s, mtg.median_length),
@@ -136,5 +220,41 @@ mod tests {
         );
         let rm = s.iter().find(|x| x.planner == "repmap").unwrap();
         assert_eq!((rm.trials, rm.errors, rm.successes), (1, 1, 0));
+    }
+
+    #[test]
+    fn the_mean_is_the_mean_not_the_median() {
+        // Skewed times: median 1, mean 4; a failure's 30 s is left out of both.
+        let rows = vec![
+            row("repmap", true, 1.0, 2.0),
+            row("repmap", true, 1.0, 2.0),
+            row("repmap", true, 10.0, 8.0),
+            row("repmap", false, 30.0, 0.0),
+        ];
+        let s = &summarize(&rows)[0];
+        assert_eq!(s.median_time_s, Some(1.0));
+        assert_eq!(s.mean_time_s, Some(4.0));
+        assert_eq!(s.mean_length, Some(4.0));
+        // sd = sqrt(27), t(2) = 4.303: half-width 4.303 * sqrt(27 / 3).
+        let half = s.mean_time_ci95.unwrap();
+        assert!((half - 4.303 * 3.0).abs() < 1e-9, "{half}");
+        let table = crate::bench::table_markdown(
+            &summarize(&rows),
+            &["slide_cup".into()],
+            &["repmap".into()],
+            "",
+        );
+        assert!(table.contains("| 4.000 ± 12.909 / 4.689 |"), "{table}");
+        assert!(table.contains("| 1.000 |"), "{table}");
+    }
+
+    #[test]
+    fn wilson_interval_matches_known_values() {
+        // Known values (Wilson 1927; e.g. 7/10 -> 39.68..89.22 %, 0/10 -> 0..27.75 %).
+        let (lo, hi) = wilson95(7, 10);
+        assert!((lo - 39.68).abs() < 0.01 && (hi - 89.22).abs() < 0.01, "{lo} {hi}");
+        let (lo, hi) = wilson95(0, 10);
+        assert!(lo.abs() < 1e-9 && (hi - 27.75).abs() < 0.01, "{lo} {hi}");
+        assert_eq!(wilson95(0, 0), (0.0, 100.0));
     }
 }

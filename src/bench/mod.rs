@@ -14,7 +14,7 @@ mod metrics;
 mod report;
 mod runner;
 
-pub use metrics::{median, summarize, Summary};
+pub use metrics::{mean, mean_ci95, median, summarize, wilson95, Summary};
 pub use report::{
     bar_chart_svg, ompl_log, paper_table, table_markdown, ExperimentInfo, PaperCell,
     PAPER_TABLE1_CSV, RUN_PROPERTIES,
@@ -205,6 +205,7 @@ pub fn run_bench(
                 runs_per_planner: cfg.trials,
                 total_time_s: started.elapsed().as_secs_f64(),
                 settings: vec![
+                    ("loop".into(), cfg.solve.loop_kind.as_str().to_owned()),
                     ("max_attempts".into(), cfg.solve.max_attempts.to_string()),
                     ("motion_time".into(), cfg.solve.motion_time.to_string()),
                     (
@@ -227,11 +228,12 @@ pub fn run_bench(
     write(&out.join("benchmark.log"), &logs, &mut files)?;
     let summaries = summarize(&rows);
     let header = format!(
-        "Robots {}; {} trial(s) per planner; problem seed {}; query time limit {}; motion time limit {} s; \
-         at most {} attempts. Generated {}.",
+        "Robots {}; {} trial(s) per planner; problem seed {}; {} loop; query time limit {}; motion time \
+         limit {} s; at most {} attempts. Generated {}.",
         cfg.robots.join(", "),
         cfg.trials,
         cfg.seed,
+        cfg.solve.loop_kind.as_str(),
         cfg.solve.query_time.map_or("none".to_owned(), |q| format!("{q} s")),
         cfg.solve.motion_time,
         cfg.solve.max_attempts,
@@ -273,12 +275,12 @@ pub fn run_bench(
     );
     write(&out.join("success.svg"), &success, &mut files)?;
     let time = bar_chart_svg(
-        "Median planning time of the successful trials",
+        "Mean planning time of the successful trials",
         "time (s)",
         &labels,
         &cfg.planners,
         None,
-        |g, p| cell(g, p).and_then(|s| s.median_time_s),
+        |g, p| cell(g, p).and_then(|s| s.mean_time_s),
     );
     write(&out.join("time.svg"), &time, &mut files)?;
     Ok(BenchOutcome {

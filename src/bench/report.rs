@@ -16,9 +16,9 @@ pub const PAPER_TABLE1_CSV: &str = include_str!("../../benchmarks/paper_table1.c
 pub struct PaperCell {
     /// Success rate (%).
     pub success_pct: f64,
-    /// Median planning time (s); `None` where the paper has no successes.
+    /// Mean planning time of the successful trials (s); `None` where the paper has no successes.
     pub time_s: Option<f64>,
-    /// Median solution length; `None` where the paper has no successes.
+    /// Mean solution length of the successful trials; `None` where the paper has no successes.
     pub length: Option<f64>,
 }
 
@@ -51,9 +51,12 @@ fn opt(x: Option<f64>, digits: usize) -> String {
     x.map_or_else(|| "–".to_owned(), |v| format!("{v:.digits$}"))
 }
 
-/// `table.md`: per task and planner, for Fetch and UR5, our success %, median planning time and
-/// median solution length with the paper's figure beside each ("ours / paper"), and our median
-/// time as a ratio of the paper's. Robots or cells that were not run show "–" for ours.
+/// `table.md`: per robot, task and planner, our figures beside the paper's Table I, measured as
+/// the paper measures: success % with its 95 % Wilson interval, the **mean** planning time of the
+/// successful trials with its 95 % interval, the ratio of our mean to the paper's mean, the median
+/// time beside it, the mean solution length, and how many trials claimed a solution (`claimed`;
+/// a claimed solution that fails the independent check is not a success). One section per robot
+/// that has figures (both when there are none).
 pub fn table_markdown(
     summaries: &[Summary],
     tasks: &[String],
@@ -65,52 +68,62 @@ pub fn table_markdown(
         .iter()
         .map(|s| ((s.robot.clone(), s.task.clone(), s.planner.clone()), s))
         .collect();
+    let mut robots: Vec<&str> = ["fetch", "ur5"]
+        .into_iter()
+        .filter(|r| summaries.iter().any(|s| s.robot == *r))
+        .collect();
+    for s in summaries {
+        if !robots.contains(&s.robot.as_str()) {
+            robots.push(&s.robot);
+        }
+    }
+    if robots.is_empty() {
+        robots = vec!["fetch", "ur5"];
+    }
     let mut s = String::new();
     let _ = writeln!(s, "# Table I: ours / paper\n\n{header}\n");
     let _ = writeln!(
         s,
-        "Each cell is `ours / paper`. Success: % of trials with a verified solution. Time: median planning \
-         time of the successful trials in s (planner construction included). Length: median joint-space \
-         solution length of the successful trials. Ratio: our median time / the paper's. `n` = our trials.\n"
+        "Cells are `ours / paper`. Success: % of trials with a verified solution, [95 % Wilson interval]. \
+         Mean time: mean planning time of the successful trials in s (planner construction included) ± the \
+         half-width of its 95 % interval, as the paper's Table I reports it. Ratio: our mean time / the \
+         paper's mean time. Median: our median time of the successful trials. Length: mean joint-space \
+         solution length of the successful trials. Claimed: trials whose planner reported a solution, \
+         verified or not. `n` = our trials.\n"
     );
-    let _ = writeln!(
-        s,
-        "| Task | Planner | Fetch success % | Fetch time (s) | Fetch ratio | Fetch length | Fetch n \
-         | UR5 success % | UR5 time (s) | UR5 ratio | UR5 length | UR5 n |"
-    );
-    let _ = writeln!(
-        s,
-        "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
-    );
-    for task in tasks {
-        for planner in planners {
-            let _ = write!(s, "| {task} | {planner} |");
-            for robot in ["fetch", "ur5"] {
+    for robot in robots {
+        let _ = writeln!(s, "## {robot}\n");
+        let _ = writeln!(
+            s,
+            "| Task | Planner | Success % | Mean time (s) | Ratio | Median (s) | Length | Claimed | n |"
+        );
+        let _ = writeln!(s, "|---|---|---:|---:|---:|---:|---:|---:|---:|");
+        for task in tasks {
+            for planner in planners {
                 let key = (robot.to_owned(), task.clone(), planner.clone());
                 let p = paper.get(&key);
                 let o = ours.get(&key);
                 let pp = |f: fn(&PaperCell) -> Option<f64>, d: usize| {
                     p.map_or_else(|| "–".to_owned(), |c| opt(f(c), d))
                 };
-                let succ = format!(
-                    "{} / {}",
-                    opt(o.map(|x| x.success_pct), 0),
-                    pp(|c| Some(c.success_pct), 0)
-                );
-                let time = format!(
-                    "{} / {}",
-                    opt(o.and_then(|x| x.median_time_s), 3),
-                    pp(|c| c.time_s, 3)
-                );
-                let ratio = match (o.and_then(|x| x.median_time_s), p.and_then(|c| c.time_s)) {
-                    (Some(a), Some(b)) if b > 0.0 => format!("{:.2}", a / b),
+                let succ = match o {
+                    Some(x) => format!(
+                        "{:.0} [{:.0}–{:.0}]",
+                        x.success_pct, x.success_ci95.0, x.success_ci95.1
+                    ),
+                    None => "–".to_owned(),
+                };
+                let mean = match (
+                    o.and_then(|x| x.mean_time_s),
+                    o.and_then(|x| x.mean_time_ci95),
+                ) {
+                    (Some(m), Some(h)) => format!("{m:.3} ± {h:.3}"),
+                    (m, _) => opt(m, 3),
+                };
+                let ratio = match (o.and_then(|x| x.mean_time_s), p.and_then(|c| c.time_s)) {
+                    (Some(a), Some(b)) if b > 0.0 => format!("{:.3}", a / b),
                     _ => "–".to_owned(),
                 };
-                let len = format!(
-                    "{} / {}",
-                    opt(o.and_then(|x| x.median_length), 3),
-                    pp(|c| c.length, 3)
-                );
                 let n = o.map_or_else(
                     || "0".to_owned(),
                     |x| {
@@ -121,10 +134,19 @@ pub fn table_markdown(
                         }
                     },
                 );
-                let _ = write!(s, " {succ} | {time} | {ratio} | {len} | {n} |");
+                let _ = writeln!(
+                    s,
+                    "| {task} | {planner} | {succ} / {} | {mean} / {} | {ratio} | {} | {} / {} | {} | {n} |",
+                    pp(|c| Some(c.success_pct), 0),
+                    pp(|c| c.time_s, 3),
+                    opt(o.and_then(|x| x.median_time_s), 3),
+                    opt(o.and_then(|x| x.mean_length), 3),
+                    pp(|c| c.length, 3),
+                    o.map_or_else(|| "–".to_owned(), |x| x.claimed.to_string()),
+                );
             }
-            s.push('\n');
         }
+        s.push('\n');
     }
     s
 }
@@ -184,9 +206,9 @@ fn run_values(r: &TrialRecord) -> [String; 14] {
     let b = |x: bool| if x { "1".to_owned() } else { "0".to_owned() };
     [
         real(r.planning_time_s),
-        b(r.success),
+        b(r.claimed),
         b(r.verified),
-        // No solution, no length: an empty field becomes NULL in the database.
+        // No verified solution, no length: an empty field becomes NULL in the database.
         if r.success {
             real(r.solution_length)
         } else {

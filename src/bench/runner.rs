@@ -37,6 +37,9 @@ pub struct TrialRecord {
     pub seed: u64,
     /// The planner solved the query and the solution passed the independent check.
     pub success: bool,
+    /// The planner reported a solution (OMPL's `solved`), before the independent check.
+    #[serde(default)]
+    pub claimed: bool,
     /// The planner's solution passed the independent check (false when there was none).
     pub verified: bool,
     /// Wall clock of planner construction (roadmap build) plus the query (s).
@@ -82,6 +85,7 @@ impl TrialRecord {
             trial,
             seed,
             success: false,
+            claimed: false,
             verified: false,
             planning_time_s: 0.0,
             roadmap_build_s: 0.0,
@@ -199,6 +203,7 @@ pub fn run_prepared(
         trial,
         seed,
         success: verified,
+        claimed: result.success,
         verified,
         planning_time_s: result.planning_time_s + build_s,
         roadmap_build_s: build_s,

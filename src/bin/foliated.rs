@@ -72,18 +72,66 @@ struct PlanArgs {
     /// A GMM file or a shipped GMM name (default: the robot's Table I model).
     #[arg(long)]
     gmm: Option<String>,
-    /// Attempts (leads) per query.
-    #[arg(long, default_value_t = 50)]
-    attempts: usize,
-    /// Time limit of one motion task (s).
-    #[arg(long, default_value_t = 1.0)]
-    motion_time: f64,
+    #[command(flatten)]
+    limits: LimitArgs,
     /// Write the result (JSON) here.
     #[arg(long)]
     out: Option<PathBuf>,
     /// Print JSON.
     #[arg(long)]
     json: bool,
+}
+
+/// The limits of a query and its attempt loop, shared by `plan` and `bench`.
+#[derive(Args, Debug, Clone)]
+struct LimitArgs {
+    /// Attempts per query: motion tasks with `--loop authors`, leads with `--loop lead`.
+    #[arg(long, default_value_t = 50)]
+    attempts: usize,
+    /// Time limit of one motion task (s), > 0.
+    #[arg(long, default_value_t = 1.0)]
+    motion_time: f64,
+    /// Time limit of one query (s); it also bounds each motion task, so a query returns within it
+    /// plus about 50 ms. The paper had none; 30 s keeps MTG/ALEF failures (50+ s otherwise) from
+    /// dominating a run. 0 = none.
+    #[arg(long, default_value_t = foliated::bench::DEFAULT_QUERY_TIME)]
+    query_time: f64,
+    /// The attempt loop: `authors` (one multi-goal motion task per attempt, the lead regenerated
+    /// from the manifold reached) or `lead` (one whole lead of single-goal motion tasks per attempt).
+    #[arg(long = "loop", default_value = "authors")]
+    loop_kind: String,
+}
+
+impl LimitArgs {
+    /// The checked options (seed 0).
+    fn options(&self) -> Result<foliated::planners::SolveOptions> {
+        use foliated::planners::{LoopKind, SolveOptions};
+        if self.attempts == 0 {
+            bail!("--attempts: 0, expected at least 1");
+        }
+        if !(self.motion_time.is_finite() && self.motion_time > 0.0) {
+            bail!(
+                "--motion-time: {}, expected a finite number of seconds > 0",
+                self.motion_time
+            );
+        }
+        if !(self.query_time.is_finite() && self.query_time >= 0.0) {
+            bail!(
+                "--query-time: {}, expected a finite number of seconds > 0, or 0 for none",
+                self.query_time
+            );
+        }
+        let Some(loop_kind) = LoopKind::parse(&self.loop_kind) else {
+            bail!("--loop: `{}`, expected authors or lead", self.loop_kind);
+        };
+        Ok(SolveOptions {
+            max_attempts: self.attempts,
+            motion_time: self.motion_time,
+            query_time: (self.query_time > 0.0).then_some(self.query_time),
+            loop_kind,
+            ..SolveOptions::default()
+        })
+    }
 }
 
 fn plan(args: PlanArgs) -> Result<()> {
@@ -125,10 +173,8 @@ fn plan(args: PlanArgs) -> Result<()> {
     let spec = source.spec()?;
     world.set_scene(&source.scene(&spec)?)?;
     let opts = SolveOptions {
-        max_attempts: args.attempts,
-        motion_time: args.motion_time,
         seed: args.seed ^ (args.trial as u64),
-        ..Default::default()
+        ..args.limits.options()?
     };
     let result = solve(
         &mut world,
@@ -239,16 +285,8 @@ struct BenchArgs {
     /// Output directory.
     #[arg(long)]
     out: PathBuf,
-    /// Time limit of one query (s). The paper had none; 30 s keeps MTG/ALEF failures (50+ s
-    /// otherwise) from dominating the run. 0 = none.
-    #[arg(long, default_value_t = foliated::bench::DEFAULT_QUERY_TIME)]
-    query_time: f64,
-    /// Time limit of one motion task (s).
-    #[arg(long, default_value_t = 1.0)]
-    motion_time: f64,
-    /// Attempts (leads) per query.
-    #[arg(long, default_value_t = 50)]
-    attempts: usize,
+    #[command(flatten)]
+    limits: LimitArgs,
     /// Print JSON.
     #[arg(long)]
     json: bool,
@@ -271,7 +309,7 @@ fn bench_list(arg: &str, all: &[&str], what: &str) -> Result<Vec<String>> {
 
 fn bench(args: BenchArgs) -> Result<()> {
     use foliated::bench::{run_bench, BenchConfig};
-    use foliated::planners::{SolveOptions, PLANNERS};
+    use foliated::planners::PLANNERS;
     let robots = bench_list(&args.robot, &["fetch", "ur5"], "robot")?;
     let tasks = bench_list(&args.tasks, &foliated::tasks::PAPER_TASKS, "tasks")?;
     let planners = bench_list(&args.planners, &PLANNERS, "planners")?;
@@ -293,19 +331,7 @@ fn bench(args: BenchArgs) -> Result<()> {
     if args.trials == 0 {
         bail!("--trials: must be at least 1");
     }
-    if args.query_time.is_nan()
-        || args.query_time < 0.0
-        || args.motion_time.is_nan()
-        || args.motion_time <= 0.0
-    {
-        bail!("--query-time must be >= 0 and --motion-time > 0 (seconds)");
-    }
-    let solve = SolveOptions {
-        max_attempts: args.attempts,
-        motion_time: args.motion_time,
-        query_time: (args.query_time > 0.0).then_some(args.query_time),
-        ..Default::default()
-    };
+    let solve = args.limits.options()?;
     let cfg = BenchConfig {
         robots,
         tasks,
@@ -339,15 +365,17 @@ fn bench(args: BenchArgs) -> Result<()> {
         );
         for c in &outcome.summaries {
             s += &format!(
-                "\n  {:>5} {:>16} {:>21}: {:5.1}% of {}, median time {}, median length {}{}",
+                "\n  {:>5} {:>16} {:>21}: {:5.1}% of {}, mean time {} (median {}), mean length {}{}",
                 c.robot,
                 c.task,
                 c.planner,
                 c.success_pct,
                 c.trials,
+                c.mean_time_s
+                    .map_or("-".to_owned(), |t| format!("{t:.3} s")),
                 c.median_time_s
                     .map_or("-".to_owned(), |t| format!("{t:.3} s")),
-                c.median_length
+                c.mean_length
                     .map_or("-".to_owned(), |l| format!("{l:.3}")),
                 if c.errors > 0 {
                     format!(" ({} error row(s))", c.errors)

@@ -39,7 +39,8 @@ pub struct foliated_motion_task_info {
 pub struct foliated_motion_task {
     pub(crate) manifold: ManifoldId,
     pub(crate) start: Vec<f64>,
-    pub(crate) goal: Vec<f64>,
+    /// At least one.
+    pub(crate) goals: Vec<Vec<f64>>,
     pub(crate) guidance: Guidance,
     pub(crate) space: SpaceKind,
     pub(crate) time_limit: f64,
@@ -123,6 +124,20 @@ pub unsafe extern "C" fn foliated_motion_task_start(
     })
 }
 
+/// Goal `i` of a task into `q`.
+unsafe fn goal_into(t: &foliated_motion_task, i: usize, q: *mut f64, dof: usize) -> Done {
+    let g = t.goals.get(i).ok_or_else(|| {
+        Fail::invalid(format!(
+            "`i` is {i}, but the task has {} goal(s)",
+            t.goals.len()
+        ))
+    })?;
+    check_dof(dof, g.len(), "dof")?;
+    // SAFETY: `q` as the header documents, `dof` values checked above.
+    unsafe { values_mut(q, dof, "q")? }.copy_from_slice(g);
+    Ok(())
+}
+
 /// `foliated_motion_task_goal`.
 #[no_mangle]
 pub unsafe extern "C" fn foliated_motion_task_goal(
@@ -133,9 +148,35 @@ pub unsafe extern "C" fn foliated_motion_task_goal(
     call("foliated_motion_task_goal", || -> Done {
         // SAFETY: pointers as the header documents.
         let t = unsafe { handle(task, "task")? };
-        check_dof(dof, t.goal.len(), "dof")?;
-        unsafe { values_mut(q, dof, "q")? }.copy_from_slice(&t.goal);
-        Ok(())
+        unsafe { goal_into(t, 0, q, dof) }
+    })
+}
+
+/// `foliated_motion_task_goal_count`.
+#[no_mangle]
+pub unsafe extern "C" fn foliated_motion_task_goal_count(
+    task: *const foliated_motion_task,
+    count: *mut usize,
+) -> i32 {
+    call("foliated_motion_task_goal_count", || -> Done {
+        // SAFETY: pointers as the header documents.
+        let t = unsafe { handle(task, "task")? };
+        unsafe { put(count, t.goals.len(), "count") }
+    })
+}
+
+/// `foliated_motion_task_goal_at`.
+#[no_mangle]
+pub unsafe extern "C" fn foliated_motion_task_goal_at(
+    task: *const foliated_motion_task,
+    i: usize,
+    q: *mut f64,
+    dof: usize,
+) -> i32 {
+    call("foliated_motion_task_goal_at", || -> Done {
+        // SAFETY: pointers as the header documents.
+        let t = unsafe { handle(task, "task")? };
+        unsafe { goal_into(t, i, q, dof) }
     })
 }
 

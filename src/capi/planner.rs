@@ -231,7 +231,7 @@ impl MotionBackend for Callback {
         let handle = foliated_motion_task {
             manifold: task.manifold,
             start: task.start.clone(),
-            goal: task.goal.clone(),
+            goals: task.goals.iter().map(|g| g.q.clone()).collect(),
             guidance: task.guidance.clone(),
             space: task.space,
             time_limit: opts.motion_time,
@@ -252,6 +252,11 @@ impl MotionBackend for Callback {
             return motion_failure("the motion callback returned an error".into());
         }
         let time_s = started.elapsed().as_secs_f64();
+        let reached = |path: &[Vec<f64>]| {
+            let last = &path[path.len() - 1];
+            task.goals.iter().position(|g| close(last, &g.q))
+        };
+        let mut goal_index = None;
         let (outcome, path) = match reply.path {
             Some(path) if !close(&path[0], &task.start) => (
                 Outcome::PathRejected {
@@ -259,13 +264,16 @@ impl MotionBackend for Callback {
                 },
                 Vec::new(),
             ),
-            Some(path) if !close(&path[path.len() - 1], &task.goal) => (
+            Some(path) if reached(&path).is_none() => (
                 Outcome::PathRejected {
-                    reason: "the reported path does not end at the task's goal".into(),
+                    reason: "the reported path does not end at any of the task's goals".into(),
                 },
                 Vec::new(),
             ),
-            Some(path) => (Outcome::Solved, path),
+            Some(path) => {
+                goal_index = reached(&path);
+                (Outcome::Solved, path)
+            }
             None => match reply.failure {
                 Some(reason) => (Outcome::PathRejected { reason }, Vec::new()),
                 None => (Outcome::Timeout, Vec::new()),
@@ -273,7 +281,7 @@ impl MotionBackend for Callback {
         };
         MotionResult {
             length: path_length(&path),
-            goal_index: (outcome == Outcome::Solved).then_some(0),
+            goal_index,
             outcome,
             path,
             time_s,

@@ -5,7 +5,9 @@
 
 use std::collections::{BinaryHeap, HashMap};
 
-use super::mtg::{ManifoldGraph, FAILURE_PENALTY, LEAD_PENALTY, SUCCESS_PENALTY};
+use super::mtg::{
+    first_task, transition, ManifoldGraph, FAILURE_PENALTY, LEAD_PENALTY, SUCCESS_PENALTY,
+};
 use super::{tasks_from_route, MotionTask, TaskPlanner};
 use crate::foliation::{Endpoint, ManifoldId, Problem};
 use crate::motion::{GaussianComponent, Guidance, MotionResult};
@@ -83,17 +85,10 @@ impl Alef {
     }
 }
 
-impl TaskPlanner for Alef {
-    fn name(&self) -> &'static str {
-        "alef"
-    }
-
-    fn reset(&mut self, _problem: &Problem) {
-        self.graph.reset();
-        self.experience.clear();
-    }
-
-    fn lead(&mut self, start: &Endpoint, goal: &Endpoint) -> Vec<MotionTask> {
+impl Alef {
+    /// The cheapest route over intersections from `start` to `goal` (joint-space distance between
+    /// consecutive intersections plus the edge penalties); adds the lead penalty to its edges.
+    fn route(&mut self, start: &Endpoint, goal: &Endpoint) -> Option<Vec<(ManifoldId, Option<usize>)>> {
         // States: 0 = start, 1 + 2x + side = at intersection x, now in its `side` manifold.
         let p = &self.problem;
         let xs = &p.intersections;
@@ -141,7 +136,7 @@ impl TaskPlanner for Alef {
             }
         }
         if done == usize::MAX {
-            return Vec::new();
+            return None;
         }
         let mut route = Vec::new();
         let mut s = done;
@@ -158,6 +153,24 @@ impl TaskPlanner for Alef {
                 self.graph.spread(&self.problem, *x, LEAD_PENALTY);
             }
         }
+        Some(route)
+    }
+}
+
+impl TaskPlanner for Alef {
+    fn name(&self) -> &'static str {
+        "alef"
+    }
+
+    fn reset(&mut self, _problem: &Problem) {
+        self.graph.reset();
+        self.experience.clear();
+    }
+
+    fn lead(&mut self, start: &Endpoint, goal: &Endpoint) -> Vec<MotionTask> {
+        let Some(route) = self.route(start, goal) else {
+            return Vec::new();
+        };
         let mut tasks = tasks_from_route(&self.problem, start, goal, &route);
         for t in &mut tasks {
             t.guidance = self.guidance(t.manifold);
@@ -165,8 +178,20 @@ impl TaskPlanner for Alef {
         tasks
     }
 
+    fn next_task(
+        &mut self,
+        current: &Endpoint,
+        entry: Option<usize>,
+        goal: &Endpoint,
+    ) -> Option<MotionTask> {
+        let route = self.route(current, goal)?;
+        let mut task = first_task(&self.problem, current, entry, goal, &route);
+        task.guidance = self.guidance(task.manifold);
+        Some(task)
+    }
+
     fn update(&mut self, task: &MotionTask, result: &MotionResult) {
-        if let Some(x) = task.exit.or(task.entry) {
+        if let Some(x) = transition(task, result) {
             self.graph.spread(
                 &self.problem,
                 x,

@@ -12,7 +12,7 @@ pub(crate) use solve::close;
 
 pub use solve::{
     motion_failure, motion_seed, path_length, solve, solve_with, verification_error,
-    verify_solution, MotionBackend, Segment, SolveOptions, TimeSplit, TrialResult, WorldMotion,
+    verify_solution, LoopKind, MotionBackend, Segment, SolveOptions, TimeSplit, TrialResult, WorldMotion,
     VERIFY_STEP, VERIFY_TOLERANCE,
 };
 
@@ -31,25 +31,49 @@ pub const PLANNERS: [&str; 6] = [
     "repmap-atlas-dynamic",
 ];
 
-/// One motion task of a lead: plan in `manifold` from `start` to `goal` with `guidance`.
+/// One goal of a motion task: a configuration and the intersection it lies on.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TaskGoal {
+    /// Goal configuration (an intersection or the problem's goal).
+    pub q: Vec<f64>,
+    /// Intersection the goal lies on (`None` = the problem's goal).
+    pub exit: Option<usize>,
+}
+
+/// One motion task: plan in `manifold` from `start` to any of `goals` with `guidance`. The goal
+/// reached decides the next manifold (`reference/implementation-facts.md`, "A motion task has
+/// many goals").
 #[derive(Debug, Clone, PartialEq)]
 pub struct MotionTask {
     /// The manifold.
     pub manifold: ManifoldId,
     /// Start configuration (the problem's start or an intersection).
     pub start: Vec<f64>,
-    /// Goal configuration (an intersection or the problem's goal).
-    pub goal: Vec<f64>,
     /// Intersection the task starts from (`None` = the problem's start).
     pub entry: Option<usize>,
-    /// Intersection the task ends at (`None` = the problem's goal).
-    pub exit: Option<usize>,
+    /// Goals, at least one; the first reached ends the task.
+    pub goals: Vec<TaskGoal>,
     /// Where samples come from.
     pub guidance: Guidance,
     /// The constrained space to plan in.
     pub space: SpaceKind,
     /// FoliatedRepMap: the node ids of the task's node sequence (empty for the baselines).
     pub nodes: Vec<usize>,
+}
+
+impl MotionTask {
+    /// The goal configurations, in order.
+    pub fn goal_configurations(&self) -> impl Iterator<Item = &[f64]> {
+        self.goals.iter().map(|g| g.q.as_slice())
+    }
+
+    /// The intersection of the goal `result` reached (`None`: the problem's goal, or not solved).
+    pub fn reached_exit(&self, result: &MotionResult) -> Option<usize> {
+        result
+            .goal_index
+            .and_then(|i| self.goals.get(i))
+            .and_then(|g| g.exit)
+    }
 }
 
 /// Chooses which manifolds to plan in, and learns from every attempt. Implementors own only their
@@ -60,8 +84,18 @@ pub trait TaskPlanner {
     /// Forgets all experience; called before each new start/goal query (unless experience is
     /// kept across queries).
     fn reset(&mut self, problem: &Problem);
-    /// The motion tasks from `start` to `goal`, in order; empty when no lead exists.
+    /// The motion tasks from `start` to `goal`, in order, each with one goal; empty when no lead
+    /// exists. Used by the whole-lead loop ([`LoopKind::Lead`]).
     fn lead(&mut self, start: &Endpoint, goal: &Endpoint) -> Vec<MotionTask>;
+    /// The next motion task from `current` (reached through intersection `entry`, `None` at the
+    /// query's start) toward `goal`, with every candidate intersection as a goal; `None` when no
+    /// lead exists. Used by the authors' loop ([`LoopKind::Authors`]).
+    fn next_task(
+        &mut self,
+        current: &Endpoint,
+        entry: Option<usize>,
+        goal: &Endpoint,
+    ) -> Option<MotionTask>;
     /// Learns from one planned motion task, whether it succeeded or not.
     fn update(&mut self, task: &MotionTask, result: &MotionResult);
     /// Nodes (or manifolds) of the roadmap in use and in all, for the benchmark's "roadmap size".
@@ -163,9 +197,8 @@ pub(crate) fn tasks_from_route(
         out.push(MotionTask {
             manifold: *m,
             start: s,
-            goal: g,
             entry: *entry,
-            exit,
+            goals: vec![TaskGoal { q: g, exit }],
             guidance: Guidance::default(),
             space: SpaceKind::Projected,
             nodes: Vec::new(),

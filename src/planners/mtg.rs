@@ -4,9 +4,9 @@
 
 use std::collections::{BinaryHeap, HashMap};
 
-use super::{tasks_from_route, MotionTask, TaskPlanner};
+use super::{tasks_from_route, MotionTask, TaskGoal, TaskPlanner};
 use crate::foliation::{Endpoint, FoliationId, ManifoldId, Problem};
-use crate::motion::MotionResult;
+use crate::motion::{Guidance, MotionResult, SpaceKind};
 use crate::repmap::leads::Item;
 
 /// Penalty added to every edge of a lead (reference code).
@@ -120,18 +120,12 @@ impl Mtg {
     }
 }
 
-impl TaskPlanner for Mtg {
-    fn name(&self) -> &'static str {
-        "mtg"
-    }
-
-    fn reset(&mut self, _problem: &Problem) {
-        self.graph.reset();
-    }
-
-    fn lead(&mut self, start: &Endpoint, goal: &Endpoint) -> Vec<MotionTask> {
+impl Mtg {
+    /// The cheapest route of manifolds from `from` to `to` (Dijkstra over edge weights), each
+    /// with the intersection crossed to enter it; adds the lead penalty to every edge used.
+    fn route(&mut self, from: ManifoldId, to: ManifoldId) -> Option<Vec<(ManifoldId, Option<usize>)>> {
         let g = &self.graph;
-        let (s, t) = (g.index(start.manifold), g.index(goal.manifold));
+        let (s, t) = (g.index(from), g.index(to));
         let mut dist = vec![f64::INFINITY; g.len()];
         let mut prev = vec![(usize::MAX, usize::MAX); g.len()];
         let mut heap = BinaryHeap::from([Item(0.0, s)]);
@@ -153,7 +147,7 @@ impl TaskPlanner for Mtg {
             }
         }
         if !dist[t].is_finite() {
-            return Vec::new();
+            return None;
         }
         let mut route = Vec::new();
         let mut v = t;
@@ -162,18 +156,101 @@ impl TaskPlanner for Mtg {
             route.push((g.manifold(v), Some(x)));
             v = u;
         }
-        route.push((start.manifold, None));
+        route.push((from, None));
         route.reverse();
         for (_, x) in route.iter().skip(1) {
             if let Some(x) = x {
                 self.graph.spread(&self.problem, *x, LEAD_PENALTY);
             }
         }
+        Some(route)
+    }
+}
+
+/// The transition a motion task's result is charged to: the intersection of the goal reached, or
+/// on failure the first goal's (every goal of a task leads to the same next manifold, so their
+/// transitions are one); the entry for the last task of a lead.
+pub(crate) fn transition(task: &MotionTask, result: &MotionResult) -> Option<usize> {
+    let exit = if result.solved() {
+        task.reached_exit(result)
+    } else {
+        task.goals.first().and_then(|g| g.exit)
+    };
+    exit.or(task.entry)
+}
+
+/// The first motion task of `route` (from `current`, entered through `entry`) with every
+/// intersection between its manifold and the route's next manifold as a goal, the route's own
+/// first (the authors' MTG: all intersections to the lead's next manifold).
+pub(crate) fn first_task(
+    problem: &Problem,
+    current: &Endpoint,
+    entry: Option<usize>,
+    goal: &Endpoint,
+    route: &[(ManifoldId, Option<usize>)],
+) -> MotionTask {
+    let goals = match route.get(1) {
+        None => vec![TaskGoal {
+            q: goal.q.clone(),
+            exit: None,
+        }],
+        Some(&(next, via)) => {
+            let mut xs: Vec<usize> = via.into_iter().collect();
+            xs.extend(
+                problem
+                    .intersections_of(current.manifold)
+                    .filter(|&(x, other)| {
+                        other == next && Some(x) != via && Some(x) != entry
+                    })
+                    .map(|(x, _)| x),
+            );
+            xs.into_iter()
+                .map(|x| TaskGoal {
+                    q: problem.intersections[x].q.clone(),
+                    exit: Some(x),
+                })
+                .collect()
+        }
+    };
+    MotionTask {
+        manifold: current.manifold,
+        start: current.q.clone(),
+        entry,
+        goals,
+        guidance: Guidance::default(),
+        space: SpaceKind::Projected,
+        nodes: Vec::new(),
+    }
+}
+
+impl TaskPlanner for Mtg {
+    fn name(&self) -> &'static str {
+        "mtg"
+    }
+
+    fn reset(&mut self, _problem: &Problem) {
+        self.graph.reset();
+    }
+
+    fn lead(&mut self, start: &Endpoint, goal: &Endpoint) -> Vec<MotionTask> {
+        let Some(route) = self.route(start.manifold, goal.manifold) else {
+            return Vec::new();
+        };
         tasks_from_route(&self.problem, start, goal, &route)
     }
 
+    fn next_task(
+        &mut self,
+        current: &Endpoint,
+        entry: Option<usize>,
+        goal: &Endpoint,
+    ) -> Option<MotionTask> {
+        let route = self.route(current.manifold, goal.manifold)?;
+        Some(first_task(&self.problem, current, entry, goal, &route))
+    }
+
     fn update(&mut self, task: &MotionTask, result: &MotionResult) {
-        let Some(x) = task.exit.or(task.entry) else {
+        let Some(x) = transition(task, result) else {
             return;
         };
         let p = if result.solved() {

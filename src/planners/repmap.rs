@@ -3,13 +3,13 @@
 
 use std::collections::HashMap;
 
-use super::{MotionTask, TaskPlanner};
-use crate::foliation::{Endpoint, Problem};
+use super::{MotionTask, TaskGoal, TaskPlanner};
+use crate::foliation::{Endpoint, ManifoldId, Problem};
 use crate::gmm::Gmm;
 use crate::motion::{MotionResult, SampleStatus, SpaceKind, Stage};
 use crate::repmap::dynamic::SubRoadmap;
 use crate::repmap::guidance::{build_guidance, Atlases};
-use crate::repmap::leads::shortest_lead;
+use crate::repmap::leads::{shortest_lead, ShortestPaths};
 use crate::repmap::weights::{apply_update, beta_of, count_samples};
 use crate::repmap::{NodeWeights, RepMapParams, TaskGraph};
 
@@ -76,6 +76,70 @@ impl RepMap {
         self.graph
             .node(e.manifold, self.gmm.try_predict(&e.q).map_or(0, |c| c.0))
     }
+
+    /// The dynamic sub-roadmap of the query from node `s` to node `t` (kept while they stay).
+    fn ensure_sub(&mut self, s: usize, t: usize) {
+        if self.dynamic && !matches!(&self.sub, Some((a, b, _)) if *a == s && *b == t) {
+            self.sub = Some((
+                s,
+                t,
+                SubRoadmap::new(&self.graph, s, t, self.params.dynamic_initial),
+            ));
+        }
+    }
+
+    /// Grows the dynamic sub-roadmap when `cost` (∞ = no path) calls for it (Sec. V-C); whether it
+    /// grew.
+    fn grow_for(&mut self, cost: f64) -> bool {
+        let whole = self.graph.len();
+        match self.sub.as_mut() {
+            Some((_, _, r))
+                if r.size() < whole && !(cost <= self.params.dynamic_threshold) =>
+            {
+                r.grow(self.params.dynamic_growth, &mut self.weights);
+                true
+            }
+            _ => false,
+        }
+    }
+
+    /// A motion task in manifold `m` guided by the components of `nodes`.
+    fn make_task(
+        &self,
+        m: ManifoldId,
+        nodes: Vec<usize>,
+        start: Vec<f64>,
+        entry: Option<usize>,
+        goals: Vec<TaskGoal>,
+    ) -> MotionTask {
+        let components: Vec<usize> = nodes.iter().map(|n| n % self.graph.k).collect();
+        let goal_qs: Vec<&[f64]> = goals.iter().map(|g| g.q.as_slice()).collect();
+        let guidance = build_guidance(
+            &self.graph,
+            &self.problem,
+            &self.gmm,
+            &self.weights,
+            self.atlas.then_some(&self.atlases),
+            m,
+            &components,
+            &start,
+            &goal_qs,
+            &self.params,
+        );
+        MotionTask {
+            manifold: m,
+            start,
+            entry,
+            goals,
+            guidance,
+            space: if self.atlas && thin(&self.problem, m) {
+                SpaceKind::Atlas
+            } else {
+                SpaceKind::Projected
+            },
+            nodes,
+        }
+    }
 }
 
 impl TaskPlanner for RepMap {
@@ -92,32 +156,15 @@ impl TaskPlanner for RepMap {
 
     fn lead(&mut self, start: &Endpoint, goal: &Endpoint) -> Vec<MotionTask> {
         let (s, t) = (self.endpoint_node(start), self.endpoint_node(goal));
-        if self.dynamic && !matches!(&self.sub, Some((a, b, _)) if *a == s && *b == t) {
-            self.sub = Some((
-                s,
-                t,
-                SubRoadmap::new(&self.graph, s, t, self.params.dynamic_initial),
-            ));
-        }
+        self.ensure_sub(s, t);
         let mut found = None;
         for _ in 0..64 {
             let sub = self.sub.as_ref().map(|x| &x.2);
             let allowed = |n: usize| sub.is_none_or(|r| r.contains(n));
             let lead = shortest_lead(&self.graph, &self.weights, &self.params, s, t, &allowed);
-            let grow = match (&lead, sub) {
-                (_, None) => false,
-                (None, Some(r)) => r.size() < self.graph.len(),
-                (Some((cost, _)), Some(r)) => {
-                    *cost > self.params.dynamic_threshold && r.size() < self.graph.len()
-                }
-            };
-            if grow {
-                if let Some((_, _, r)) = self.sub.as_mut() {
-                    r.grow(self.params.dynamic_growth, &mut self.weights);
-                }
-                if lead.is_none() {
-                    continue;
-                }
+            let cost = lead.as_ref().map_or(f64::INFINITY, |l| l.0);
+            if self.grow_for(cost) && lead.is_none() {
+                continue;
             }
             found = lead;
             break;
@@ -130,52 +177,118 @@ impl TaskPlanner for RepMap {
         let mut tasks: Vec<MotionTask> = Vec::new();
         let mut current: Vec<usize> = Vec::new();
         let mut entry = None;
-        let flush = |tasks: &mut Vec<MotionTask>,
-                     nodes: Vec<usize>,
-                     entry: Option<usize>,
-                     exit: Option<usize>| {
-            let m = self.graph.key(nodes[0]).manifold;
-            let q_start =
-                entry.map_or(start.q.clone(), |x| self.problem.intersections[x].q.clone());
-            let q_goal = exit.map_or(goal.q.clone(), |x| self.problem.intersections[x].q.clone());
-            let components: Vec<usize> = nodes.iter().map(|n| n % self.graph.k).collect();
-            let guidance = build_guidance(
-                &self.graph,
-                &self.problem,
-                &self.gmm,
-                &self.weights,
-                self.atlas.then_some(&self.atlases),
-                m,
-                &components,
-                &q_start,
-                &q_goal,
-                &self.params,
-            );
-            tasks.push(MotionTask {
-                manifold: m,
-                start: q_start,
-                goal: q_goal,
-                entry,
-                exit,
-                guidance,
-                space: if self.atlas && thin(&self.problem, m) {
-                    SpaceKind::Atlas
-                } else {
-                    SpaceKind::Projected
-                },
-                nodes,
-            });
+        let q_of = |x: Option<usize>, end: &Endpoint| {
+            x.map_or(end.q.clone(), |x| self.problem.intersections[x].q.clone())
         };
         for step in steps {
             if let Some(x) = step.via {
                 let nodes = std::mem::take(&mut current);
-                flush(&mut tasks, nodes, entry, Some(x));
+                let m = self.graph.key(nodes[0]).manifold;
+                let goals = vec![TaskGoal {
+                    q: q_of(Some(x), goal),
+                    exit: Some(x),
+                }];
+                tasks.push(self.make_task(m, nodes, q_of(entry, start), entry, goals));
                 entry = Some(x);
             }
             current.push(step.node);
         }
-        flush(&mut tasks, current, entry, None);
+        let m = self.graph.key(current[0]).manifold;
+        let goals = vec![TaskGoal {
+            q: goal.q.clone(),
+            exit: None,
+        }];
+        tasks.push(self.make_task(m, current, q_of(entry, start), entry, goals));
         tasks
+    }
+
+    /// `generate_task_with_multi_goals` of the authors' framework: every intersection edge u → v
+    /// leaving the current manifold whose far side is closer to the goal node (d(u) > d(v), d the
+    /// weighted distance to the goal) and whose near side is reachable from the current node
+    /// inside the manifold; the guidance is the union of the cheapest paths to those u.
+    fn next_task(
+        &mut self,
+        current: &Endpoint,
+        entry: Option<usize>,
+        goal: &Endpoint,
+    ) -> Option<MotionTask> {
+        let (s, t) = (self.endpoint_node(current), self.endpoint_node(goal));
+        if entry.is_none() {
+            self.ensure_sub(s, t);
+        }
+        let m = current.manifold;
+        let k = self.graph.k;
+        let here = self.graph.manifold_index(m);
+        let in_m = move |n: usize| n / k == here;
+        let mut to_goal = None;
+        for _ in 0..64 {
+            let sub = self.sub.as_ref().map(|x| &x.2);
+            let allowed = |n: usize| in_m(n) || sub.is_none_or(|r| r.contains(n));
+            let paths = ShortestPaths::new(&self.graph, &self.weights, &self.params, t, &allowed, None);
+            if self.grow_for(paths.dist[s]) && !paths.dist[s].is_finite() {
+                continue;
+            }
+            to_goal = Some(paths);
+            break;
+        }
+        let to_goal = to_goal.filter(|p| p.dist[s].is_finite())?;
+        let within = ShortestPaths::new(
+            &self.graph,
+            &self.weights,
+            &self.params,
+            s,
+            &in_m,
+            (m == goal.manifold).then_some(t),
+        );
+        if m == goal.manifold {
+            let nodes = within
+                .steps_to(t)
+                .map_or(vec![s, t], |st| st.iter().map(|x| x.node).collect());
+            let goals = vec![TaskGoal {
+                q: goal.q.clone(),
+                exit: None,
+            }];
+            return Some(self.make_task(m, nodes, current.q.clone(), entry, goals));
+        }
+        // (cost through the edge, near node u, intersection)
+        let mut candidates: Vec<(f64, usize, usize)> = Vec::new();
+        for u in here * k..(here + 1) * k {
+            if !within.dist[u].is_finite() {
+                continue;
+            }
+            let Some(list) = self.graph.crossings.get(&u) else {
+                continue;
+            };
+            for &(v, x) in list {
+                let (du, dv) = (to_goal.dist[u], to_goal.dist[v]);
+                if Some(x) == entry || !dv.is_finite() || du <= dv {
+                    continue;
+                }
+                let edge = self.weights.get(u) + self.weights.get(v) + self.params.intersection_cost;
+                candidates.push((within.dist[u] + edge + dv, u, x));
+            }
+        }
+        candidates.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.2.cmp(&b.2)));
+        candidates.truncate(self.params.max_goals);
+        if candidates.is_empty() {
+            return None;
+        }
+        let mut nodes: Vec<usize> = candidates
+            .iter()
+            .filter_map(|c| within.steps_to(c.1))
+            .flatten()
+            .map(|st| st.node)
+            .collect();
+        nodes.sort_unstable();
+        nodes.dedup();
+        let goals = candidates
+            .iter()
+            .map(|c| TaskGoal {
+                q: self.problem.intersections[c.2].q.clone(),
+                exit: Some(c.2),
+            })
+            .collect();
+        Some(self.make_task(m, nodes, current.q.clone(), entry, goals))
     }
 
     fn update(&mut self, task: &MotionTask, result: &MotionResult) {

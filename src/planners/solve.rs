@@ -1,6 +1,16 @@
 //! The attempt loop shared by all task planners (`reference/implementation-facts.md`, "Outer
-//! loop"): per query up to `max_attempts` attempts; each asks for a lead, plans its motion tasks
-//! in order, and updates the planner with every motion result; the first failure ends the attempt.
+//! loop"). Two loops, chosen by [`SolveOptions::loop_kind`]:
+//!
+//! - [`LoopKind::Authors`] (default, the authors' framework): one attempt is one motion task. The
+//!   planner's [`TaskPlanner::next_task`] gives a task from the manifold reached so far with every
+//!   candidate intersection as a goal; the goal reached decides the next manifold; a failure drops
+//!   the partial solution and continues from the query's start. `max_attempts` counts motion tasks.
+//! - [`LoopKind::Lead`]: one attempt is one whole lead of single-goal motion tasks, planned in order
+//!   until the first failure.
+//!
+//! Either way the planner learns from every motion result, and the query's time limit bounds
+//! every motion task (the remaining time caps its limit), so a query ends within its limit plus
+//! one check interval of the motion planner.
 
 use std::time::Instant;
 
@@ -13,11 +23,43 @@ use crate::motion::{
 };
 use crate::world::{Validity, World, WorldError};
 
+/// Which attempt loop [`solve`] runs (module documentation).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LoopKind {
+    /// One multi-goal motion task per attempt, the lead regenerated from the manifold reached
+    /// (the authors' framework).
+    #[default]
+    Authors,
+    /// One whole lead of single-goal motion tasks per attempt.
+    Lead,
+}
+
+impl LoopKind {
+    /// `authors` or `lead`, as on the command line and in benchmark logs.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            LoopKind::Authors => "authors",
+            LoopKind::Lead => "lead",
+        }
+    }
+
+    /// Parses `authors` or `lead`.
+    pub fn parse(s: &str) -> Option<LoopKind> {
+        match s {
+            "authors" => Some(LoopKind::Authors),
+            "lead" => Some(LoopKind::Lead),
+            _ => None,
+        }
+    }
+}
+
 /// Limits and seed of one query.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct SolveOptions {
-    /// Attempts (leads) per query. Default 50 (reference code).
+    /// Attempts per query: motion tasks with [`LoopKind::Authors`], leads with
+    /// [`LoopKind::Lead`]. Default 50 (reference code).
     pub max_attempts: usize,
     /// Time limit of one motion task (s). Default 1.0 (reference code).
     pub motion_time: f64,
@@ -27,6 +69,9 @@ pub struct SolveOptions {
     pub seed: u64,
     /// Motion planner tunables.
     pub motion: MotionOptions,
+    /// The attempt loop. Default [`LoopKind::Authors`].
+    #[serde(rename = "loop")]
+    pub loop_kind: LoopKind,
 }
 
 impl Default for SolveOptions {
@@ -37,6 +82,7 @@ impl Default for SolveOptions {
             query_time: None,
             seed: 0,
             motion: MotionOptions::default(),
+            loop_kind: LoopKind::default(),
         }
     }
 }
@@ -180,89 +226,252 @@ pub fn solve_with(
     if !keep_experience {
         planner.reset(problem);
     }
-    let mut time = TimeSplit::default();
-    let mut result = TrialResult {
-        success: false,
-        planning_time_s: 0.0,
-        solution_length: 0.0,
-        attempts: 0,
-        motion_tasks: 0,
-        time,
-        roadmap_used: 0,
-        roadmap_total: 0,
-        samples: 0,
-        failure: None,
-        segments: Vec::new(),
+    let mut run = Run {
+        backend,
+        problem,
+        opts,
+        started,
+        result: TrialResult {
+            success: false,
+            planning_time_s: 0.0,
+            solution_length: 0.0,
+            attempts: 0,
+            motion_tasks: 0,
+            time: TimeSplit::default(),
+            roadmap_used: 0,
+            roadmap_total: 0,
+            samples: 0,
+            failure: None,
+            segments: Vec::new(),
+        },
     };
-    let out_of_time = |t: &Instant| {
-        opts.query_time
-            .is_some_and(|q| t.elapsed().as_secs_f64() > q)
+    let segments = match opts.loop_kind {
+        LoopKind::Authors => run.authors(planner, start, goal),
+        LoopKind::Lead => run.whole_leads(planner, start, goal),
     };
-    for attempt in 0..opts.max_attempts {
-        if out_of_time(&started) {
-            result.failure = Some("query time limit".into());
-            break;
-        }
-        result.attempts = attempt + 1;
-        let t = Instant::now();
-        let tasks = planner.lead(start, goal);
-        time.lead_s += t.elapsed().as_secs_f64();
-        if tasks.is_empty() {
-            result.failure = Some("no lead from the start to the goal manifold".into());
-            break;
-        }
-        let mut segments = Vec::new();
-        let mut ok = true;
-        for (i, task) in tasks.iter().enumerate() {
-            let t = Instant::now();
-            let r = backend.plan(problem, task, opts, motion_seed(opts.seed, attempt, i), i);
-            time.motion_s += t.elapsed().as_secs_f64();
-            if std::env::var_os("FOLIATED_TRACE").is_some() {
-                eprintln!(
-                    "attempt {attempt} task {i} {:?} (intersection {:?} -> {:?}): {:?} in {:.3} s ({:.3} s wall), {} samples {:?}",
-                    task.manifold,
-                    task.entry,
-                    task.exit,
-                    r.outcome,
-                    r.time_s,
-                    t.elapsed().as_secs_f64(),
-                    r.samples.len(),
-                    r.samples.counts().last
-                );
-            }
-            result.motion_tasks += 1;
-            result.samples += r.samples.counts().samples();
-            let t = Instant::now();
-            planner.update(task, &r);
-            time.update_s += t.elapsed().as_secs_f64();
-            if !r.solved() {
-                result.failure = Some(match &r.outcome {
-                    Outcome::PathRejected { reason } => reason.clone(),
-                    _ => format!("motion task {i} in {:?} timed out", task.manifold),
-                });
-                ok = false;
-                break;
-            }
-            segments.push(Segment {
-                manifold: task.manifold,
-                constraint: problem.constraint(task.manifold),
-                waypoints: r.path,
-            });
-        }
-        if ok {
-            result.success = true;
-            result.failure = None;
-            result.solution_length = segments.iter().map(|s| path_length(&s.waypoints)).sum();
-            result.segments = segments;
-            break;
-        }
+    let mut result = run.result;
+    if let Some(segments) = segments {
+        result.success = true;
+        result.failure = None;
+        result.solution_length = segments.iter().map(|s| path_length(&s.waypoints)).sum();
+        result.segments = segments;
     }
     let (used, total) = planner.roadmap_size();
     result.roadmap_used = used;
     result.roadmap_total = total;
-    result.time = time;
     result.planning_time_s = started.elapsed().as_secs_f64();
     result
+}
+
+/// Shortest motion time limit worth starting (s): below it the query's limit is treated as spent.
+const MIN_MOTION_TIME: f64 = 1e-3;
+
+/// The state of one query's attempt loop.
+struct Run<'a> {
+    backend: &'a mut dyn MotionBackend,
+    problem: &'a Problem,
+    opts: &'a SolveOptions,
+    started: Instant,
+    result: TrialResult,
+}
+
+impl Run<'_> {
+    /// The time limit of the next motion task: the motion limit, capped by what is left of the
+    /// query's limit; `None` when the query's limit is spent.
+    fn motion_limit(&self) -> Option<f64> {
+        let left = self
+            .opts
+            .query_time
+            .map_or(f64::INFINITY, |q| q - self.started.elapsed().as_secs_f64());
+        let limit = self.opts.motion_time.min(left);
+        (limit >= MIN_MOTION_TIME).then_some(limit)
+    }
+
+    /// Plans one motion task within `limit` and lets the planner learn from it.
+    fn plan(
+        &mut self,
+        planner: &mut dyn TaskPlanner,
+        task: &MotionTask,
+        limit: f64,
+        seed: u64,
+        index: usize,
+    ) -> MotionResult {
+        let opts = SolveOptions {
+            motion_time: limit,
+            ..self.opts.clone()
+        };
+        let t = Instant::now();
+        let r = match task.goals.iter().position(|g| close(&g.q, &task.start)) {
+            // A goal at the start (an intersection chained on the same IK solution): reached as is.
+            Some(i) => MotionResult {
+                outcome: Outcome::Solved,
+                path: vec![task.start.clone(), task.goals[i].q.clone()],
+                goal_index: Some(i),
+                ..motion_failure(String::new())
+            },
+            None => self.backend.plan(self.problem, task, &opts, seed, index),
+        };
+        self.result.time.motion_s += t.elapsed().as_secs_f64();
+        if std::env::var_os("FOLIATED_TRACE").is_some() {
+            eprintln!(
+                "attempt {} task {index} {:?} (intersection {:?} -> {} goal(s) {:?}): {:?} in {:.3} s ({:.3} s wall), goal {:?}, {} samples {:?}",
+                self.result.attempts - 1,
+                task.manifold,
+                task.entry,
+                task.goals.len(),
+                task.goals.iter().take(8).map(|g| g.exit).collect::<Vec<_>>(),
+                r.outcome,
+                r.time_s,
+                t.elapsed().as_secs_f64(),
+                r.goal_index,
+                r.samples.len(),
+                r.samples.counts().last
+            );
+        }
+        self.result.motion_tasks += 1;
+        self.result.samples += r.samples.counts().samples();
+        let t = Instant::now();
+        planner.update(task, &r);
+        self.result.time.update_s += t.elapsed().as_secs_f64();
+        r
+    }
+
+    fn failed(&mut self, task: &MotionTask, r: &MotionResult) {
+        self.result.failure = Some(match &r.outcome {
+            Outcome::PathRejected { reason } => reason.clone(),
+            _ => format!(
+                "motion task {} in {:?} timed out",
+                self.result.motion_tasks - 1,
+                task.manifold
+            ),
+        });
+    }
+
+    /// [`LoopKind::Authors`]: the solution's segments, or `None` (the failure is in the result).
+    fn authors(
+        &mut self,
+        planner: &mut dyn TaskPlanner,
+        start: &Endpoint,
+        goal: &Endpoint,
+    ) -> Option<Vec<Segment>> {
+        let mut current = start.clone();
+        let mut entry: Option<usize> = None;
+        let mut segments: Vec<Segment> = Vec::new();
+        for attempt in 0..self.opts.max_attempts {
+            let Some(limit) = self.motion_limit() else {
+                self.result.failure = Some("query time limit".into());
+                return None;
+            };
+            self.result.attempts = attempt + 1;
+            let t = Instant::now();
+            let task = planner.next_task(&current, entry, goal);
+            self.result.time.lead_s += t.elapsed().as_secs_f64();
+            let Some(task) = task else {
+                if entry.is_none() {
+                    self.result.failure =
+                        Some("no lead from the start to the goal manifold".into());
+                    return None;
+                }
+                // A dead end after an intersection: start over, as after a failed motion.
+                self.result.failure = Some(format!(
+                    "no lead from manifold {:?} to the goal manifold",
+                    current.manifold
+                ));
+                (current, entry) = (start.clone(), None);
+                segments.clear();
+                continue;
+            };
+            let seed = motion_seed(self.opts.seed, attempt, 0);
+            let r = self.plan(planner, &task, limit, seed, segments.len());
+            if !r.solved() {
+                self.failed(&task, &r);
+                (current, entry) = (start.clone(), None);
+                segments.clear();
+                continue;
+            }
+            let reached = r.goal_index.and_then(|i| task.goals.get(i));
+            let Some(reached) = reached else {
+                self.result.failure = Some(format!(
+                    "motion task {} reported goal {:?} of {}",
+                    self.result.motion_tasks - 1,
+                    r.goal_index,
+                    task.goals.len()
+                ));
+                (current, entry) = (start.clone(), None);
+                segments.clear();
+                continue;
+            };
+            let exit = reached.exit;
+            segments.push(Segment {
+                manifold: task.manifold,
+                constraint: self.problem.constraint(task.manifold),
+                waypoints: r.path,
+            });
+            match exit {
+                None => return Some(segments),
+                Some(x) => {
+                    let i = &self.problem.intersections[x];
+                    let next = if i.a == task.manifold { i.b } else { i.a };
+                    current = Endpoint {
+                        manifold: next,
+                        q: i.q.clone(),
+                    };
+                    entry = Some(x);
+                }
+            }
+        }
+        if self.result.failure.is_none() {
+            self.result.failure = Some("no attempts".into());
+        }
+        None
+    }
+
+    /// [`LoopKind::Lead`]: the solution's segments, or `None` (the failure is in the result).
+    fn whole_leads(
+        &mut self,
+        planner: &mut dyn TaskPlanner,
+        start: &Endpoint,
+        goal: &Endpoint,
+    ) -> Option<Vec<Segment>> {
+        for attempt in 0..self.opts.max_attempts {
+            if self.motion_limit().is_none() {
+                self.result.failure = Some("query time limit".into());
+                return None;
+            }
+            self.result.attempts = attempt + 1;
+            let t = Instant::now();
+            let tasks = planner.lead(start, goal);
+            self.result.time.lead_s += t.elapsed().as_secs_f64();
+            if tasks.is_empty() {
+                self.result.failure = Some("no lead from the start to the goal manifold".into());
+                return None;
+            }
+            let mut segments = Vec::new();
+            for (i, task) in tasks.iter().enumerate() {
+                let Some(limit) = self.motion_limit() else {
+                    self.result.failure = Some("query time limit".into());
+                    return None;
+                };
+                let r = self.plan(planner, task, limit, motion_seed(self.opts.seed, attempt, i), i);
+                if !r.solved() {
+                    self.failed(task, &r);
+                    break;
+                }
+                segments.push(Segment {
+                    manifold: task.manifold,
+                    constraint: self.problem.constraint(task.manifold),
+                    waypoints: r.path,
+                });
+            }
+            if segments.len() == tasks.len() {
+                return Some(segments);
+            }
+        }
+        if self.result.failure.is_none() {
+            self.result.failure = Some("no attempts".into());
+        }
+        None
+    }
 }
 
 fn plan_task(
@@ -279,7 +488,7 @@ fn plan_task(
     let request = MotionRequest {
         constraint: problem.constraint(task.manifold),
         start: task.start.clone(),
-        goals: vec![task.goal.clone()],
+        goals: task.goals.iter().map(|g| g.q.clone()).collect(),
         space: task.space,
         time_limit: opts.motion_time,
         seed,

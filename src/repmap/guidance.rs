@@ -33,7 +33,8 @@ pub fn softmax(xs: &[f64]) -> Vec<f64> {
 /// components `components`. Atlases of the same component in every co-parameter θ' of the
 /// foliation with s(θ, θ') ≥ `p.atlas_similarity` are gathered, sorted by similarity (highest
 /// first) and their chart origins added with weight s (Alg. 2 keeps only one chart per region;
-/// OMPL's atlas does that when the charts are anchored); start and goal are charts of weight 1.
+/// OMPL's atlas does that when the charts are anchored); the start and every goal are charts of
+/// weight 1.
 /// β_result = Σ_i softmax(s)_i β_i (Alg. 1 lines 24-28), scaled by the fraction of the task's
 /// nodes that have a related atlas. Without atlases (`atlases = None`) only the Gaussians are set.
 #[allow(clippy::too_many_arguments)]
@@ -46,7 +47,7 @@ pub fn build_guidance(
     m: ManifoldId,
     components: &[usize],
     start: &[f64],
-    goal: &[f64],
+    goals: &[&[f64]],
     p: &RepMapParams,
 ) -> Guidance {
     let mut g = Guidance::gaussians(
@@ -80,16 +81,13 @@ pub fn build_guidance(
         with_atlas += found as usize;
     }
     alpha.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1))); // Alg. 1 line 17
-    let mut charts = vec![
-        ChartSeed {
-            origin: start.to_vec(),
+    let mut charts: Vec<ChartSeed> = std::iter::once(start)
+        .chain(goals.iter().copied())
+        .map(|q| ChartSeed {
+            origin: q.to_vec(),
             weight: 1.0,
-        },
-        ChartSeed {
-            origin: goal.to_vec(),
-            weight: 1.0,
-        },
-    ];
+        })
+        .collect();
     'outer: for (s, node) in &alpha {
         for q in &atlases[node] {
             if charts.len() >= p.max_charts {

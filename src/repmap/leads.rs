@@ -32,6 +32,87 @@ pub struct LeadStep {
     pub via: Option<usize>,
 }
 
+/// Weighted shortest paths from `source` (Dijkstra). Edge cost = w(u) + w(v) + the edge's base
+/// cost, the same in both directions, so the distances from a goal are the distances to it.
+/// Nodes with `allowed(n) == false` are skipped; the search stops once `stop` is settled.
+#[derive(Debug, Clone)]
+pub struct ShortestPaths {
+    /// Distance of every node (∞ where not reached).
+    pub dist: Vec<f64>,
+    /// Per node: (previous node, intersection crossed or `u32::MAX`).
+    prev: Vec<(u32, u32)>,
+    source: usize,
+}
+
+impl ShortestPaths {
+    /// Runs the search.
+    ///
+    /// # Complexity
+    /// O((|V| + |E|) log |V|) with |V| = manifolds × components; no weights are copied.
+    pub fn new(
+        g: &TaskGraph,
+        w: &NodeWeights,
+        p: &RepMapParams,
+        source: usize,
+        allowed: &dyn Fn(usize) -> bool,
+        stop: Option<usize>,
+    ) -> ShortestPaths {
+        let n = g.len();
+        let mut dist = vec![f64::INFINITY; n];
+        let mut prev: Vec<(u32, u32)> = vec![(u32::MAX, u32::MAX); n];
+        let mut heap = BinaryHeap::new();
+        dist[source] = 0.0;
+        heap.push(Item(0.0, source));
+        while let Some(Item(d, u)) = heap.pop() {
+            if Some(u) == stop {
+                break;
+            }
+            if d > dist[u] {
+                continue;
+            }
+            let wu = w.get(u);
+            g.for_each_neighbour(u, |v, e| {
+                if !allowed(v) {
+                    return;
+                }
+                let (base, via) = match e {
+                    Edge::Component { .. } => (p.within_cost, u32::MAX),
+                    Edge::Intersection { index } => (p.intersection_cost, index as u32),
+                };
+                let nd = d + wu + w.get(v) + base;
+                if nd < dist[v] {
+                    dist[v] = nd;
+                    prev[v] = (u as u32, via);
+                    heap.push(Item(nd, v));
+                }
+            });
+        }
+        ShortestPaths { dist, prev, source }
+    }
+
+    /// The steps from the source to `target` (source first), or `None` when not reached.
+    pub fn steps_to(&self, target: usize) -> Option<Vec<LeadStep>> {
+        if !self.dist[target].is_finite() {
+            return None;
+        }
+        let mut steps = Vec::new();
+        let mut v = target;
+        loop {
+            let (u, via) = self.prev[v];
+            steps.push(LeadStep {
+                node: v,
+                via: (via != u32::MAX).then_some(via as usize),
+            });
+            if v == self.source {
+                break;
+            }
+            v = u as usize;
+        }
+        steps.reverse();
+        Some(steps)
+    }
+}
+
 /// Cheapest lead from `start` to `goal`. Edge cost = w(u) + w(v) + the edge's base cost.
 /// Nodes with `allowed(n) == false` are skipped (dynamic sub-roadmap).
 ///
@@ -45,54 +126,9 @@ pub fn shortest_lead(
     goal: usize,
     allowed: &dyn Fn(usize) -> bool,
 ) -> Option<(f64, Vec<LeadStep>)> {
-    let n = g.len();
-    let mut dist = vec![f64::INFINITY; n];
-    let mut prev: Vec<(u32, u32)> = vec![(u32::MAX, u32::MAX); n];
-    let mut heap = BinaryHeap::new();
-    dist[start] = 0.0;
-    heap.push(Item(0.0, start));
-    while let Some(Item(d, u)) = heap.pop() {
-        if u == goal {
-            break;
-        }
-        if d > dist[u] {
-            continue;
-        }
-        let wu = w.get(u);
-        g.for_each_neighbour(u, |v, e| {
-            if !allowed(v) {
-                return;
-            }
-            let (base, via) = match e {
-                Edge::Component { .. } => (p.within_cost, u32::MAX),
-                Edge::Intersection { index } => (p.intersection_cost, index as u32),
-            };
-            let nd = d + wu + w.get(v) + base;
-            if nd < dist[v] {
-                dist[v] = nd;
-                prev[v] = (u as u32, via);
-                heap.push(Item(nd, v));
-            }
-        });
-    }
-    if !dist[goal].is_finite() {
-        return None;
-    }
-    let mut steps = Vec::new();
-    let mut v = goal;
-    loop {
-        let (u, via) = prev[v];
-        steps.push(LeadStep {
-            node: v,
-            via: (via != u32::MAX).then_some(via as usize),
-        });
-        if v == start {
-            break;
-        }
-        v = u as usize;
-    }
-    steps.reverse();
-    Some((dist[goal], steps))
+    let paths = ShortestPaths::new(g, w, p, start, allowed, Some(goal));
+    let steps = paths.steps_to(goal)?;
+    Some((paths.dist[goal], steps))
 }
 
 /// Shortest distances from `source` over the graph with edge length ‖μ_i − μ_j‖ (0 across

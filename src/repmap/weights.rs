@@ -36,6 +36,10 @@ pub struct RepMapParams {
     pub dynamic_growth: f64,
     /// Initial radius as a multiple of the shortest start-goal distance. Default 2 (paper).
     pub dynamic_initial: f64,
+    /// Goals of one multi-goal motion task at most (the cheapest routes are kept). Default 100:
+    /// the authors' framework gave every candidate; the cap bounds the chart anchoring and
+    /// endpoint checks of one motion task.
+    pub max_goals: usize,
 }
 
 impl Default for RepMapParams {
@@ -52,6 +56,7 @@ impl Default for RepMapParams {
             dynamic_threshold: 25.0,
             dynamic_growth: 1.25,
             dynamic_initial: 2.0,
+            max_goals: 100,
         }
     }
 }

@@ -231,21 +231,28 @@ pub fn generate(
     let ik_restarts = spec.ik_restarts;
     let approach = spec.approach;
 
+    // Intersections are chained per grasp: a job's chain is the grasp it holds, keyed by the grasp
+    // set and the grasp's index, so that every foliation holding the same grasp (transport, pour,
+    // pour-done, place of one grasp set) shares one chain: grasp/release and handover (grasp × grasp)
+    // intersections of one grasp all lie on one IK branch.
+    let chain = |j: &Job| (spec.foliations[j.b.foliation.0].grasps.clone(), j.b.co_parameter);
+
     // One IK seed per grasp: the arm holding the object at the first placement of the task with that
     // grasp, found from the initial configuration. Every intersection of the grasp starts its IK there, so
-    // that the intersections of one grasp manifold share an IK branch and can be joined inside it.
-    let mut first_pose: BTreeMap<(usize, usize), Isometry3<f64>> = BTreeMap::new();
+    // that the intersections of one grasp share an IK branch and can be joined inside its manifolds.
+    let mut first_pose: BTreeMap<(String, usize), (usize, Isometry3<f64>)> = BTreeMap::new();
     for j in &jobs {
         first_pose
-            .entry((j.b.foliation.0, j.b.co_parameter))
-            .or_insert(j.object);
+            .entry(chain(j))
+            .or_insert((j.b.foliation.0, j.object));
     }
-    let seed_jobs: Vec<((usize, usize), Isometry3<f64>)> = first_pose.into_iter().collect();
-    let seeds: BTreeMap<(usize, usize), Vec<f64>> = seed_jobs
+    let seed_jobs: Vec<((String, usize), (usize, Isometry3<f64>))> = first_pose.into_iter().collect();
+    let seeds: BTreeMap<(String, usize), Vec<f64>> = seed_jobs
         .par_iter()
         .map_init(
             || World::new(robot).ok(),
-            |w, ((f, g), object)| {
+            |w, (key, (f, object))| {
+                let g = &key.1;
                 let w = w.as_mut()?;
                 let ee = w.link_index(&ee_name).ok()?;
                 let grasp = foliations[*f].co_parameters[*g];
@@ -258,7 +265,7 @@ pub fn generate(
                 w.ik(ee, &(object * grasp), &opts)
                     .ok()
                     .flatten()
-                    .map(|q| ((*f, *g), q))
+                    .map(|q| (key.clone(), q))
             },
         )
         .flatten()
@@ -266,21 +273,19 @@ pub fn generate(
         .into_iter()
         .collect();
 
-    // Intersections of one grasp manifold are found in order of their placements, each IK starting
-    // from the arm of the nearest intersection already found with that grasp, carried to the new
-    // object pose by small IK steps (continuation): the intersections of a grasp manifold then lie on
-    // one IK branch wherever the arm can follow, so a motion inside the manifold can join them.
-    let mut groups: BTreeMap<(usize, usize), Vec<usize>> = BTreeMap::new();
+    // Intersections of one grasp are found in order of their foliations and placements, each IK
+    // starting from the arm of the nearest intersection already found with that grasp, carried to the
+    // new object pose by small IK steps (continuation): the intersections of a grasp then lie on one
+    // IK branch wherever the arm can follow, so a motion inside a manifold can join them (and a
+    // handover at the pose another intersection of the grasp already holds is the same configuration).
+    let mut groups: BTreeMap<(String, usize), Vec<usize>> = BTreeMap::new();
     for (i, j) in jobs.iter().enumerate() {
-        groups
-            .entry((j.b.foliation.0, j.b.co_parameter))
-            .or_default()
-            .push(i);
+        groups.entry(chain(j)).or_default().push(i);
     }
     for idx in groups.values_mut() {
         idx.sort_by_key(|&i| (jobs[i].a.foliation.0, jobs[i].a.co_parameter, i));
     }
-    let groups: Vec<((usize, usize), Vec<usize>)> = groups.into_iter().collect();
+    let groups: Vec<((String, usize), Vec<usize>)> = groups.into_iter().collect();
     let mut results: Vec<(usize, Result<Option<Intersection>, TaskError>)> = groups
         .par_iter()
         .map_init(

@@ -32,7 +32,7 @@ pub const PAPER_TASKS: [&str; 7] = [
 ];
 
 /// Version of the generated problem format; part of the cache key.
-const PROBLEM_FORMAT: u32 = 3;
+const PROBLEM_FORMAT: u32 = 4;
 
 /// Errors of task files and problem generation.
 #[derive(Debug, thiserror::Error)]
