@@ -94,7 +94,11 @@ fn embed_data() {
         let Some(robot) = dir.file_name().and_then(|n| n.to_str()).map(str::to_owned) else {
             continue;
         };
-        for (name, file) in files(&sorted, dir, "toml") {
+        // The seven paper tasks, then the hard set under `hard/` (named `hard/<task>`).
+        let hard = files(&sorted, dir.join("hard"), "toml")
+            .into_iter()
+            .map(|(name, file)| (format!("hard/{name}"), file));
+        for (name, file) in files(&sorted, dir.clone(), "toml").into_iter().chain(hard) {
             out.push_str(&format!(
                 "    ({robot:?}, {name:?}, include_str!({:?})),\n",
                 file.display().to_string()

@@ -109,13 +109,18 @@ fn bench_slide_cup_writes_every_output_and_ompl_reads_the_log() {
         "/ 18.043",
         "/ 0.917",
         "/ 23.232",
-        "/ 12.972",
+        "## fetch",
     ] {
         assert!(
             table.contains(needle),
             "table.md lacks `{needle}`:\n{table}"
         );
     }
+    // Only the robot that was run has a section (UR5's slide_cup repmap mean is 12.972 s).
+    assert!(
+        !table.contains("## ur5") && !table.contains("/ 12.972"),
+        "{table}"
+    );
 
     let svg = std::fs::read_to_string(dir.join("success.svg")).unwrap();
     assert!(svg.starts_with("<svg") && svg.contains("slide_cup") && svg.contains("repmap"));
@@ -169,10 +174,18 @@ fn a_repmap_trial_without_a_gmm_is_an_error_row_not_a_crash() {
         "repmap",
         0,
         &SolveOptions::default(),
+        &Default::default(),
     );
     assert!(!row.success && row.is_error(), "{row:?}");
     assert!(row.failure.as_deref().unwrap().contains("missing.json"));
-    let out_of_range = run_prepared(&prep, Err("none"), "alef", 10_000, &SolveOptions::default());
+    let out_of_range = run_prepared(
+        &prep,
+        Err("none"),
+        "alef",
+        10_000,
+        &SolveOptions::default(),
+        &Default::default(),
+    );
     assert!(out_of_range.is_error() && out_of_range.failure.unwrap().contains("out of range"));
 }
 

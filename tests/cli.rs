@@ -387,3 +387,51 @@ fn unknown_scene() {
         "unknown scene `moon`",
     );
 }
+
+#[test]
+fn plan_and_bench_limits_are_checked_naming_the_option() {
+    let plan = [
+        "plan",
+        "--robot",
+        "fetch",
+        "--task",
+        "slide_cup",
+        "--planner",
+        "mtg",
+    ];
+    for (flag, value, needle) in [
+        ("--attempts", "0", "--attempts: 0"),
+        ("--motion-time", "0", "--motion-time: 0"),
+        ("--motion-time", "-1", "--motion-time: -1"),
+        ("--motion-time", "nan", "--motion-time: NaN"),
+        ("--motion-time", "inf", "--motion-time: inf"),
+        ("--query-time", "-1", "--query-time: -1"),
+        ("--query-time", "inf", "--query-time: inf"),
+        ("--loop", "whole", "--loop: `whole`"),
+    ] {
+        let mut args = plan.to_vec();
+        let arg = format!("{flag}={value}");
+        args.push(&arg);
+        rejects(&args, needle);
+    }
+    let dir = std::env::temp_dir().join(format!("foliated-limits-{}", std::process::id()));
+    let out = dir.to_str().unwrap();
+    let bench = [
+        "bench",
+        "--robot",
+        "fetch",
+        "--tasks",
+        "slide_cup",
+        "--trials",
+        "1",
+        "--out",
+        out,
+    ];
+    let mut args = bench.to_vec();
+    args.extend(["--motion-time", "nan"]);
+    rejects(&args, "--motion-time: NaN");
+    let mut args = bench.to_vec();
+    args.extend(["--motion-times", "0.1,0"]);
+    rejects(&args, "--motion-times: `0`");
+    assert!(!dir.exists(), "a rejected bench wrote {out}");
+}

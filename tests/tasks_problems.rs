@@ -115,20 +115,19 @@ fn same_pose_pairs_share_a_branch(robot: &Robot, p: &Problem) -> usize {
     let mut checked = 0;
     for (i, x) in p.intersections.iter().enumerate() {
         for (j, y) in p.intersections.iter().enumerate().skip(i + 1) {
-            let shared = [x.a, x.b]
-                .into_iter()
-                .find(|m| (*m == y.a || *m == y.b) && p.foliation(m.foliation).kind == FoliationKind::Grasp);
+            let shared = [x.a, x.b].into_iter().find(|m| {
+                (*m == y.a || *m == y.b) && p.foliation(m.foliation).kind == FoliationKind::Grasp
+            });
             let Some(m) = shared else { continue };
             if common::pose_distance(&poses[i], &poses[j]) > 1e-4 {
                 continue;
             }
             checked += 1;
-            let gap = x
-                .q
-                .iter()
-                .zip(&y.q)
-                .map(|(a, b)| (a - b).abs())
-                .fold(0.0, f64::max);
+            let gap =
+                x.q.iter()
+                    .zip(&y.q)
+                    .map(|(a, b)| (a - b).abs())
+                    .fold(0.0, f64::max);
             assert!(
                 gap < 1e-2,
                 "{} {}: intersections {i} and {j} of {m:?} hold the same gripper pose on different IK \
@@ -174,7 +173,10 @@ fn check_all(robot_name: &str) {
         }
     }
     // pour_water's pour → pour-done → place handovers hold one pose: the check above saw them.
-    assert!(handovers > 10, "{robot_name}: only {handovers} same-pose handover pairs");
+    assert!(
+        handovers > 10,
+        "{robot_name}: only {handovers} same-pose handover pairs"
+    );
 }
 
 #[test]

@@ -45,9 +45,9 @@ pub fn mean(xs: &[f64]) -> Option<f64> {
 /// the normal 1.96 beyond).
 fn t975(df: usize) -> f64 {
     const T: [f64; 30] = [
-        12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179,
-        2.160, 2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064, 2.060,
-        2.056, 2.052, 2.048, 2.045, 2.042,
+        12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179, 2.160,
+        2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064, 2.060, 2.056,
+        2.052, 2.048, 2.045, 2.042,
     ];
     match df {
         0 => f64::NAN,
@@ -122,6 +122,8 @@ pub struct Summary {
     pub mean_length: Option<f64>,
     /// Median solution length of the successful trials (rad); `None` without one.
     pub median_length: Option<f64>,
+    /// Median oracle-lead time of the successful trials that have one (s).
+    pub median_oracle_s: Option<f64>,
 }
 
 /// Groups rows by (robot, task, planner) and summarises each group. Means and medians are over
@@ -160,6 +162,7 @@ pub fn summarize(rows: &[TrialRecord]) -> Vec<Summary> {
                 median_time_s: median(&times),
                 mean_length: mean(&lengths),
                 median_length: median(&lengths),
+                median_oracle_s: median(&ok.iter().filter_map(|r| r.oracle_s).collect::<Vec<_>>()),
             }
         })
         .collect()
@@ -252,7 +255,10 @@ mod tests {
     fn wilson_interval_matches_known_values() {
         // Known values (Wilson 1927; e.g. 7/10 -> 39.68..89.22 %, 0/10 -> 0..27.75 %).
         let (lo, hi) = wilson95(7, 10);
-        assert!((lo - 39.68).abs() < 0.01 && (hi - 89.22).abs() < 0.01, "{lo} {hi}");
+        assert!(
+            (lo - 39.68).abs() < 0.01 && (hi - 89.22).abs() < 0.01,
+            "{lo} {hi}"
+        );
         let (lo, hi) = wilson95(0, 10);
         assert!(lo.abs() < 1e-9 && (hi - 27.75).abs() < 0.01, "{lo} {hi}");
         assert_eq!(wilson95(0, 0), (0.0, 100.0));

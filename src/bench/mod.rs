@@ -19,8 +19,12 @@ pub use report::{
     bar_chart_svg, ompl_log, paper_table, table_markdown, ExperimentInfo, PaperCell,
     PAPER_TABLE1_CSV, RUN_PROPERTIES,
 };
-pub use runner::{run_prepared, run_trial, Prepared, TrialRecord, DEFAULT_QUERY_TIME};
+pub use runner::{
+    oracle_time, run_prepared, run_trial, Prepared, TrialExtras, TrialRecord, DEFAULT_QUERY_TIME,
+    ORACLE_TRIES,
+};
 
+use std::fmt::Write as _;
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::{Instant, SystemTime, UNIX_EPOCH};
@@ -56,6 +60,8 @@ pub struct BenchConfig {
     pub seed: u64,
     /// Limits of one query. The bench sets `query_time` to [`DEFAULT_QUERY_TIME`] by default.
     pub solve: SolveOptions,
+    /// Oracle timing and the paper-exact FoliatedRepMap ([`TrialExtras`]).
+    pub extras: TrialExtras,
 }
 
 impl BenchConfig {
@@ -176,6 +182,7 @@ pub fn run_bench(
                             planner,
                             trial,
                             &cfg.solve,
+                            &cfg.extras,
                         ),
                         Err(e) => TrialRecord::error(robot_name, task, planner, trial, cfg.seed, e),
                     };
@@ -206,6 +213,15 @@ pub fn run_bench(
                 total_time_s: started.elapsed().as_secs_f64(),
                 settings: vec![
                     ("loop".into(), cfg.solve.loop_kind.as_str().to_owned()),
+                    (
+                        "repmap_failure_penalty".into(),
+                        if cfg.extras.paper_exact {
+                            "0 (paper-exact)"
+                        } else {
+                            "default"
+                        }
+                        .into(),
+                    ),
                     ("max_attempts".into(), cfg.solve.max_attempts.to_string()),
                     ("motion_time".into(), cfg.solve.motion_time.to_string()),
                     (
@@ -218,7 +234,10 @@ pub fn run_bench(
             };
             let log = ompl_log(&info, &cfg.planners, &rows[first..]);
             write(
-                &out.join(format!("benchmark-{robot_name}-{task}.log")),
+                &out.join(format!(
+                    "benchmark-{robot_name}-{}.log",
+                    task.replace('/', "-")
+                )),
                 &log,
                 &mut files,
             )?;
@@ -228,12 +247,17 @@ pub fn run_bench(
     write(&out.join("benchmark.log"), &logs, &mut files)?;
     let summaries = summarize(&rows);
     let header = format!(
-        "Robots {}; {} trial(s) per planner; problem seed {}; {} loop; query time limit {}; motion time \
-         limit {} s; at most {} attempts. Generated {}.",
+        "Robots {}; {} trial(s) per planner; problem seed {}; {} loop{}; query time limit {}; motion \
+         time limit {} s; at most {} attempts. Generated {}.",
         cfg.robots.join(", "),
         cfg.trials,
         cfg.seed,
         cfg.solve.loop_kind.as_str(),
+        if cfg.extras.paper_exact {
+            "; FoliatedRepMap paper-exact (Eq. 1 alone)"
+        } else {
+            ""
+        },
         cfg.solve.query_time.map_or("none".to_owned(), |q| format!("{q} s")),
         cfg.solve.motion_time,
         cfg.solve.max_attempts,
@@ -290,9 +314,148 @@ pub fn run_bench(
     })
 }
 
+/// The equal-budget comparison: the grid of `cfg` run once per motion-time limit in `budgets`
+/// (each into `out/motion-<t>/`, as [`run_bench`]), then per robot one SVG (`budget-<robot>.svg`:
+/// success % and mean planning time of the successful trials against the budget, one bar per
+/// planner, over all of the grid's tasks) and `budget.md` with the same figures.
+pub fn run_budget_sweep(
+    cfg: &BenchConfig,
+    budgets: &[f64],
+    out: &Path,
+    progress: &indicatif::ProgressBar,
+) -> Result<Vec<PathBuf>, BenchError> {
+    let mut runs: Vec<(f64, Vec<TrialRecord>)> = Vec::new();
+    let mut files = Vec::new();
+    for &b in budgets {
+        let mut c = cfg.clone();
+        c.solve.motion_time = b;
+        let o = run_bench(&c, &out.join(format!("motion-{b}")), progress)?;
+        files.extend(o.files);
+        runs.push((b, o.rows));
+    }
+    let labels: Vec<String> = budgets.iter().map(|b| format!("{b} s")).collect();
+    let figures = |robot: &str, planner: &str, rows: &[TrialRecord]| {
+        let mine: Vec<&TrialRecord> = rows
+            .iter()
+            .filter(|r| r.robot == robot && r.planner == planner)
+            .collect();
+        let ok: Vec<f64> = mine
+            .iter()
+            .filter(|r| r.success)
+            .map(|r| r.planning_time_s)
+            .collect();
+        let pct = (!mine.is_empty()).then(|| 100.0 * ok.len() as f64 / mine.len() as f64);
+        (pct, mean(&ok), mine.len())
+    };
+    let mut md = format!(
+        "# Equal-budget comparison\n\nTasks {}; {} trial(s) per cell; success % and mean planning \
+         time of the successful trials against the motion-time limit.\n\n| Robot | Planner | Motion limit (s) \
+         | Success % | Mean time (s) | n |\n|---|---|---:|---:|---:|---:|\n",
+        cfg.tasks.join(", "),
+        cfg.trials
+    );
+    for robot in &cfg.robots {
+        for planner in &cfg.planners {
+            for (b, rows) in &runs {
+                let (pct, t, n) = figures(robot, planner, rows);
+                let _ = writeln!(
+                    md,
+                    "| {robot} | {planner} | {b} | {} | {} | {n} |",
+                    pct.map_or("–".into(), |p| format!("{p:.0}")),
+                    t.map_or("–".into(), |t| format!("{t:.3}"))
+                );
+            }
+        }
+        let value = |which: usize| {
+            let runs = &runs;
+            move |g: usize, p: usize| {
+                let (pct, t, _) = figures(robot, &cfg.planners[p], &runs[g].1);
+                if which == 0 {
+                    pct
+                } else {
+                    t
+                }
+            }
+        };
+        let success = bar_chart_svg(
+            &format!("{robot}: success against the motion-time limit"),
+            "success (%)",
+            &labels,
+            &cfg.planners,
+            Some(100.0),
+            value(0),
+        );
+        let time = bar_chart_svg(
+            &format!("{robot}: mean planning time of the successes"),
+            "time (s)",
+            &labels,
+            &cfg.planners,
+            None,
+            value(1),
+        );
+        write(
+            &out.join(format!("budget-{robot}.svg")),
+            &stack_svgs(&[&success, &time]),
+            &mut files,
+        )?;
+    }
+    write(&out.join("budget.md"), &md, &mut files)?;
+    Ok(files)
+}
+
+/// One SVG holding `parts` (each a whole SVG document) one below the other.
+fn stack_svgs(parts: &[&str]) -> String {
+    let size = |svg: &str, key: &str| -> f64 {
+        svg.split(&format!(" {key}=\""))
+            .nth(1)
+            .and_then(|r| r.split('"').next())
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(0.0)
+    };
+    let w = parts.iter().map(|p| size(p, "width")).fold(0.0, f64::max);
+    let h: f64 = parts.iter().map(|p| size(p, "height")).sum();
+    let mut s = format!(
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w:.0}\" height=\"{h:.0}\" viewBox=\"0 0 {w:.0} {h:.0}\">\n"
+    );
+    let mut y = 0.0;
+    for p in parts {
+        // A nested <svg> keeps each part's own coordinates; it is placed at (0, y).
+        let _ = writeln!(
+            s,
+            "{}",
+            p.trim()
+                .replacen("<svg ", &format!("<svg y=\"{y:.0}\" "), 1)
+        );
+        y += size(p, "height");
+    }
+    s.push_str("</svg>\n");
+    s
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn stacked_svgs_keep_both_parts_one_below_the_other() {
+        let a = bar_chart_svg("a", "y", &["g".into()], &["p".into()], Some(1.0), |_, _| {
+            Some(0.5)
+        });
+        let b = bar_chart_svg("b", "y", &["g".into()], &["p".into()], None, |_, _| None);
+        let s = stack_svgs(&[&a, &b]);
+        assert_eq!(s.matches("<svg ").count(), 3);
+        assert!(s.contains("<svg y=\"0\" ") && s.contains(">a</text>") && s.contains(">b</text>"));
+        let h: f64 = a
+            .split(" height=\"")
+            .nth(1)
+            .unwrap()
+            .split('"')
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap();
+        assert!(s.contains(&format!("<svg y=\"{h:.0}\" ")), "{s}");
+    }
 
     #[test]
     fn utc_dates() {

@@ -87,7 +87,9 @@ pub fn table_markdown(
         "Cells are `ours / paper`. Success: % of trials with a verified solution, [95 % Wilson interval]. \
          Mean time: mean planning time of the successful trials in s (planner construction included) ± the \
          half-width of its 95 % interval, as the paper's Table I reports it. Ratio: our mean time / the \
-         paper's mean time. Median: our median time of the successful trials. Length: mean joint-space \
+         paper's mean time. Median: our median time of the successful trials. Oracle: our median time / \
+         the median time of planning the found solutions' own leads with the same motion planner \
+         (`--oracle`). Length: mean joint-space \
          solution length of the successful trials. Claimed: trials whose planner reported a solution, \
          verified or not. `n` = our trials.\n"
     );
@@ -95,9 +97,9 @@ pub fn table_markdown(
         let _ = writeln!(s, "## {robot}\n");
         let _ = writeln!(
             s,
-            "| Task | Planner | Success % | Mean time (s) | Ratio | Median (s) | Length | Claimed | n |"
+            "| Task | Planner | Success % | Mean time (s) | Ratio | Median (s) | Oracle | Length | Claimed | n |"
         );
-        let _ = writeln!(s, "|---|---|---:|---:|---:|---:|---:|---:|---:|");
+        let _ = writeln!(s, "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|");
         for task in tasks {
             for planner in planners {
                 let key = (robot.to_owned(), task.clone(), planner.clone());
@@ -134,9 +136,17 @@ pub fn table_markdown(
                         }
                     },
                 );
+                // Median planning time / median oracle-lead time (`bench --oracle`).
+                let oracle = match (
+                    o.and_then(|x| x.median_time_s),
+                    o.and_then(|x| x.median_oracle_s),
+                ) {
+                    (Some(t), Some(r)) if r > 0.0 => format!("{:.2}", t / r),
+                    _ => "–".to_owned(),
+                };
                 let _ = writeln!(
                     s,
-                    "| {task} | {planner} | {succ} / {} | {mean} / {} | {ratio} | {} | {} / {} | {} | {n} |",
+                    "| {task} | {planner} | {succ} / {} | {mean} / {} | {ratio} | {} | {oracle} | {} / {} | {} | {n} |",
                     pp(|c| Some(c.success_pct), 0),
                     pp(|c| c.time_s, 3),
                     opt(o.and_then(|x| x.median_time_s), 3),
@@ -478,6 +488,7 @@ mod tests {
         let mut ok = TrialRecord::error("fetch", "slide_cup", "alef", 0, 7, "x");
         ok.failure = None;
         ok.success = true;
+        ok.claimed = true;
         ok.verified = true;
         ok.planning_time_s = 1.5;
         ok.solution_length = 12.25;
@@ -488,20 +499,27 @@ mod tests {
         ok.update_s = 0.125;
         ok.samples = 100;
         let bad = TrialRecord::error("fetch", "slide_cup", "repmap", 0, 7, "no GMM");
+        // A claimed solution the independent check rejected: solved 1, correct solution 0.
+        let mut rejected = TrialRecord::error("fetch", "slide_cup", "mtg", 0, 7, "x");
+        rejected.failure = Some("the solution failed the independent check: ...".into());
+        rejected.claimed = true;
+        rejected.planning_time_s = 2.0;
         let text = ompl_log(
             &info,
             &["repmap".into(), "alef".into(), "mtg".into()],
-            &[ok, bad],
+            &[ok, bad, rejected],
         );
         let props = RUN_PROPERTIES.join("\n");
         let expected = format!(
             "foliated version {v}\nExperiment fetch-slide_cup\nRunning on box\nStarting at 2026-12-13 08:00:00 UTC\n\
              <<<|\nrobot fetch\ntask slide_cup\n|>>>\n<<<|\ncpu\n|>>>\n7 is the random seed\n30 seconds per run\n\
-             0 MB per run\n1 runs per planner\n2.5 seconds spent to collect the data\n0 enum types\n2 planners\n\
+             0 MB per run\n1 runs per planner\n2.5 seconds spent to collect the data\n0 enum types\n3 planners\n\
              repmap\n1 common properties\nmax_attempts = 50\n14 properties for each run\n{props}\n1 runs\n\
              0; 0; 0; ; 0; 0; 0; 0; 0; 0; 0; 0; 0; 0; \n.\n\
              alef\n1 common properties\nmax_attempts = 50\n14 properties for each run\n{props}\n1 runs\n\
-             1.5; 1; 1; 12.25; 2; 5; 0.25; 1; 0.125; 0; 0; 0; 100; 0; \n.\n",
+             1.5; 1; 1; 12.25; 2; 5; 0.25; 1; 0.125; 0; 0; 0; 100; 0; \n.\n\
+             mtg\n1 common properties\nmax_attempts = 50\n14 properties for each run\n{props}\n1 runs\n\
+             2; 1; 0; ; 0; 0; 0; 0; 0; 0; 0; 0; 0; 0; \n.\n",
             v = env!("CARGO_PKG_VERSION")
         );
         assert_eq!(text, expected);

@@ -9,7 +9,11 @@ use serde::{Deserialize, Serialize};
 
 use crate::foliation::Problem;
 use crate::gmm::Gmm;
-use crate::planners::{by_name, solve, verification_error, SolveOptions};
+use crate::motion::SpaceKind;
+use crate::planners::{
+    by_name, close, motion_seed, solve, verification_error, MotionBackend, MotionTask, Segment,
+    SolveOptions, TaskGoal, WorldMotion,
+};
 use crate::repmap::RepMapParams;
 use crate::tasks::{load_problem, TaskSource};
 use crate::world::{Robot, Scene, World};
@@ -66,6 +70,10 @@ pub struct TrialRecord {
     pub samples: usize,
     /// Why the trial failed, if it did.
     pub failure: Option<String>,
+    /// The oracle lead's time (s): the found solution's manifolds and intersections re-planned
+    /// with the same motion planner ([`oracle_time`]); `None` unless asked for and verified.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub oracle_s: Option<f64>,
 }
 
 impl TrialRecord {
@@ -99,6 +107,7 @@ impl TrialRecord {
             roadmap_total: 0,
             samples: 0,
             failure: Some(format!("error: {message}")),
+            oracle_s: None,
         }
     }
 
@@ -151,6 +160,7 @@ pub fn run_prepared(
     planner: &str,
     trial: usize,
     opts: &SolveOptions,
+    extras: &TrialExtras,
 ) -> TrialRecord {
     let (robot, task, seed) = (
         prep.robot.name.as_str(),
@@ -173,7 +183,10 @@ pub fn run_prepared(
     } else {
         None
     };
-    let params = RepMapParams::for_robot(robot);
+    let mut params = RepMapParams::for_robot(robot);
+    if extras.paper_exact {
+        params.failure_penalty = 0.0;
+    }
     let built = Instant::now();
     let mut p = match by_name(planner, problem, gmm, &params) {
         Ok(p) => p,
@@ -196,6 +209,9 @@ pub fn run_prepared(
         Some(e) => Some(format!("the solution failed the independent check: {e}")),
         None => result.failure.clone(),
     };
+    let oracle_s = (extras.oracle && verified)
+        .then(|| oracle_time(&mut world, problem, &result.segments, &opts))
+        .flatten();
     TrialRecord {
         robot: robot.to_owned(),
         task: task.to_owned(),
@@ -221,7 +237,62 @@ pub fn run_prepared(
         roadmap_total: result.roadmap_total,
         samples: result.samples,
         failure: if verified { None } else { failure },
+        oracle_s,
     }
+}
+
+/// What a trial does besides solving, and planner variants the bench can run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct TrialExtras {
+    /// Time the oracle lead of a verified solution ([`oracle_time`]).
+    pub oracle: bool,
+    /// FoliatedRepMap exactly as the paper: Eq. 1 alone, no failure penalty
+    /// ([`RepMapParams::failure_penalty`] = 0).
+    pub paper_exact: bool,
+}
+
+/// Tries per segment of the oracle lead.
+pub const ORACLE_TRIES: usize = 50;
+
+/// The oracle lead of a found solution: the same manifolds and intersections (each segment from
+/// its first to its last waypoint), planned with the same motion planner and motion time limit
+/// but without guidance, each segment tried until solved (at most [`ORACLE_TRIES`] times). The
+/// total motion time of all tries (s) is what planning would cost if the task planner knew the
+/// lead; `None` when a segment fails every try.
+pub fn oracle_time(
+    world: &mut World,
+    problem: &Problem,
+    segments: &[Segment],
+    opts: &SolveOptions,
+) -> Option<f64> {
+    let started = Instant::now();
+    let mut backend = WorldMotion(world);
+    for (i, s) in segments.iter().enumerate() {
+        let (a, b) = (s.waypoints.first()?, s.waypoints.last()?);
+        if close(a, b) {
+            continue;
+        }
+        let task = MotionTask {
+            manifold: s.manifold,
+            start: a.clone(),
+            entry: None,
+            goals: vec![TaskGoal {
+                q: b.clone(),
+                exit: None,
+            }],
+            guidance: Default::default(),
+            space: SpaceKind::Projected,
+            nodes: Vec::new(),
+        };
+        let solved = (0..ORACLE_TRIES).any(|k| {
+            let seed = motion_seed(opts.seed ^ 0x0ac1e, k, i);
+            backend.plan(problem, &task, opts, seed, i).solved()
+        });
+        if !solved {
+            return None;
+        }
+    }
+    Some(started.elapsed().as_secs_f64())
 }
 
 /// Runs one trial from scratch: resolves `robot` (`fetch`, `ur5`), generates the problem of `task`
@@ -254,5 +325,6 @@ pub fn run_trial(
         planner,
         trial,
         opts,
+        &TrialExtras::default(),
     )
 }

@@ -74,6 +74,9 @@ struct PlanArgs {
     gmm: Option<String>,
     #[command(flatten)]
     limits: LimitArgs,
+    /// FoliatedRepMap exactly as the paper (Eq. 1 alone, without the failure penalty extension).
+    #[arg(long)]
+    paper_exact: bool,
     /// Write the result (JSON) here.
     #[arg(long)]
     out: Option<PathBuf>,
@@ -165,7 +168,10 @@ fn plan(args: PlanArgs) -> Result<()> {
             );
         }
     }
-    let params = foliated::repmap::RepMapParams::for_robot(&robot.name);
+    let mut params = foliated::repmap::RepMapParams::for_robot(&robot.name);
+    if args.paper_exact {
+        params.failure_penalty = 0.0;
+    }
     let built = std::time::Instant::now();
     let mut planner = by_name(&args.planner, &problem, gmm.as_ref(), &params)?;
     let build_s = built.elapsed().as_secs_f64();
@@ -270,7 +276,8 @@ struct BenchArgs {
     /// `fetch`, `ur5` or `all`.
     #[arg(long, default_value = "all")]
     robot: String,
-    /// Comma-separated task names, or `all` (the seven paper tasks).
+    /// Comma-separated task names, `all` (the seven paper tasks) or `hard` (the hard set:
+    /// hard/pour_water, hard/slide_cup, hard/rearrange_shelf).
     #[arg(long, default_value = "all")]
     tasks: String,
     /// Comma-separated planner names, or `all` (the six of Table I).
@@ -287,6 +294,17 @@ struct BenchArgs {
     out: PathBuf,
     #[command(flatten)]
     limits: LimitArgs,
+    /// Also time the oracle lead of every verified solution: its manifolds and intersections
+    /// re-planned with the same motion planner (table.md's "Oracle" column).
+    #[arg(long)]
+    oracle: bool,
+    /// FoliatedRepMap exactly as the paper (Eq. 1 alone, without the failure penalty extension).
+    #[arg(long)]
+    paper_exact: bool,
+    /// The equal-budget comparison: run the grid once per motion-time limit (comma-separated
+    /// seconds, e.g. 0.05,0.1,0.25,1) into OUT/motion-<t>/ and plot OUT/budget-<robot>.svg.
+    #[arg(long)]
+    motion_times: Option<String>,
     /// Print JSON.
     #[arg(long)]
     json: bool,
@@ -311,7 +329,11 @@ fn bench(args: BenchArgs) -> Result<()> {
     use foliated::bench::{run_bench, BenchConfig};
     use foliated::planners::PLANNERS;
     let robots = bench_list(&args.robot, &["fetch", "ur5"], "robot")?;
-    let tasks = bench_list(&args.tasks, &foliated::tasks::PAPER_TASKS, "tasks")?;
+    let tasks = if args.tasks.trim() == "hard" {
+        foliated::tasks::HARD_TASKS.map(str::to_owned).to_vec()
+    } else {
+        bench_list(&args.tasks, &foliated::tasks::PAPER_TASKS, "tasks")?
+    };
     let planners = bench_list(&args.planners, &PLANNERS, "planners")?;
     for r in &robots {
         if r != "fetch" && r != "ur5" {
@@ -339,6 +361,10 @@ fn bench(args: BenchArgs) -> Result<()> {
         trials: args.trials,
         seed: args.seed,
         solve,
+        extras: foliated::bench::TrialExtras {
+            oracle: args.oracle,
+            paper_exact: args.paper_exact,
+        },
     };
     let bar = indicatif::ProgressBar::with_draw_target(
         Some(cfg.total() as u64),
@@ -348,6 +374,31 @@ fn bench(args: BenchArgs) -> Result<()> {
         "{elapsed_precise} [{bar:30}] {pos}/{len} eta {eta} {msg}",
     ) {
         bar.set_style(style.progress_chars("=> "));
+    }
+    if let Some(list) = &args.motion_times {
+        let budgets: Vec<f64> = list
+            .split(',')
+            .map(|t| {
+                t.trim()
+                    .parse::<f64>()
+                    .ok()
+                    .filter(|t| t.is_finite() && *t > 0.0)
+                    .with_context(|| {
+                        format!("--motion-times: `{t}` is not a number of seconds > 0")
+                    })
+            })
+            .collect::<Result<_>>()?;
+        bar.set_length((cfg.total() * budgets.len()) as u64);
+        let files = foliated::bench::run_budget_sweep(&cfg, &budgets, &args.out, &bar)?;
+        bar.finish_and_clear();
+        let value = json!({"out": args.out, "budgets": budgets, "files": files});
+        print(args.json, &value, || {
+            format!(
+                "equal-budget sweep over {budgets:?} s; wrote {}",
+                args.out.join("budget.md").display()
+            )
+        });
+        return Ok(());
     }
     let outcome = run_bench(&cfg, &args.out, &bar)?;
     bar.finish_and_clear();

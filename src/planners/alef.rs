@@ -88,7 +88,11 @@ impl Alef {
 impl Alef {
     /// The cheapest route over intersections from `start` to `goal` (joint-space distance between
     /// consecutive intersections plus the edge penalties); adds the lead penalty to its edges.
-    fn route(&mut self, start: &Endpoint, goal: &Endpoint) -> Option<Vec<(ManifoldId, Option<usize>)>> {
+    fn route(
+        &mut self,
+        start: &Endpoint,
+        goal: &Endpoint,
+    ) -> Option<Vec<(ManifoldId, Option<usize>)>> {
         // States: 0 = start, 1 + 2x + side = at intersection x, now in its `side` manifold.
         let p = &self.problem;
         let xs = &p.intersections;

@@ -8,12 +8,12 @@ mod mtg;
 mod repmap;
 mod solve;
 
-pub(crate) use solve::close;
+pub use solve::close;
 
 pub use solve::{
     motion_failure, motion_seed, path_length, solve, solve_with, verification_error,
-    verify_solution, LoopKind, MotionBackend, Segment, SolveOptions, TimeSplit, TrialResult, WorldMotion,
-    VERIFY_STEP, VERIFY_TOLERANCE,
+    verify_solution, LoopKind, MotionBackend, Segment, SolveOptions, TimeSplit, TrialResult,
+    WorldMotion, VERIFY_STEP, VERIFY_TOLERANCE,
 };
 
 use crate::foliation::{Endpoint, ManifoldId, Problem};

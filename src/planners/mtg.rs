@@ -123,7 +123,11 @@ impl Mtg {
 impl Mtg {
     /// The cheapest route of manifolds from `from` to `to` (Dijkstra over edge weights), each
     /// with the intersection crossed to enter it; adds the lead penalty to every edge used.
-    fn route(&mut self, from: ManifoldId, to: ManifoldId) -> Option<Vec<(ManifoldId, Option<usize>)>> {
+    fn route(
+        &mut self,
+        from: ManifoldId,
+        to: ManifoldId,
+    ) -> Option<Vec<(ManifoldId, Option<usize>)>> {
         let g = &self.graph;
         let (s, t) = (g.index(from), g.index(to));
         let mut dist = vec![f64::INFINITY; g.len()];
@@ -199,9 +203,7 @@ pub(crate) fn first_task(
             xs.extend(
                 problem
                     .intersections_of(current.manifold)
-                    .filter(|&(x, other)| {
-                        other == next && Some(x) != via && Some(x) != entry
-                    })
+                    .filter(|&(x, other)| other == next && Some(x) != via && Some(x) != entry)
                     .map(|(x, _)| x),
             );
             xs.into_iter()

@@ -10,7 +10,7 @@ use crate::motion::{MotionResult, SampleStatus, SpaceKind, Stage};
 use crate::repmap::dynamic::SubRoadmap;
 use crate::repmap::guidance::{build_guidance, Atlases};
 use crate::repmap::leads::{shortest_lead, ShortestPaths};
-use crate::repmap::weights::{apply_update, beta_of, count_samples};
+use crate::repmap::weights::{apply_failure, apply_update, beta_of, count_samples};
 use crate::repmap::{NodeWeights, RepMapParams, TaskGraph};
 
 /// Widest dead band (m or rad) of a manifold that the Atlas variant still plans on an atlas.
@@ -93,9 +93,7 @@ impl RepMap {
     fn grow_for(&mut self, cost: f64) -> bool {
         let whole = self.graph.len();
         match self.sub.as_mut() {
-            Some((_, _, r))
-                if r.size() < whole && !(cost <= self.params.dynamic_threshold) =>
-            {
+            Some((_, _, r)) if r.size() < whole && cost > self.params.dynamic_threshold => {
                 r.grow(self.params.dynamic_growth, &mut self.weights);
                 true
             }
@@ -224,7 +222,8 @@ impl TaskPlanner for RepMap {
         for _ in 0..64 {
             let sub = self.sub.as_ref().map(|x| &x.2);
             let allowed = |n: usize| in_m(n) || sub.is_none_or(|r| r.contains(n));
-            let paths = ShortestPaths::new(&self.graph, &self.weights, &self.params, t, &allowed, None);
+            let paths =
+                ShortestPaths::new(&self.graph, &self.weights, &self.params, t, &allowed, None);
             if self.grow_for(paths.dist[s]) && !paths.dist[s].is_finite() {
                 continue;
             }
@@ -264,7 +263,8 @@ impl TaskPlanner for RepMap {
                 if Some(x) == entry || !dv.is_finite() || du <= dv {
                     continue;
                 }
-                let edge = self.weights.get(u) + self.weights.get(v) + self.params.intersection_cost;
+                let edge =
+                    self.weights.get(u) + self.weights.get(v) + self.params.intersection_cost;
                 candidates.push((within.dist[u] + edge + dv, u, x));
             }
         }
@@ -345,6 +345,25 @@ impl TaskPlanner for RepMap {
             &self.params,
             &include,
         );
+        if !result.solved() {
+            let goals: Vec<usize> = task
+                .goals
+                .iter()
+                .map(|g| match g.exit {
+                    Some(x) => self.graph.intersection_component[x],
+                    None => self.gmm.try_predict(&g.q).map_or(0, |c| c.0),
+                })
+                .collect();
+            apply_failure(
+                &mut self.weights,
+                &self.graph,
+                &self.problem,
+                m,
+                &goals,
+                &self.params,
+                &include,
+            );
+        }
     }
 
     fn roadmap_size(&self) -> (usize, usize) {

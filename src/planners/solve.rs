@@ -452,7 +452,13 @@ impl Run<'_> {
                     self.result.failure = Some("query time limit".into());
                     return None;
                 };
-                let r = self.plan(planner, task, limit, motion_seed(self.opts.seed, attempt, i), i);
+                let r = self.plan(
+                    planner,
+                    task,
+                    limit,
+                    motion_seed(self.opts.seed, attempt, i),
+                    i,
+                );
                 if !r.solved() {
                     self.failed(task, &r);
                     break;
@@ -515,7 +521,7 @@ pub fn path_length(path: &[Vec<f64>]) -> f64 {
 }
 
 /// Whether two configurations are equal within 1e-6 per joint.
-pub(crate) fn close(a: &[f64], b: &[f64]) -> bool {
+pub fn close(a: &[f64], b: &[f64]) -> bool {
     a.len() == b.len() && a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-6)
 }
 

@@ -36,6 +36,12 @@ pub struct RepMapParams {
     pub dynamic_growth: f64,
     /// Initial radius as a multiple of the shortest start-goal distance. Default 2 (paper).
     pub dynamic_initial: f64,
+    /// Extension beyond the paper (0 = paper-exact, Eq. 1 alone): the penalty a **failed** motion
+    /// task adds to the node of each of its goals, spread over the foliation by similarity
+    /// ([`apply_failure`]). Eq. 1 counts samples, so in a thin manifold a failed task and a
+    /// successful one raise the weights alike per sample; this charges the failure to the
+    /// transitions the task aimed at, as MTG does. Default 10 (MTG's failure penalty).
+    pub failure_penalty: f64,
     /// Goals of one multi-goal motion task at most (the cheapest routes are kept). Default 100:
     /// the authors' framework gave every candidate; the cap bounds the chart anchoring and
     /// endpoint checks of one motion task.
@@ -57,6 +63,7 @@ impl Default for RepMapParams {
             dynamic_growth: 1.25,
             dynamic_initial: 2.0,
             max_goals: 100,
+            failure_penalty: 10.0,
         }
     }
 }
@@ -218,6 +225,45 @@ pub fn apply_update(
                 let node = graph.node(m, *d);
                 if include(node) {
                     w.after[node] += score(n, s);
+                }
+            }
+        }
+    }
+}
+
+/// Extension beyond the paper ([`RepMapParams::failure_penalty`]): after a failed motion task in
+/// manifold θ' of foliation Ξ, for each goal node ⟨Ξ,θ',d⟩ of the task and every co-parameter θ:
+/// ```text
+/// w⟨Ξ,θ,d⟩ += p_fail · s(θ,θ')
+/// ```
+/// (both parts of an Atlas weight). `goal_components` lists d per goal (repeats count once).
+pub fn apply_failure(
+    w: &mut NodeWeights,
+    graph: &TaskGraph,
+    problem: &Problem,
+    planned: ManifoldId,
+    goal_components: &[usize],
+    p: &RepMapParams,
+    include: &dyn Fn(usize) -> bool,
+) {
+    if p.failure_penalty == 0.0 {
+        return;
+    }
+    let mut ds = goal_components.to_vec();
+    ds.sort_unstable();
+    ds.dedup();
+    let f = problem.foliation(planned.foliation);
+    for (theta, s) in f.similarity.neighbours(planned.co_parameter) {
+        let m = ManifoldId {
+            foliation: planned.foliation,
+            co_parameter: theta,
+        };
+        for &d in &ds {
+            let node = graph.node(m, d);
+            if include(node) {
+                w.before[node] += p.failure_penalty * s;
+                if w.atlas {
+                    w.after[node] += p.failure_penalty * s;
                 }
             }
         }

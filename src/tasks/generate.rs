@@ -60,6 +60,9 @@ struct Job {
     placed: bool,
 }
 
+/// The chain of intersections of one grasp: the grasp set's name and the grasp's index.
+type Chain = (String, usize);
+
 /// Generates the problem of `spec` for `robot` in `scene` with `seed`.
 pub fn generate(
     spec: &TaskSpec,
@@ -235,19 +238,24 @@ pub fn generate(
     // set and the grasp's index, so that every foliation holding the same grasp (transport, pour,
     // pour-done, place of one grasp set) shares one chain: grasp/release and handover (grasp × grasp)
     // intersections of one grasp all lie on one IK branch.
-    let chain = |j: &Job| (spec.foliations[j.b.foliation.0].grasps.clone(), j.b.co_parameter);
+    let chain = |j: &Job| {
+        (
+            spec.foliations[j.b.foliation.0].grasps.clone(),
+            j.b.co_parameter,
+        )
+    };
 
     // One IK seed per grasp: the arm holding the object at the first placement of the task with that
     // grasp, found from the initial configuration. Every intersection of the grasp starts its IK there, so
     // that the intersections of one grasp share an IK branch and can be joined inside its manifolds.
-    let mut first_pose: BTreeMap<(String, usize), (usize, Isometry3<f64>)> = BTreeMap::new();
+    let mut first_pose: BTreeMap<Chain, (usize, Isometry3<f64>)> = BTreeMap::new();
     for j in &jobs {
         first_pose
             .entry(chain(j))
             .or_insert((j.b.foliation.0, j.object));
     }
-    let seed_jobs: Vec<((String, usize), (usize, Isometry3<f64>))> = first_pose.into_iter().collect();
-    let seeds: BTreeMap<(String, usize), Vec<f64>> = seed_jobs
+    let seed_jobs: Vec<(Chain, (usize, Isometry3<f64>))> = first_pose.into_iter().collect();
+    let seeds: BTreeMap<Chain, Vec<f64>> = seed_jobs
         .par_iter()
         .map_init(
             || World::new(robot).ok(),
@@ -278,14 +286,14 @@ pub fn generate(
     // new object pose by small IK steps (continuation): the intersections of a grasp then lie on one
     // IK branch wherever the arm can follow, so a motion inside a manifold can join them (and a
     // handover at the pose another intersection of the grasp already holds is the same configuration).
-    let mut groups: BTreeMap<(String, usize), Vec<usize>> = BTreeMap::new();
+    let mut groups: BTreeMap<Chain, Vec<usize>> = BTreeMap::new();
     for (i, j) in jobs.iter().enumerate() {
         groups.entry(chain(j)).or_default().push(i);
     }
     for idx in groups.values_mut() {
         idx.sort_by_key(|&i| (jobs[i].a.foliation.0, jobs[i].a.co_parameter, i));
     }
-    let groups: Vec<((String, usize), Vec<usize>)> = groups.into_iter().collect();
+    let groups: Vec<(Chain, Vec<usize>)> = groups.into_iter().collect();
     let mut results: Vec<(usize, Result<Option<Intersection>, TaskError>)> = groups
         .par_iter()
         .map_init(

@@ -31,6 +31,11 @@ pub const PAPER_TASKS: [&str; 7] = [
     "navigate_maze",
 ];
 
+/// The hard set (`data/tasks/<robot>/hard/`): the paper's counts where the seven are smaller
+/// (Table V's nine placements, the authors' grasp counts) and harder scenes and tolerances.
+/// Benchmarked with `foliated bench --tasks hard`.
+pub const HARD_TASKS: [&str; 3] = ["hard/pour_water", "hard/slide_cup", "hard/rearrange_shelf"];
+
 /// Version of the generated problem format; part of the cache key.
 const PROBLEM_FORMAT: u32 = 4;
 
@@ -99,7 +104,10 @@ impl TaskSource {
                 file: format!("data/tasks/{robot}/{arg}.toml"),
                 name: arg.to_owned(),
                 text: text.to_owned(),
-                dir: PathBuf::from(format!("data/tasks/{robot}")),
+                dir: Path::new(&format!("data/tasks/{robot}/{arg}.toml"))
+                    .parent()
+                    .map(Path::to_path_buf)
+                    .unwrap_or_default(),
             });
         }
         let path = Path::new(arg);

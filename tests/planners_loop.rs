@@ -1,0 +1,195 @@
+//! The attempt loops of `planners::solve`: the authors' loop (one multi-goal motion task per
+//! attempt) and the whole-lead loop, their goals, their budget, and the query deadline that bounds
+//! every motion task.
+
+use std::time::Instant;
+
+use foliated::foliation::{Endpoint, Problem};
+use foliated::planners::{
+    by_name, solve, verify_solution, LoopKind, SolveOptions, VERIFY_STEP, VERIFY_TOLERANCE,
+};
+use foliated::repmap::RepMapParams;
+use foliated::tasks::{load_problem, TaskSource};
+use foliated::world::{Robot, World};
+
+fn setup(robot: &str, task: &str) -> (Robot, Problem, World) {
+    let robot = Robot::resolve(robot, None).unwrap();
+    let source = TaskSource::resolve(&robot.name, task).unwrap();
+    let (problem, _) = load_problem(&robot, &source, 0, true).unwrap();
+    let mut world = World::new(&robot).unwrap();
+    world
+        .set_scene(&source.scene(&source.spec().unwrap()).unwrap())
+        .unwrap();
+    (robot, problem, world)
+}
+
+fn planner(
+    name: &str,
+    robot: &Robot,
+    problem: &Problem,
+) -> Box<dyn foliated::planners::TaskPlanner> {
+    let gmm = name
+        .starts_with("repmap")
+        .then(|| foliated::data::load_gmm(&robot.name, None).unwrap());
+    by_name(
+        name,
+        problem,
+        gmm.as_ref(),
+        &RepMapParams::for_robot(&robot.name),
+    )
+    .unwrap()
+}
+
+#[test]
+fn first_tasks_have_every_candidate_intersection_as_a_goal() {
+    let (robot, problem, _) = setup("fetch", "slide_cup");
+    let (start, goal) = problem.start_goal[0].clone();
+    for name in ["repmap", "mtg", "alef"] {
+        let mut p = planner(name, &robot, &problem);
+        p.reset(&problem);
+        let task = p.next_task(&start, None, &goal).unwrap();
+        assert_eq!(task.manifold, start.manifold);
+        assert_eq!(task.start, start.q);
+        if name == "repmap" {
+            // Every downhill intersection edge leaving the start manifold (many grasps).
+            assert!(task.goals.len() > 1, "{name}: {} goal(s)", task.goals.len());
+        }
+        let mut next = None;
+        for g in &task.goals {
+            // Every goal is an intersection leaving the start manifold, at its configuration.
+            let x = &problem.intersections[g.exit.unwrap()];
+            assert!(x.a == start.manifold || x.b == start.manifold, "{name}");
+            assert_eq!(g.q, x.q);
+            let other = if x.a == start.manifold { x.b } else { x.a };
+            if name != "repmap" {
+                // MTG and ALEF: every goal leads to the lead's next manifold.
+                assert_eq!(*next.get_or_insert(other), other, "{name}");
+            }
+        }
+        if let Some(next) = next {
+            // MTG and ALEF: all the intersections to that manifold.
+            let all = problem
+                .intersections_of(start.manifold)
+                .filter(|(_, m)| *m == next)
+                .count();
+            assert_eq!(task.goals.len(), all, "{name}");
+        }
+        // The whole-lead loop's tasks have one goal each and chain.
+        let lead = p.lead(&start, &goal);
+        assert!(lead.len() >= 3, "{name}");
+        assert!(lead.iter().all(|t| t.goals.len() == 1));
+        assert_eq!(lead.last().unwrap().goals[0].exit, None);
+        assert_eq!(lead.last().unwrap().goals[0].q, goal.q);
+    }
+}
+
+#[test]
+fn both_loops_solve_and_the_authors_budget_counts_motion_tasks() {
+    let (robot, problem, mut world) = setup("fetch", "slide_cup");
+    let (start, goal) = problem.start_goal[1].clone();
+    for name in ["repmap", "repmap-atlas-dynamic", "mtg", "alef"] {
+        for loop_kind in [LoopKind::Authors, LoopKind::Lead] {
+            let mut p = planner(name, &robot, &problem);
+            let opts = SolveOptions {
+                seed: 3,
+                loop_kind,
+                query_time: Some(20.0),
+                ..Default::default()
+            };
+            let r = solve(
+                &mut world,
+                &problem,
+                p.as_mut(),
+                &start,
+                &goal,
+                &opts,
+                false,
+            );
+            assert!(r.success, "{name} {loop_kind:?}: {:?}", r.failure);
+            verify_solution(
+                &mut world,
+                &problem,
+                &start,
+                &goal,
+                &r.segments,
+                VERIFY_TOLERANCE,
+                VERIFY_STEP,
+            )
+            .unwrap_or_else(|e| panic!("{name} {loop_kind:?}: {e}"));
+            assert!(r.attempts <= opts.max_attempts);
+            if loop_kind == LoopKind::Authors {
+                // One attempt is one motion task.
+                assert_eq!(r.attempts, r.motion_tasks, "{name}");
+                assert!(r.segments.len() <= r.motion_tasks);
+            } else {
+                assert!(r.motion_tasks >= r.attempts, "{name}");
+            }
+        }
+    }
+}
+
+#[test]
+fn the_authors_loop_is_deterministic_for_a_seed() {
+    let (robot, problem, mut world) = setup("fetch", "pour_water");
+    let (start, goal) = problem.start_goal[2].clone();
+    let run = |world: &mut World| {
+        let mut p = planner("repmap", &robot, &problem);
+        let opts = SolveOptions {
+            seed: 11,
+            max_attempts: 8,
+            motion_time: 0.2,
+            ..Default::default()
+        };
+        let r = solve(world, &problem, p.as_mut(), &start, &goal, &opts, false);
+        (r.success, r.attempts, r.motion_tasks, r.segments)
+    };
+    let a = run(&mut world);
+    let b = run(&mut world);
+    assert_eq!(a, b);
+}
+
+/// A query returns within its limit plus one check interval (50 ms), also when the limit falls
+/// inside a motion task: the remaining time bounds the motion planner's termination condition.
+#[test]
+fn a_query_returns_within_its_limit() {
+    let (robot, problem, mut world) = setup("fetch", "pour_water");
+    let mut limited = 0;
+    for (name, limit) in [
+        ("mtg", 0.15),
+        ("repmap", 0.15),
+        ("repmap-atlas-dynamic", 0.3),
+        ("alef", 0.05),
+    ] {
+        for trial in 0..3 {
+            let (start, goal): (Endpoint, Endpoint) = problem.start_goal[trial].clone();
+            let mut p = planner(name, &robot, &problem);
+            for loop_kind in [LoopKind::Authors, LoopKind::Lead] {
+                let opts = SolveOptions {
+                    seed: trial as u64,
+                    query_time: Some(limit),
+                    loop_kind,
+                    ..Default::default()
+                };
+                let t = Instant::now();
+                let r = solve(
+                    &mut world,
+                    &problem,
+                    p.as_mut(),
+                    &start,
+                    &goal,
+                    &opts,
+                    false,
+                );
+                let wall = t.elapsed().as_secs_f64();
+                assert!(
+                    wall <= limit + 0.05 && r.planning_time_s <= limit + 0.05,
+                    "{name} {loop_kind:?} trial {trial}: {wall:.3} s wall for a {limit} s limit ({:?})",
+                    r.failure
+                );
+                limited += usize::from(r.failure.as_deref() == Some("query time limit"));
+            }
+        }
+    }
+    // The limits are far below these planners' planning times: most queries end at the limit.
+    assert!(limited >= 12, "only {limited} queries reached the limit");
+}
