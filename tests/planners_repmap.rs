@@ -13,7 +13,7 @@ use foliated::planners::{
 use foliated::repmap::dynamic::SubRoadmap;
 use foliated::repmap::guidance::build_guidance;
 use foliated::repmap::leads::shortest_lead;
-use foliated::repmap::weights::{apply_update, StageCounts};
+use foliated::repmap::weights::{apply_failure, apply_update, StageCounts};
 use foliated::repmap::{NodeWeights, RepMapParams, TaskGraph};
 use foliated::tasks::{load_problem, TaskSource};
 use foliated::world::{Robot, World};
@@ -148,6 +148,48 @@ fn eq1_adds_similarity_scaled_penalties_and_unscaled_env_collisions() {
         )),
         0.0
     );
+}
+
+#[test]
+fn a_failed_task_charges_its_goal_nodes_by_similarity_unless_paper_exact() {
+    let (problem, gmm) = (toy_problem(), chain_gmm());
+    let g = TaskGraph::new(&problem, &gmm);
+    let planned = ManifoldId {
+        foliation: FoliationId(1),
+        co_parameter: 0,
+    };
+    let node = |theta: usize, d: usize| {
+        g.node(
+            ManifoldId {
+                foliation: FoliationId(1),
+                co_parameter: theta,
+            },
+            d,
+        )
+    };
+    for atlas in [false, true] {
+        let mut w = NodeWeights::new(g.len(), atlas);
+        let p = RepMapParams::default();
+        // Goals in components 3 and 3 again (counted once) and 1.
+        apply_failure(&mut w, &g, &problem, planned, &[3, 3, 1], &p, &|_| true);
+        let f = &problem.foliations[1];
+        for theta in 0..3 {
+            let s = f.similarity.get(theta, 0);
+            for d in [1, 3] {
+                assert!((w.get(node(theta, d)) - p.failure_penalty * s).abs() < 1e-12);
+            }
+            assert_eq!(w.get(node(theta, 0)), 0.0);
+            assert_eq!(w.get(node(theta, 2)), 0.0);
+        }
+        // Paper-exact: Eq. 1 alone, nothing added.
+        let exact = RepMapParams {
+            failure_penalty: 0.0,
+            ..RepMapParams::default()
+        };
+        let mut w = NodeWeights::new(g.len(), atlas);
+        apply_failure(&mut w, &g, &problem, planned, &[3, 1], &exact, &|_| true);
+        assert!((0..g.len()).all(|n| w.get(n) == 0.0));
+    }
 }
 
 #[test]
