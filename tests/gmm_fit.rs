@@ -174,10 +174,8 @@ fn dp_recovers_three_components_in_2d() {
     let opts = FitOptions {
         components: 10,
         n_init: 2,
-        max_iter: 1000,
-        // Tighter than the 1e-3 default: merging a cluster that k-means split is slow, and
-        // 1e-3 can stop while a duplicate still holds weight.
-        tol: 1e-5,
+        // The default stopping rule (1e-3 on the total bound, at most 500 iterations) runs
+        // long enough for the DP to switch off a cluster that k-means split in two.
         seed: 1,
         ..FitOptions::default()
     };
@@ -202,8 +200,6 @@ fn dp_recovers_four_components_in_7d() {
     let opts = FitOptions {
         components: 10,
         n_init: 2,
-        max_iter: 1000,
-        tol: 1e-5,
         seed: 2,
         ..FitOptions::default()
     };
@@ -220,6 +216,101 @@ fn dp_recovers_four_components_in_7d() {
     assert_eq!(r.meta.waypoints, 4000);
     assert_eq!(r.restart_bounds.len(), 2);
     assert!(r.restart_bounds.iter().all(|&b| b <= r.meta.lower_bound));
+}
+
+/// `c` separated clusters in 7-D of unequal weights (`w_i ∝ 0.75^i`, 16 % down to 1.3 % for
+/// c = 10): means drawn in `[-6, 6]⁷` at least 4 apart (rejection), covariances `random_spd`
+/// with scale 0.3 plus a variance of 1 along a random direction, so each cluster is elongated
+/// (standard deviation ≈ 1 along it, ≈ 0.2–0.4 across) and k-means cuts it into pieces that
+/// the Dirichlet process has to merge again.
+fn elongated_7d(c: usize, seed: u64) -> Truth {
+    let d = 7;
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut means: Vec<Vec<f64>> = Vec::new();
+    while means.len() < c {
+        let m: Vec<f64> = (0..d).map(|_| rng.gen_range(-6.0..6.0)).collect();
+        if means.iter().all(|o| dist(o, &m) > 4.0) {
+            means.push(m);
+        }
+    }
+    let total: f64 = (0..c).map(|i| 0.75_f64.powi(i as i32)).sum();
+    Truth {
+        d,
+        parts: means
+            .into_iter()
+            .enumerate()
+            .map(|(i, m)| {
+                let mut cov = random_spd(&mut rng, d, 0.3);
+                let u: Vec<f64> = (0..d).map(|_| rng.gen_range(-1.0..1.0)).collect();
+                let norm2: f64 = u.iter().map(|x| x * x).sum();
+                for r in 0..d {
+                    for k in 0..d {
+                        cov[r * d + k] += u[r] * u[k] / norm2;
+                    }
+                }
+                (0.75_f64.powi(i as i32) / total, m, cov)
+            })
+            .collect(),
+    }
+}
+
+/// The issue-18 check: at K = 3 × the true count the Dirichlet process keeps the true number
+/// of clusters (± 1) once the fit stops on the total bound, and the held-out log-likelihood
+/// does not drop against the old rule (1e-3 per sample, at most 100 iterations). On this data
+/// the old rule stops after 43 iterations keeping 12 of K = 30 (two clusters still split);
+/// the total rule runs 90 and keeps 10. Prints both fits' iterations, time, components kept
+/// and held-out log-likelihood.
+#[test]
+fn dp_prunes_duplicates_at_three_times_the_true_count() {
+    let c = 10;
+    let truth = elongated_7d(c, 18);
+    let n = 60_000;
+    let data = truth.sample(n, 19);
+    let heldout = truth.sample(20_000, 20);
+    let total_rule = FitOptions {
+        components: 3 * c,
+        seed: 3,
+        ..FitOptions::default()
+    };
+    let per_sample_rule = FitOptions {
+        tol: 1e-3 * n as f64, // |ΔL| / n < 1e-3
+        max_iter: 100,
+        ..total_rule.clone()
+    };
+    let joints: Vec<String> = (0..7).map(|i| format!("j{i}")).collect();
+    let run = |name: &str, opts: &FitOptions| {
+        let started = std::time::Instant::now();
+        let g = fit(&data, 7, opts)
+            .unwrap()
+            .into_gmm("testbot", joints.clone())
+            .unwrap();
+        let seconds = started.elapsed().as_secs_f64();
+        let ll = g.mean_log_likelihood(&heldout).unwrap();
+        eprintln!(
+            "{name}: {} iterations (converged {}), {seconds:.2} s, kept {} of K = {} \
+             (weight > 1e-3), held-out log-likelihood {ll:.5}",
+            g.meta.iterations,
+            g.meta.converged,
+            g.effective_components(1e-3),
+            3 * c,
+        );
+        (g, ll)
+    };
+    let (new, new_ll) = run("total bound, 1e-3", &total_rule);
+    let (_, old_ll) = run("per sample, 1e-3 (old rule)", &per_sample_rule);
+    assert!(new.meta.converged, "{} iterations", new.meta.iterations);
+    assert_eq!(new.meta.tol_scope, gmm::ToleranceScope::Total);
+    let kept = new.effective_components(1e-3);
+    assert!(
+        kept.abs_diff(c) <= 1,
+        "kept {kept} of K = {}, expected {c} ± 1; weights {:?}",
+        3 * c,
+        new.components.iter().map(|x| x.weight).collect::<Vec<_>>()
+    );
+    assert!(
+        new_ll >= old_ll,
+        "held-out log-likelihood dropped: {new_ll} (total rule) < {old_ll} (per-sample rule)"
+    );
 }
 
 #[test]

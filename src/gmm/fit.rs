@@ -10,8 +10,26 @@
 //!
 //! Both start the same way: k-means++ seeding plus a few Lloyd iterations give hard labels,
 //! an M-step turns them into parameters, then E- and M-steps alternate until the change of
-//! the lower bound per sample is below [`FitOptions::tol`] or [`FitOptions::max_iter`] is
-//! reached. [`FitOptions::n_init`] restarts are run and the best bound is kept.
+//! the *total* lower bound (summed over the samples) is below [`FitOptions::tol`] or
+//! [`FitOptions::max_iter`] is reached. [`FitOptions::n_init`] restarts are run and the best
+//! bound is kept.
+//!
+//! # Convergence
+//! The stopping rule is scikit-learn's `BayesianGaussianMixture`: `|ΔL| < tol` on the total
+//! bound `L` (its lower bound sums over the samples), i.e. `1e-3 / n` per sample for the
+//! default `tol = 1e-3`, with at most 500 iterations. Only scikit-learn's plain-EM
+//! `GaussianMixture` tests `1e-3` per sample. The difference matters for the Dirichlet
+//! process: the stick-breaking prior switches off a duplicate component (a cluster that
+//! k-means split in two) only slowly, over tens to hundreds of iterations in which the bound
+//! still rises by far less than `1e-3` per sample. Stopped at `1e-3` per sample (this
+//! module's rule before issue 18), fits side by side with scikit-learn on synthetic 7-D data
+//! ended after 4–30 iterations and kept 83 of K = 91 components on 30 true clusters, where
+//! scikit-learn keeps 30; with the total rule both keep 30 (`reference/dpgmm.md`). On the 10
+//! elongated clusters of `tests/gmm_fit.rs`
+//! (`dp_prunes_duplicates_at_three_times_the_true_count`, K = 30, 60,000 points) the
+//! per-sample rule stops after 43 iterations with 12 components,
+//! the total rule after 90 with 10, and a better held-out log-likelihood. The price is
+//! time: proportionally more iterations per restart.
 //!
 //! # Data layout
 //! Points are one flat row-major `&[f64]`: `n` rows of `dof` values (one waypoint per row,
@@ -40,7 +58,8 @@ use rayon::prelude::*;
 
 use super::special::{digamma, ln_gamma, ln_multigamma};
 use super::{
-    cholesky_jitter, lower_inverse, Component, FitMeta, FitMethod, Gmm, GmmError, LN_2PI, MAX_DOF,
+    cholesky_jitter, lower_inverse, Component, FitMeta, FitMethod, Gmm, GmmError, ToleranceScope,
+    LN_2PI, MAX_DOF,
 };
 
 /// Points per work item of the parallel passes. Fixed (never derived from the thread count)
@@ -56,12 +75,15 @@ pub struct FitOptions {
     pub components: usize,
     /// Fitting method. Default [`FitMethod::Dp`], the paper's Dirichlet-process fit.
     pub method: FitMethod,
-    /// Maximum E/M iterations per restart, ≥ 1. Default 100 (scikit-learn's default).
+    /// Maximum E/M iterations per restart, ≥ 1. Default 500: what scikit-learn's
+    /// `BayesianGaussianMixture` is run with in practice (`reference/dpgmm.md`; its
+    /// constructor default is 100), enough for the DP prior to switch duplicates off.
     pub max_iter: usize,
-    /// Convergence tolerance on the change of the lower bound per sample (nats), > 0.
-    /// Default 1e-3 (scikit-learn; `reference/dpgmm.md`). The DP prior switches off a
-    /// cluster that k-means split in two only slowly, so 1e-3 may stop while a duplicate
-    /// still holds weight; 1e-5 removed them in our tests (`tests/gmm_fit.rs`).
+    /// Convergence tolerance on the change of the **total** lower bound between two
+    /// iterations (nats summed over all samples, not per sample), > 0. Default 1e-3, as
+    /// scikit-learn's `BayesianGaussianMixture` (≈ 1e-3 / n per sample; see the module docs,
+    /// "Convergence", for why per sample stops too early). To reproduce the per-sample rule
+    /// of scikit-learn's `GaussianMixture` (plain EM), pass `1e-3 · n`.
     pub tol: f64,
     /// Number of restarts (different k-means++ seeds), the best bound is kept; ≥ 1.
     /// Default 4 (the authors' `n_init`, `reference/implementation-facts.md`).
@@ -85,7 +107,7 @@ impl Default for FitOptions {
         FitOptions {
             components: 91,
             method: FitMethod::Dp,
-            max_iter: 100,
+            max_iter: 500,
             tol: 1e-3,
             n_init: 4,
             reg_covar: 1e-6,
@@ -127,7 +149,7 @@ impl FitResult {
 ///
 /// # Behavior
 /// Runs `options.n_init` restarts of [`FitState`] (k-means++ init, M-step, then E/M until
-/// the per-sample bound changes by less than `tol`, at most `max_iter` times) and keeps the
+/// the total bound changes by less than `tol`, at most `max_iter` times) and keeps the
 /// restart with the highest final bound (the earliest on ties). Parallel over rayon's
 /// current pool (use `ThreadPool::install` to choose one); on a given machine the result
 /// depends only on the data and the options, not on the number of threads (bit-for-bit;
@@ -166,7 +188,9 @@ pub fn fit(data: &[f64], dof: usize, options: &FitOptions) -> Result<FitResult, 
         let mut prev = f64::NEG_INFINITY;
         for _ in 0..options.max_iter {
             let bound = state.step();
-            if (bound - prev).abs() < options.tol {
+            // |ΔL| < tol on the total bound L = n · (per-sample bound), as scikit-learn's
+            // BayesianGaussianMixture (module docs, "Convergence").
+            if (bound - prev).abs() * (state.n as f64) < options.tol {
                 converged = true;
                 break;
             }
@@ -201,6 +225,7 @@ pub fn fit(data: &[f64], dof: usize, options: &FitOptions) -> Result<FitResult, 
         best_restart,
         converged,
         tol: options.tol,
+        tol_scope: ToleranceScope::Total,
         reg_covar: options.reg_covar,
         weight_concentration_prior: match options.method {
             FitMethod::Dp => Some(state.prior.gamma0),

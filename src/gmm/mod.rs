@@ -83,6 +83,19 @@ impl FitMethod {
     }
 }
 
+/// Which lower bound [`FitMeta::tol`] was compared with (see `fit.rs`, "Convergence").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+pub enum ToleranceScope {
+    /// The change of the lower bound per sample (the rule of files that lack the key).
+    #[default]
+    #[serde(rename = "sample")]
+    PerSample,
+    /// The change of the total lower bound, summed over the samples (scikit-learn's
+    /// `BayesianGaussianMixture`; what [`fit()`] does).
+    #[serde(rename = "total")]
+    Total,
+}
+
 /// One Gaussian of the mixture: weight π_k, mean μ_k and covariance Σ_k.
 ///
 /// The Cholesky factor `L` (`L Lᵀ = Σ`) and the log-normaliser
@@ -288,8 +301,13 @@ pub struct FitMeta {
     pub best_restart: usize,
     /// Whether the kept restart met the tolerance before `max_iter`.
     pub converged: bool,
-    /// Convergence tolerance used ([`FitOptions::tol`]).
+    /// Convergence tolerance used ([`FitOptions::tol`]), on the bound [`FitMeta::tol_scope`]
+    /// says.
     pub tol: f64,
+    /// Whether [`FitMeta::tol`] was tested on the total bound (`"total"`, every fit by this
+    /// version) or per sample (`"sample"`: files fitted before the stopping rule was
+    /// corrected, which do not have this key).
+    pub tol_scope: ToleranceScope,
     /// Diagonal regulariser used ([`FitOptions::reg_covar`]).
     pub reg_covar: f64,
     /// Stick-breaking concentration γ0 used (`"dp"` only).
