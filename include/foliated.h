@@ -46,7 +46,7 @@ extern "C"
 #define FOLIATED_ERROR_SIZE 2
 /** An argument is out of range or malformed (an index, a name, a non-finite value). */
 #define FOLIATED_ERROR_INVALID 3
-/** A robot, task, GMM or planner name is unknown, or a file could not be read. */
+/** A robot, task, GMM or planner name is unknown, or a file could not be read (or written). */
 #define FOLIATED_ERROR_NOT_FOUND 4
 /** The call is not possible on this handle (e.g. foliated_planner_solve on a problem built by the
  * application). */
@@ -148,19 +148,109 @@ extern "C"
     /** A Gaussian mixture over configurations with its component graph. */
     typedef struct foliated_gmm foliated_gmm;
 
-    /** Loads a shipped GMM (`fetch-k91`, `ur5-k127`, ...) or a GMM file written by `foliated gmm fit`. */
+    /** Loads a shipped GMM (`fetch-k91`, `ur5-k127`, ...) or a GMM file (the `foliated-gmm` JSON format
+       written by `foliated gmm fit` and foliated_gmm_save). A file that cannot be read is
+       FOLIATED_ERROR_NOT_FOUND, one that is not a valid model FOLIATED_ERROR_INVALID (the message names the
+       field). */
     foliated_status foliated_gmm_load(const char *name_or_path, foliated_gmm **out);
 
-    /** Fits a GMM of `components` components (Dirichlet-process prior) to `path_count` paths of
-       configurations: path i has `path_lengths[i]` waypoints; `configurations` holds all waypoints,
-       row-major, `configuration_count` x `dof` (configuration_count = the sum of path_lengths). Consecutive
-       waypoints of a path give the component graph's edges. Deterministic for a seed. */
+/** Fitting method: variational Bayesian GMM with a truncated Dirichlet-process prior (the paper's; unused
+    components are switched off, their weights go to ~0). */
+#define FOLIATED_GMM_DP 0
+/** Fitting method: maximum-likelihood EM with exactly `components` components. */
+#define FOLIATED_GMM_EM 1
+
+    /** How foliated_gmm_fit_with fits; foliated_gmm_fit_options_default gives the defaults. */
+    typedef struct foliated_gmm_fit_options
+    {
+        /** Set to sizeof(foliated_gmm_fit_options); foliated_gmm_fit_options_default sets it. */
+        size_t struct_size;
+        /** FOLIATED_GMM_DP (default) or FOLIATED_GMM_EM. */
+        int32_t method;
+        /** Components K, >= 1 and <= the number of configurations (the truncation level for DP); default
+            91 (the paper's Fetch roadmap). */
+        size_t components;
+        /** Restarts from different k-means++ seeds, >= 1; the best lower bound is kept. Default 4. */
+        size_t restarts;
+        /** Convergence tolerance, > 0, on the change of the total lower bound (nats summed over all
+            configurations, not per configuration) between two iterations, as scikit-learn's
+            BayesianGaussianMixture. Default 1e-3. */
+        double tolerance;
+        /** Iteration limit per restart, >= 1; default 500. */
+        size_t max_iterations;
+        /** Seed of the initialisation; default 0. The fit is deterministic for a seed. */
+        uint64_t seed;
+    } foliated_gmm_fit_options;
+
+    /** Fills `options` with the defaults (including struct_size). */
+    foliated_status foliated_gmm_fit_options_default(foliated_gmm_fit_options *options);
+
+    /** Fits a GMM to `path_count` paths of configurations as `options` says: path i has `path_lengths[i]`
+       waypoints; `configurations` holds all waypoints, row-major, `configuration_count` x `dof`
+       (configuration_count = the sum of path_lengths). Consecutive waypoints of a path give the component
+       graph's edges. Deterministic for a seed. The joints are named q0, q1, ... and the robot `custom`. */
+    foliated_status foliated_gmm_fit_with(const double *configurations, size_t configuration_count,
+                                          size_t dof, const size_t *path_lengths, size_t path_count,
+                                          const foliated_gmm_fit_options *options, foliated_gmm **out);
+
+    /** foliated_gmm_fit_with with the default options (Dirichlet process) but `components` and `seed`. */
     foliated_status foliated_gmm_fit(const double *configurations, size_t configuration_count, size_t dof,
                                      const size_t *path_lengths, size_t path_count, size_t components,
                                      uint64_t seed, foliated_gmm **out);
 
-    /** Number of components and joints of a GMM. */
+    /** Number of components K (every component, also those the Dirichlet process switched off: the length
+       of the arrays below; see foliated_gmm_effective_components) and of joints of a GMM. */
     foliated_status foliated_gmm_size(const foliated_gmm *gmm, size_t *components, size_t *dof);
+
+    /** Facts about a GMM and its fit. */
+    typedef struct foliated_gmm_info
+    {
+        /** Set to sizeof(foliated_gmm_info) before the call. */
+        size_t struct_size;
+        /** Components K. */
+        size_t components;
+        /** Joints. */
+        size_t dof;
+        /** Edges of the component graph. */
+        size_t edges;
+        /** FOLIATED_GMM_DP or FOLIATED_GMM_EM. */
+        int32_t method;
+        /** 1 when the kept restart met the tolerance before the iteration limit. */
+        int32_t converged;
+        /** Iterations run by the kept restart. */
+        size_t iterations;
+        /** Lower bound per configuration at the last iteration (the ELBO for DP, the mean log-likelihood
+            for EM). */
+        double lower_bound;
+    } foliated_gmm_info;
+
+    /** Fills `info` (whose struct_size must be set). */
+    foliated_status foliated_gmm_get_info(const foliated_gmm *gmm, foliated_gmm_info *info);
+
+    /** Number of components whose weight exceeds `threshold` (in [0, 1); `foliated gmm info` reports 1e-3):
+       the components the Dirichlet process kept. */
+    foliated_status foliated_gmm_effective_components(const foliated_gmm *gmm, double threshold,
+                                                      size_t *count);
+
+    /** The mixture weights (they sum to 1) into `weights`; `len` must be K. */
+    foliated_status foliated_gmm_weights(const foliated_gmm *gmm, double *weights, size_t len);
+
+    /** The means, one row of dof values per component, into `means`; `len` must be K * dof. */
+    foliated_status foliated_gmm_means(const foliated_gmm *gmm, double *means, size_t len);
+
+    /** The covariances, one row-major dof x dof matrix per component, into `covariances`; `len` must be
+       K * dof * dof. */
+    foliated_status foliated_gmm_covariances(const foliated_gmm *gmm, double *covariances, size_t len);
+
+    /** The component configuration `q` (dof finite values) belongs to: argmax_k log w_k + log N(q | mean_k,
+       covariance_k), ties to the lower index; what the planners use for every sample. */
+    foliated_status foliated_gmm_predict(const foliated_gmm *gmm, const double *q, size_t dof,
+                                         size_t *component);
+
+    /** Writes the GMM (components, edges, fit figures) to `path` in the `foliated-gmm` JSON format that
+       foliated_gmm_load and `foliated gmm info` read; the numbers round-trip exactly, so the loaded GMM
+       predicts the same components. A file that cannot be written is FOLIATED_ERROR_NOT_FOUND. */
+    foliated_status foliated_gmm_save(const foliated_gmm *gmm, const char *path);
 
     /** Releases a GMM (NULL is ignored). */
     void foliated_gmm_free(foliated_gmm *gmm);

@@ -124,11 +124,24 @@ private:
     detail::Handle<foliated_problem, foliated_problem_free> handle_;
 };
 
-/** \brief A GMM of the repetition roadmap. */
+/** \brief The defaults of foliated_gmm_fit_options (Dirichlet process, K = 91, 4 restarts, tolerance 1e-3 on
+ * the total lower bound, 500 iterations, seed 0). */
+inline foliated_gmm_fit_options defaultGmmFitOptions()
+{
+    foliated_gmm_fit_options o{};
+    check(foliated_gmm_fit_options_default(&o));
+    return o;
+}
+
+/** \brief A GMM of the repetition roadmap: shipped, loaded from a file or fitted to the application's paths.
+ *
+ * Components are indexed 0 .. size() - 1 in every accessor; components the Dirichlet process switched off
+ * have weights near 0 (effectiveComponents() counts the others). */
 class Gmm
 {
 public:
-    /** \brief Loads a shipped GMM or a GMM file. */
+    /** \brief Loads a shipped GMM (`fetch-k91`, ...) or a GMM file written by `foliated gmm fit` or save().
+     */
     static Gmm load(const std::string &name_or_path)
     {
         foliated_gmm *g = nullptr;
@@ -136,9 +149,10 @@ public:
         return Gmm(g);
     }
 
-    /** \brief Fits \a components components to \a paths (each a list of configurations of one dof). */
-    static Gmm fit(const std::vector<std::vector<std::vector<double>>> &paths, std::size_t components,
-                   std::uint64_t seed = 0)
+    /** \brief Fits a GMM to \a paths (each a list of configurations of one dof) as \a options says
+     * (start from defaultGmmFitOptions()). */
+    static Gmm fit(const std::vector<std::vector<std::vector<double>>> &paths,
+                   const foliated_gmm_fit_options &options)
     {
         std::vector<double> data;
         std::vector<std::size_t> lengths;
@@ -156,9 +170,80 @@ public:
             }
         }
         foliated_gmm *g = nullptr;
-        check(foliated_gmm_fit(data.data(), dof == 0 ? 0 : data.size() / dof, dof, lengths.data(),
-                               lengths.size(), components, seed, &g));
+        check(foliated_gmm_fit_with(data.data(), dof == 0 ? 0 : data.size() / dof, dof, lengths.data(),
+                                    lengths.size(), &options, &g));
         return Gmm(g);
+    }
+
+    /** \brief Fits \a components components (Dirichlet process, the other options at their defaults) to
+     * \a paths. */
+    static Gmm fit(const std::vector<std::vector<std::vector<double>>> &paths, std::size_t components,
+                   std::uint64_t seed = 0)
+    {
+        foliated_gmm_fit_options options = defaultGmmFitOptions();
+        options.components = components;
+        options.seed = seed;
+        return fit(paths, options);
+    }
+
+    /** \brief Writes the GMM to \a path (JSON; load() reads it back with identical predictions). */
+    void save(const std::string &path) const { check(foliated_gmm_save(handle_.get(), path.c_str())); }
+
+    /** \brief Facts about the GMM and its fit (components, dof, edges, method, iterations, ...). */
+    foliated_gmm_info info() const
+    {
+        foliated_gmm_info i{};
+        i.struct_size = sizeof i;
+        check(foliated_gmm_get_info(handle_.get(), &i));
+        return i;
+    }
+
+    /** \brief Number of components K, switched-off ones included. */
+    std::size_t size() const { return info().components; }
+
+    /** \brief Number of joints. */
+    std::size_t dof() const { return info().dof; }
+
+    /** \brief Number of components whose weight exceeds \a threshold (in [0, 1)). */
+    std::size_t effectiveComponents(double threshold = 1e-3) const
+    {
+        std::size_t n = 0;
+        check(foliated_gmm_effective_components(handle_.get(), threshold, &n));
+        return n;
+    }
+
+    /** \brief The K mixture weights. */
+    std::vector<double> weights() const
+    {
+        std::vector<double> w(size());
+        check(foliated_gmm_weights(handle_.get(), w.data(), w.size()));
+        return w;
+    }
+
+    /** \brief The K means, each of dof() values. */
+    std::vector<std::vector<double>> means() const
+    {
+        const auto i = info();
+        std::vector<double> flat(i.components * i.dof);
+        check(foliated_gmm_means(handle_.get(), flat.data(), flat.size()));
+        return rows(flat, i.components, i.dof);
+    }
+
+    /** \brief The K covariances, each a row-major dof() x dof() matrix. */
+    std::vector<std::vector<double>> covariances() const
+    {
+        const auto i = info();
+        std::vector<double> flat(i.components * i.dof * i.dof);
+        check(foliated_gmm_covariances(handle_.get(), flat.data(), flat.size()));
+        return rows(flat, i.components, i.dof * i.dof);
+    }
+
+    /** \brief The component \a q belongs to (argmax of log weight + log density). */
+    std::size_t predict(const std::vector<double> &q) const
+    {
+        std::size_t k = 0;
+        check(foliated_gmm_predict(handle_.get(), q.data(), q.size(), &k));
+        return k;
     }
 
     /** \brief The C handle. */
@@ -166,6 +251,18 @@ public:
 
 private:
     explicit Gmm(foliated_gmm *g) : handle_(g) {}
+
+    static std::vector<std::vector<double>> rows(const std::vector<double> &flat, std::size_t count,
+                                                 std::size_t width)
+    {
+        std::vector<std::vector<double>> out;
+        out.reserve(count);
+        for (std::size_t r = 0; r < count; ++r)
+            out.emplace_back(flat.begin() + static_cast<std::ptrdiff_t>(r * width),
+                             flat.begin() + static_cast<std::ptrdiff_t>((r + 1) * width));
+        return out;
+    }
+
     detail::Handle<foliated_gmm, foliated_gmm_free> handle_;
 };
 

@@ -315,6 +315,85 @@ mod header_agrees {
             roadmap_used,
             roadmap_total
         });
+        same_layout!(foliated_gmm_fit_options {
+            struct_size,
+            method,
+            components,
+            restarts,
+            tolerance,
+            max_iterations,
+            seed
+        });
+        same_layout!(foliated_gmm_info {
+            struct_size,
+            components,
+            dof,
+            edges,
+            method,
+            converged,
+            iterations,
+            lower_bound
+        });
+    }
+
+    /// The header's `#define`s have our values.
+    #[test]
+    fn constants_have_the_header_values() {
+        use super::*;
+        for (name, header, ours) in [
+            (
+                "FOLIATED_OK",
+                header::FOLIATED_OK as i64,
+                FOLIATED_OK as i64,
+            ),
+            (
+                "FOLIATED_ERROR_NULL",
+                header::FOLIATED_ERROR_NULL as i64,
+                FOLIATED_ERROR_NULL as i64,
+            ),
+            (
+                "FOLIATED_ERROR_SIZE",
+                header::FOLIATED_ERROR_SIZE as i64,
+                FOLIATED_ERROR_SIZE as i64,
+            ),
+            (
+                "FOLIATED_ERROR_INVALID",
+                header::FOLIATED_ERROR_INVALID as i64,
+                FOLIATED_ERROR_INVALID as i64,
+            ),
+            (
+                "FOLIATED_ERROR_NOT_FOUND",
+                header::FOLIATED_ERROR_NOT_FOUND as i64,
+                FOLIATED_ERROR_NOT_FOUND as i64,
+            ),
+            (
+                "FOLIATED_ERROR_UNSUPPORTED",
+                header::FOLIATED_ERROR_UNSUPPORTED as i64,
+                FOLIATED_ERROR_UNSUPPORTED as i64,
+            ),
+            (
+                "FOLIATED_ERROR_INTERNAL",
+                header::FOLIATED_ERROR_INTERNAL as i64,
+                FOLIATED_ERROR_INTERNAL as i64,
+            ),
+            (
+                "FOLIATED_ABI_VERSION",
+                header::FOLIATED_ABI_VERSION as i64,
+                FOLIATED_ABI_VERSION as i64,
+            ),
+            (
+                "FOLIATED_GMM_DP",
+                header::FOLIATED_GMM_DP as i64,
+                FOLIATED_GMM_DP as i64,
+            ),
+            (
+                "FOLIATED_GMM_EM",
+                header::FOLIATED_GMM_EM as i64,
+                FOLIATED_GMM_EM as i64,
+            ),
+        ] {
+            assert_eq!(header, ours, "{name}");
+        }
     }
 
     /// Every `extern "C"` function of `src/capi/` is declared by the header.

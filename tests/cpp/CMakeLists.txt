@@ -32,9 +32,11 @@ find_package(Foliated 0.1 REQUIRED)
 # The examples, one executable per source file <name>.cpp, each linking Foliated::foliated:
 #   atlas_guided     a stock OMPL planner sampling through foliated::GuidedStateSampler (C++ headers only)
 #   foliated_repmap  FoliatedRepMap on its own problem through include/foliated.h and FoliatedPlanner.h
+#   gmm_roundtrip    fit a GMM with options, read it, save and reload it (foliated.h and foliated.hpp)
 set(FOLIATED_EXAMPLES
     atlas_guided
     foliated_repmap
+    gmm_roundtrip
 )
 
 foreach(example IN LISTS FOLIATED_EXAMPLES)
