@@ -686,6 +686,25 @@ fn small_doc(components: &str, edges: &str) -> String {
 }
 
 #[test]
+fn tolerance_scope_is_stored_and_old_files_read_as_per_sample() {
+    let one = r#"{"weight": 1, "mean": [0, 0], "covariance": [[1, 0], [0, 1]]}"#;
+    let old = small_doc(one, "").replace(
+        r#""edges": []"#,
+        r#""edges": [], "meta": {"method": "dp", "tol": 0.001, "iterations": 27}"#,
+    );
+    let g = gmm::from_str(&old, "old.json").unwrap();
+    assert_eq!(g.meta.tol_scope, gmm::ToleranceScope::PerSample);
+    let g = fitted_model();
+    assert_eq!(g.meta.tol_scope, gmm::ToleranceScope::Total);
+    let text = gmm::to_string(&g);
+    assert!(text.contains(r#""tol_scope": "total""#), "{text}");
+    assert_eq!(gmm::from_str(&text, "new.json").unwrap().meta, g.meta);
+    let bad = text.replace(r#""tol_scope": "total""#, r#""tol_scope": "both""#);
+    let e = gmm::from_str(&bad, "bad.json").unwrap_err().to_string();
+    assert!(e.contains("meta"), "{e}");
+}
+
+#[test]
 fn bad_fields_are_rejected_with_their_path() {
     let ok = r#"{"weight": 0.5, "mean": [0, 0], "covariance": [[1, 0], [0, 1]]}"#;
     assert!(gmm::from_str(&small_doc(&format!("{ok}, {ok}"), ""), "model.json").is_ok());
