@@ -29,7 +29,9 @@
 //! (`dp_prunes_duplicates_at_three_times_the_true_count`, K = 30, 60,000 points) the
 //! per-sample rule stops after 43 iterations with 12 components,
 //! the total rule after 90 with 10, and a better held-out log-likelihood. The price is
-//! time: proportionally more iterations per restart.
+//! time: proportionally more iterations per restart. On the shipped robots' path waypoints
+//! (no true clusters, 300,000–480,000 points) the total rule runs into the 500-iteration
+//! limit and switches nothing off at K = 91 / 127 (README, "Shipped GMMs").
 //!
 //! # Data layout
 //! Points are one flat row-major `&[f64]`: `n` rows of `dof` values (one waypoint per row,
