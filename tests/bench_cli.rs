@@ -29,7 +29,15 @@ fn run_small_bench(dir: &Path) {
             "--trials",
             "2",
         ])
-        .args(["--seed", "0", "--query-time", "20", "--json", "--out"])
+        .args([
+            "--seed",
+            "0",
+            "--query-time",
+            "20",
+            "--oracle",
+            "--json",
+            "--out",
+        ])
         .arg(dir)
         .output()
         .expect("the binary runs");
@@ -93,6 +101,13 @@ fn bench_slide_cup_writes_every_output_and_ompl_reads_the_log() {
         assert_eq!(r["robot"], "fetch");
         assert_eq!(r["task"], "slide_cup");
         assert!(r["planning_time_s"].as_f64().unwrap() >= r["roadmap_build_s"].as_f64().unwrap());
+        // --oracle: every verified solution's own lead was re-planned.
+        if r["success"] == true {
+            assert!(
+                r["oracle_s"].as_f64().is_some_and(|t| t > 0.0),
+                "row {r} lacks oracle_s"
+            );
+        }
     }
     let planners: Vec<&str> = rows
         .iter()
@@ -115,6 +130,11 @@ fn bench_slide_cup_writes_every_output_and_ompl_reads_the_log() {
             table.contains(needle),
             "table.md lacks `{needle}`:\n{table}"
         );
+    }
+    // The Oracle column holds a ratio for every cell (all four trials solved slide_cup).
+    for line in table.lines().filter(|l| l.starts_with("| slide_cup |")) {
+        let oracle = line.split('|').nth(7).unwrap().trim();
+        assert!(oracle.parse::<f64>().is_ok_and(|x| x > 0.0), "{line}");
     }
     // Only the robot that was run has a section (UR5's slide_cup repmap mean is 12.972 s).
     assert!(
