@@ -22,27 +22,13 @@
 #include <string>
 #include <vector>
 
+#include "check.h"
+
 namespace
 {
-int failures = 0;
-
-void expect(bool ok, const std::string &what)
-{
-    if (!ok)
-    {
-        std::fprintf(stderr, "FAILED: %s\n", what.c_str());
-        ++failures;
-    }
-}
-
-// A call that must fail with `status` and leave a message.
-void rejects(foliated_status got, foliated_status want, const char *what)
-{
-    const std::string message = foliated_last_error();
-    expect(got == want,
-           std::string(what) + ": status " + std::to_string(got) + ", expected " + std::to_string(want));
-    expect(!message.empty(), std::string(what) + ": no message");
-}
+using check::expect;
+using check::failures;
+using check::rejects;
 
 void null_handles_and_wrong_sizes_are_rejected()
 {
