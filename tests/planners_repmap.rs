@@ -63,6 +63,7 @@ fn toy_problem() -> Problem {
         q: vec![q],
         action: Action::GraspRelease,
         pre_grasp: None,
+        branch: None,
     };
     Problem {
         task: "toy".into(),
@@ -190,6 +191,119 @@ fn a_failed_task_charges_its_goal_nodes_by_similarity_unless_paper_exact() {
         apply_failure(&mut w, &g, &problem, planned, &[3, 1], &exact, &|_| true);
         assert!((0..g.len()).all(|n| w.get(n) == 0.0));
     }
+}
+
+/// Placements {0, 1, 2}, grasps at x = 0 and 0.3 (dissimilar). Grasp 0 has two IK branches: x0
+/// (from placement 0) and x2 (to placement 2) on branch 0, x1 (to the goal placement 1) and x5 (to
+/// placement 2) on branch 1; grasp 1 joins placement 2 to placement 1 on one branch.
+fn branched_problem(branches: bool) -> Problem {
+    let mut p = toy_problem();
+    p.foliations[0] = Foliation::new(
+        "un-grasp".into(),
+        FoliationKind::Placement,
+        vec![Isometry3::identity(); 3],
+        None,
+    );
+    let tol = p.foliations[1].tolerance.clone();
+    p.foliations[1] = Foliation::new(
+        "slide".into(),
+        FoliationKind::Grasp,
+        vec![Isometry3::identity(), Isometry3::translation(0.3, 0.0, 0.0)],
+        tol,
+    );
+    let m = |f: usize, c: usize| ManifoldId {
+        foliation: FoliationId(f),
+        co_parameter: c,
+    };
+    let x = |a, b, q: f64, branch: u32| Intersection {
+        a,
+        b,
+        q: vec![q],
+        action: Action::GraspRelease,
+        pre_grasp: None,
+        branch: branches.then_some(branch),
+    };
+    p.intersections = vec![
+        x(m(0, 0), m(1, 0), 0.0, 0),
+        x(m(1, 0), m(0, 1), 3.0, 1),
+        x(m(1, 0), m(0, 2), 1.0, 0),
+        x(m(0, 2), m(1, 1), 1.0, 0),
+        x(m(1, 1), m(0, 1), 3.0, 0),
+        x(m(1, 0), m(0, 2), 2.0, 1),
+    ];
+    p
+}
+
+#[test]
+fn branches_decide_which_intersections_a_grasp_manifold_joins() {
+    let p = branched_problem(true);
+    let g0 = ManifoldId {
+        foliation: FoliationId(1),
+        co_parameter: 0,
+    };
+    let placement = ManifoldId {
+        foliation: FoliationId(0),
+        co_parameter: 2,
+    };
+    assert!(p.joined_in(g0, 0, 2));
+    assert!(!p.joined_in(g0, 0, 1));
+    assert!(p.joined_in(g0, 1, 5));
+    // A placement manifold is unconstrained: every pair is joined there.
+    assert!(p.joined_in(placement, 2, 3));
+    assert!(p.joined_in(placement, 5, 3));
+    assert!(p.leads_on(
+        g0,
+        0,
+        ManifoldId {
+            foliation: FoliationId(0),
+            co_parameter: 1
+        }
+    ));
+    assert_eq!(p.dead_ends(), vec![false; 6]);
+    // Without x5, x1 is the only intersection on its branch of grasp 0: a dead end.
+    let mut q = p.clone();
+    q.intersections.pop();
+    assert_eq!(q.dead_ends(), vec![false, true, false, false, false]);
+    // Unknown branches join everything.
+    let u = branched_problem(false);
+    assert!(u.joined_in(g0, 0, 1));
+    assert!(u.dead_ends().iter().all(|d| !d));
+}
+
+#[test]
+fn repmap_aims_a_grasp_manifold_task_only_at_exits_on_its_entry_branch() {
+    let gmm = chain_gmm();
+    let at = |c: usize, q: f64| Endpoint {
+        manifold: ManifoldId {
+            foliation: FoliationId(0),
+            co_parameter: c,
+        },
+        q: vec![q],
+    };
+    let goal = at(1, 3.0);
+    let g0 = Endpoint {
+        manifold: ManifoldId {
+            foliation: FoliationId(1),
+            co_parameter: 0,
+        },
+        q: vec![0.0],
+    };
+    let exits = |branches: bool| -> Vec<usize> {
+        let problem = branched_problem(branches);
+        let mut planner =
+            by_name("repmap", &problem, Some(&gmm), &RepMapParams::default()).unwrap();
+        planner.reset(&problem);
+        // The attempt's first task, from the start, then the grasp manifold entered through x0.
+        planner.next_task(&at(0, 0.0), None, &goal).unwrap();
+        let task = planner.next_task(&g0, Some(0), &goal).unwrap();
+        let mut xs: Vec<usize> = task.goals.iter().map(|g| g.exit.unwrap()).collect();
+        xs.sort_unstable();
+        xs
+    };
+    // Unknown branches: straight to the goal placement through x1 (the roadmap's cheapest).
+    assert!(exits(false).contains(&1), "{:?}", exits(false));
+    // With branches x1 is on the other branch: the task aims at x2 alone, which leads on.
+    assert_eq!(exits(true), vec![2]);
 }
 
 #[test]

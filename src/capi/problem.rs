@@ -279,6 +279,7 @@ pub unsafe extern "C" fn foliated_problem_add_intersection(
                 q,
                 action: Action::Handover,
                 pre_grasp: None,
+                branch: None,
             });
         Ok(())
     })

@@ -122,6 +122,13 @@ pub struct Intersection {
     /// gripper's approach axis; the straight joint-space segment from it to `q` is collision-free.
     #[serde(default)]
     pub pre_grasp: Option<Vec<f64>>,
+    /// The IK branch of the intersection within its grasp's chain (the intersections holding one
+    /// grasp, `tasks::generate`): intersections of one grasp with the same branch were joined by
+    /// continuation while generating (the arm carried the object from one pose to the other by
+    /// small IK steps), so a motion inside a grasp manifold can join them; `None` = unknown.
+    /// See [`Problem::joined_in`].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub branch: Option<u32>,
 }
 
 /// A configuration in a manifold: a start or a goal.

@@ -127,6 +127,54 @@ impl Problem {
             })
     }
 
+    /// Whether a motion inside manifold `m` may join intersections `x` and `y`, both touching `m`:
+    /// always in an unconstrained manifold; in a constrained one unless both carry a
+    /// [`branch`](crate::foliation::Intersection::branch) and the branches differ (generation
+    /// found no continuation between them: other IK branches of one grasp are, in a thin grasp
+    /// manifold, usually other connected pieces of it, split by joint limits).
+    pub fn joined_in(&self, m: ManifoldId, x: usize, y: usize) -> bool {
+        if self.foliation(m.foliation).tolerance.is_none() {
+            return true;
+        }
+        match (self.intersections[x].branch, self.intersections[y].branch) {
+            (Some(a), Some(b)) => a == b,
+            _ => true,
+        }
+    }
+
+    /// Whether crossing intersection `x` into manifold `m` leaves a way on: `m` is the goal's
+    /// manifold, or another intersection of `m` is [joined](Problem::joined_in) to `x` inside it.
+    pub fn leads_on(&self, m: ManifoldId, x: usize, goal: ManifoldId) -> bool {
+        m == goal
+            || self
+                .intersections_of(m)
+                .any(|(y, _)| y != x && self.joined_in(m, x, y))
+    }
+
+    /// Per intersection: whether it is a dead end, one of its sides a constrained manifold in which
+    /// no other intersection is [joined](Problem::joined_in) to it (entering there, the only way on
+    /// is back). O(Σ deg²) over the manifolds' intersection counts.
+    pub fn dead_ends(&self) -> Vec<bool> {
+        let mut by_manifold: std::collections::HashMap<ManifoldId, Vec<usize>> =
+            std::collections::HashMap::new();
+        for (i, x) in self.intersections.iter().enumerate() {
+            by_manifold.entry(x.a).or_default().push(i);
+            by_manifold.entry(x.b).or_default().push(i);
+        }
+        let mut dead = vec![false; self.intersections.len()];
+        for (m, xs) in &by_manifold {
+            if self.foliation(m.foliation).tolerance.is_none() {
+                continue;
+            }
+            for &x in xs {
+                if !xs.iter().any(|&y| y != x && self.joined_in(*m, x, y)) {
+                    dead[x] = true;
+                }
+            }
+        }
+        dead
+    }
+
     /// Writes the problem as JSON.
     pub fn to_json(&self) -> String {
         serde_json::to_string(self).unwrap_or_default()

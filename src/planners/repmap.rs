@@ -44,6 +44,10 @@ pub struct RepMap {
     /// Cumulative before-projection counts per node (for β).
     counts: HashMap<usize, [u32; 5]>,
     sub: Option<(usize, usize, SubRoadmap)>,
+    /// [`Problem::dead_ends`] of the problem.
+    dead: Vec<bool>,
+    /// Manifolds the current attempt of the authors' loop has planned in (from its start).
+    visited: Vec<ManifoldId>,
 }
 
 impl RepMap {
@@ -69,6 +73,8 @@ impl RepMap {
             atlases: Atlases::new(),
             counts: HashMap::new(),
             sub: None,
+            dead: problem.dead_ends(),
+            visited: Vec::new(),
         }
     }
 
@@ -99,6 +105,165 @@ impl RepMap {
             }
             _ => false,
         }
+    }
+
+    /// Distances to goal node `t` over the (dynamic) roadmap, every node of manifold `here` allowed,
+    /// crossing only the intersections `crossable` admits; grows the dynamic sub-roadmap while
+    /// the current node `s` cannot reach `t`. `None` when it still cannot.
+    fn goal_distances(
+        &mut self,
+        s: usize,
+        t: usize,
+        here: usize,
+        crossable: &dyn Fn(usize) -> bool,
+    ) -> Option<ShortestPaths> {
+        let k = self.graph.k;
+        for _ in 0..64 {
+            let sub = self.sub.as_ref().map(|x| &x.2);
+            let allowed = |n: usize| n / k == here || sub.is_none_or(|r| r.contains(n));
+            let paths = ShortestPaths::crossing(
+                &self.graph,
+                &self.weights,
+                &self.params,
+                t,
+                &allowed,
+                crossable,
+                None,
+            );
+            if paths.dist[s].is_finite() {
+                return Some(paths);
+            }
+            if !self.grow_for(f64::INFINITY) {
+                return None;
+            }
+        }
+        None
+    }
+
+    /// `generate_task_with_multi_goals` of the authors' framework: every intersection edge u → v
+    /// leaving the current manifold whose far side is closer to the goal node (d(u) > d(v), d the
+    /// weighted distance to the goal) and whose near side is reachable from the current node
+    /// inside the manifold; the guidance is the union of the cheapest paths to those u.
+    fn multi_goal_task(
+        &mut self,
+        current: &Endpoint,
+        entry: Option<usize>,
+        goal: &Endpoint,
+    ) -> Option<MotionTask> {
+        let (s, t) = (self.endpoint_node(current), self.endpoint_node(goal));
+        if entry.is_none() {
+            self.ensure_sub(s, t);
+        }
+        let m = current.manifold;
+        if entry.is_none() {
+            self.visited.clear();
+        }
+        self.visited.push(m);
+        let k = self.graph.k;
+        let here = self.graph.manifold_index(m);
+        let in_m = move |n: usize| n / k == here;
+        // Crossable: not the entry, not a dead end, and in this manifold joined to the entry
+        // (`Problem::joined_in`;
+        // the roadmap's components do not know a thin manifold's pieces). When nothing is
+        // reachable that way, every intersection, as the paper.
+        let crossable: Vec<bool> = (0..self.problem.intersections.len())
+            .map(|x| {
+                let i = &self.problem.intersections[x];
+                let touches = |n: ManifoldId| i.a == n || i.b == n;
+                Some(x) != entry
+                    && (!self.dead[x] || touches(goal.manifold))
+                    && (!touches(m) || entry.is_none_or(|e| self.problem.joined_in(m, e, x)))
+            })
+            .collect();
+        let joined = |x: usize| crossable[x];
+        let (to_goal, filtered) = match self.goal_distances(s, t, here, &joined) {
+            Some(p) => (p, true),
+            None => (self.goal_distances(s, t, here, &|_| true)?, false),
+        };
+        let within = ShortestPaths::new(
+            &self.graph,
+            &self.weights,
+            &self.params,
+            s,
+            &in_m,
+            (m == goal.manifold).then_some(t),
+        );
+        if m == goal.manifold {
+            let nodes = within
+                .steps_to(t)
+                .map_or(vec![s, t], |st| st.iter().map(|x| x.node).collect());
+            let goals = vec![TaskGoal {
+                q: goal.q.clone(),
+                exit: None,
+            }];
+            return Some(self.make_task(m, nodes, current.q.clone(), entry, goals));
+        }
+        // (cost through the edge, near node u, intersection)
+        let mut candidates: Vec<(f64, usize, usize)> = Vec::new();
+        for u in here * k..(here + 1) * k {
+            if !within.dist[u].is_finite() {
+                continue;
+            }
+            let Some(list) = self.graph.crossings.get(&u) else {
+                continue;
+            };
+            for &(v, x) in list {
+                let (du, dv) = (to_goal.dist[u], to_goal.dist[v]);
+                if Some(x) == entry || !dv.is_finite() || du <= dv || (filtered && !joined(x)) {
+                    continue;
+                }
+                let edge =
+                    self.weights.get(u) + self.weights.get(v) + self.params.intersection_cost;
+                candidates.push((within.dist[u] + edge + dv, u, x));
+            }
+        }
+        // Not back into a manifold this attempt has passed through: the distances assume a thin
+        // manifold connected across its pieces, so following them can go round in a cycle of
+        // short motions (unless every candidate goes back).
+        let back = |c: &(f64, usize, usize)| {
+            let i = &self.problem.intersections[c.2];
+            self.visited.contains(&if i.a == m { i.b } else { i.a })
+        };
+        if candidates.iter().any(|c| !back(c)) {
+            candidates.retain(|c| !back(c));
+        }
+        candidates.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.2.cmp(&b.2)));
+        if std::env::var_os("FOLIATED_TRACE").is_some() {
+            let show: Vec<String> = candidates
+                .iter()
+                .take(12)
+                .map(|c| {
+                    format!(
+                        "x{} in={:.2} dv={:.2} tot={:.2}",
+                        c.2,
+                        within.dist[c.1],
+                        c.0 - within.dist[c.1],
+                        c.0
+                    )
+                })
+                .collect();
+            eprintln!("  candidates from {m:?}: {}", show.join(" | "));
+        }
+        candidates.truncate(self.params.max_goals);
+        if candidates.is_empty() {
+            return None;
+        }
+        let mut nodes: Vec<usize> = candidates
+            .iter()
+            .filter_map(|c| within.steps_to(c.1))
+            .flatten()
+            .map(|st| st.node)
+            .collect();
+        nodes.sort_unstable();
+        nodes.dedup();
+        let goals = candidates
+            .iter()
+            .map(|c| TaskGoal {
+                q: self.problem.intersections[c.2].q.clone(),
+                exit: Some(c.2),
+            })
+            .collect();
+        Some(self.make_task(m, nodes, current.q.clone(), entry, goals))
     }
 
     /// A motion task in manifold `m` guided by the components of `nodes`.
@@ -150,6 +315,7 @@ impl TaskPlanner for RepMap {
         self.atlases.clear();
         self.counts.clear();
         self.sub = None;
+        self.visited.clear();
     }
 
     fn lead(&mut self, start: &Endpoint, goal: &Endpoint) -> Vec<MotionTask> {
@@ -200,95 +366,30 @@ impl TaskPlanner for RepMap {
         tasks
     }
 
-    /// `generate_task_with_multi_goals` of the authors' framework: every intersection edge u → v
-    /// leaving the current manifold whose far side is closer to the goal node (d(u) > d(v), d the
-    /// weighted distance to the goal) and whose near side is reachable from the current node
-    /// inside the manifold; the guidance is the union of the cheapest paths to those u.
     fn next_task(
         &mut self,
         current: &Endpoint,
         entry: Option<usize>,
         goal: &Endpoint,
     ) -> Option<MotionTask> {
-        let (s, t) = (self.endpoint_node(current), self.endpoint_node(goal));
-        if entry.is_none() {
-            self.ensure_sub(s, t);
-        }
-        let m = current.manifold;
-        let k = self.graph.k;
-        let here = self.graph.manifold_index(m);
-        let in_m = move |n: usize| n / k == here;
-        let mut to_goal = None;
-        for _ in 0..64 {
+        let task = self.multi_goal_task(current, entry, goal);
+        if let (None, Some(e)) = (&task, entry) {
+            // A dead end behind intersection `e`: charged as a failed motion task aimed at it
+            // (without it, the next attempt walks into the same dead end).
+            let d = self.graph.intersection_component[e];
             let sub = self.sub.as_ref().map(|x| &x.2);
-            let allowed = |n: usize| in_m(n) || sub.is_none_or(|r| r.contains(n));
-            let paths =
-                ShortestPaths::new(&self.graph, &self.weights, &self.params, t, &allowed, None);
-            if self.grow_for(paths.dist[s]) && !paths.dist[s].is_finite() {
-                continue;
-            }
-            to_goal = Some(paths);
-            break;
+            let include = |n: usize| sub.is_none_or(|r| r.contains(n));
+            apply_failure(
+                &mut self.weights,
+                &self.graph,
+                &self.problem,
+                current.manifold,
+                &[d],
+                &self.params,
+                &include,
+            );
         }
-        let to_goal = to_goal.filter(|p| p.dist[s].is_finite())?;
-        let within = ShortestPaths::new(
-            &self.graph,
-            &self.weights,
-            &self.params,
-            s,
-            &in_m,
-            (m == goal.manifold).then_some(t),
-        );
-        if m == goal.manifold {
-            let nodes = within
-                .steps_to(t)
-                .map_or(vec![s, t], |st| st.iter().map(|x| x.node).collect());
-            let goals = vec![TaskGoal {
-                q: goal.q.clone(),
-                exit: None,
-            }];
-            return Some(self.make_task(m, nodes, current.q.clone(), entry, goals));
-        }
-        // (cost through the edge, near node u, intersection)
-        let mut candidates: Vec<(f64, usize, usize)> = Vec::new();
-        for u in here * k..(here + 1) * k {
-            if !within.dist[u].is_finite() {
-                continue;
-            }
-            let Some(list) = self.graph.crossings.get(&u) else {
-                continue;
-            };
-            for &(v, x) in list {
-                let (du, dv) = (to_goal.dist[u], to_goal.dist[v]);
-                if Some(x) == entry || !dv.is_finite() || du <= dv {
-                    continue;
-                }
-                let edge =
-                    self.weights.get(u) + self.weights.get(v) + self.params.intersection_cost;
-                candidates.push((within.dist[u] + edge + dv, u, x));
-            }
-        }
-        candidates.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.2.cmp(&b.2)));
-        candidates.truncate(self.params.max_goals);
-        if candidates.is_empty() {
-            return None;
-        }
-        let mut nodes: Vec<usize> = candidates
-            .iter()
-            .filter_map(|c| within.steps_to(c.1))
-            .flatten()
-            .map(|st| st.node)
-            .collect();
-        nodes.sort_unstable();
-        nodes.dedup();
-        let goals = candidates
-            .iter()
-            .map(|c| TaskGoal {
-                q: self.problem.intersections[c.2].q.clone(),
-                exit: Some(c.2),
-            })
-            .collect();
-        Some(self.make_task(m, nodes, current.q.clone(), entry, goals))
+        task
     }
 
     fn update(&mut self, task: &MotionTask, result: &MotionResult) {

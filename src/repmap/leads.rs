@@ -57,6 +57,19 @@ impl ShortestPaths {
         allowed: &dyn Fn(usize) -> bool,
         stop: Option<usize>,
     ) -> ShortestPaths {
+        ShortestPaths::crossing(g, w, p, source, allowed, &|_| true, stop)
+    }
+
+    /// [`ShortestPaths::new`] crossing only the intersections `x` with `crossable(x)`.
+    pub fn crossing(
+        g: &TaskGraph,
+        w: &NodeWeights,
+        p: &RepMapParams,
+        source: usize,
+        allowed: &dyn Fn(usize) -> bool,
+        crossable: &dyn Fn(usize) -> bool,
+        stop: Option<usize>,
+    ) -> ShortestPaths {
         let n = g.len();
         let mut dist = vec![f64::INFINITY; n];
         let mut prev: Vec<(u32, u32)> = vec![(u32::MAX, u32::MAX); n];
@@ -77,7 +90,10 @@ impl ShortestPaths {
                 }
                 let (base, via) = match e {
                     Edge::Component { .. } => (p.within_cost, u32::MAX),
-                    Edge::Intersection { index } => (p.intersection_cost, index as u32),
+                    Edge::Intersection { index } if crossable(index) => {
+                        (p.intersection_cost, index as u32)
+                    }
+                    Edge::Intersection { .. } => return,
                 };
                 let nd = d + wu + w.get(v) + base;
                 if nd < dist[v] {

@@ -312,17 +312,35 @@ pub fn generate(
                     return idx.iter().map(|&i| (i, Err(e()))).collect::<Vec<_>>();
                 };
                 let seed_q = seeds.get(key).unwrap_or(&initial);
-                let mut found: Vec<(Isometry3<f64>, Vec<f64>)> = Vec::new();
+                let mut found: Vec<Found> = Vec::new();
+                let mut branches = 0u32;
                 let mut out = Vec::with_capacity(idx.len());
                 for &i in idx {
                     let job = &jobs[i];
-                    let start = nearest_found(&found, &job.object)
-                        .and_then(|(from, q)| follow(w, &ee_name, from, &job.object, &job.grasp, q))
-                        .unwrap_or_else(|| seed_q.clone());
-                    let r =
-                        intersection_attempt(w, job, &start, &ee_name, seed, ik_restarts, approach);
-                    if let Ok(Some(x)) = &r {
-                        found.push((job.object, x.q.clone()));
+                    // The arm carried from the nearest intersection found, with that one's branch.
+                    let followed = nearest_found(&found, &job.object).and_then(|f| {
+                        follow(w, &ee_name, &f.object, &job.object, &job.grasp, &f.q)
+                            .map(|q| (q, f.branch))
+                    });
+                    let start = followed.as_ref().map_or(seed_q, |f| &f.0);
+                    let mut r =
+                        intersection_attempt(w, job, start, &ee_name, seed, ik_restarts, approach);
+                    if let Ok(Some(x)) = &mut r {
+                        // The carried branch when IK stayed where the continuation ended, else a
+                        // new one (a fresh IK solution: no continuation is known to reach it).
+                        let branch = match &followed {
+                            Some((q, b)) if same_branch(q, &x.q) => *b,
+                            _ => {
+                                branches += 1;
+                                branches - 1
+                            }
+                        };
+                        x.branch = Some(branch);
+                        found.push(Found {
+                            object: job.object,
+                            q: x.q.clone(),
+                            branch,
+                        });
                     }
                     out.push((i, r));
                 }
@@ -404,20 +422,35 @@ pub fn generate(
     })
 }
 
+/// An intersection found for one grasp chain: the object's pose, the arm, its branch.
+struct Found {
+    object: Isometry3<f64>,
+    q: Vec<f64>,
+    branch: u32,
+}
+
 /// The intersection found so far whose object pose is nearest `object` (translation in m plus a
-/// tenth of the rotation angle in rad), with its configuration.
-fn nearest_found<'a>(
-    found: &'a [(Isometry3<f64>, Vec<f64>)],
-    object: &Isometry3<f64>,
-) -> Option<(&'a Isometry3<f64>, &'a Vec<f64>)> {
+/// tenth of the rotation angle in rad).
+fn nearest_found<'a>(found: &'a [Found], object: &Isometry3<f64>) -> Option<&'a Found> {
     let d = |p: &Isometry3<f64>| {
         let rel = p.inverse() * object;
         rel.translation.vector.norm() + 0.1 * rel.rotation.angle()
     };
     found
         .iter()
-        .min_by(|a, b| d(&a.0).total_cmp(&d(&b.0)))
-        .map(|(p, q)| (p, q))
+        .min_by(|a, b| d(&a.object).total_cmp(&d(&b.object)))
+}
+
+/// Largest joint difference (rad) between where a continuation ended and the intersection's IK
+/// solution for the two to count as one branch.
+const BRANCH_STEP: f64 = 0.05;
+
+/// Whether IK solution `q` stayed at the continuation's end `carried` ([`BRANCH_STEP`]).
+fn same_branch(carried: &[f64], q: &[f64]) -> bool {
+    carried
+        .iter()
+        .zip(q)
+        .all(|(a, b)| (a - b).abs() <= BRANCH_STEP)
 }
 
 /// Largest object-pose step of [`follow`]: 2 cm, 0.1 rad.
@@ -511,6 +544,7 @@ fn intersection_attempt(
             q,
             action: Action::GraspRelease,
             pre_grasp: Some(qp),
+            branch: None,
         }));
     }
     Ok(Some(Intersection {
@@ -519,5 +553,6 @@ fn intersection_attempt(
         q,
         action: Action::Handover,
         pre_grasp: None,
+        branch: None,
     }))
 }
