@@ -248,6 +248,12 @@ fn main() {
         .flag_if_supported("-Wno-deprecated-declarations")
         .flag_if_supported("-Wno-unused-parameter")
         .flag_if_supported("-Wno-ignored-attributes")
+        // Every C++ symbol of the shim hidden, the template instantiations of Eigen, OMPL and boost
+        // included: an application linking libfoliated.a must not export our copies of them, which
+        // would replace libompl's own (built with other flags) inside OMPL (issue 13). The C ABI is
+        // Rust's; the C++ shim is reached only from Rust, inside the library.
+        .flag("-fvisibility=hidden")
+        .flag("-fvisibility-inlines-hidden")
         .compile("foliated_shim");
 
     for lib in [

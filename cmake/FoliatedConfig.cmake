@@ -156,6 +156,14 @@ if(Foliated_STATIC_LIBRARY)
         IMPORTED_LOCATION "${Foliated_STATIC_LIBRARY}"
         INTERFACE_INCLUDE_DIRECTORIES "${Foliated_INCLUDE_DIRS}"
         INTERFACE_LINK_LIBRARIES "${_foliated_static_deps}")
+    # The archive's own copies of template code (Eigen's JacobiSVD, OMPL's and boost's inline functions) must
+    # stay inside the application: exported from an executable, they would replace libompl's instantiations,
+    # built with other flags, and OMPL aborts in Constraint::project. The shim is compiled with hidden
+    # visibility for that; this keeps any other symbol of the archive out of the dynamic symbol table too.
+    if(NOT APPLE AND NOT WIN32)
+        set_property(TARGET Foliated::foliated_static PROPERTY INTERFACE_LINK_OPTIONS
+                     "LINKER:--exclude-libs,libfoliated.a")
+    endif()
 endif()
 
 add_library(Foliated::foliated INTERFACE IMPORTED)

@@ -53,6 +53,10 @@ extern "C"
 #define FOLIATED_ERROR_UNSUPPORTED 5
 /** An internal failure (a bug): the message says where. */
 #define FOLIATED_ERROR_INTERNAL 6
+/** Not an error: returned by a motion callback (foliated_motion_fn) to end the query now, e.g. when the
+    application's termination condition fired during the motion task. The solve then returns FOLIATED_OK with
+    a solution of success 0 whose failure says it was stopped; the samples recorded so far are kept. */
+#define FOLIATED_STOPPED 7
 
 /** Version of this ABI; FOLIATED_ABI_VERSION of the header the application was compiled with must equal
     foliated_abi_version() of the library it runs with. */
@@ -134,6 +138,16 @@ extern "C"
 
     /** Fills `info` (whose struct_size must be set). */
     foliated_status foliated_problem_get_info(const foliated_problem *problem, foliated_problem_info *info);
+
+    /** The joint bounds of a problem into `lower` and `upper` (`dof` values each, the problem's dof). */
+    foliated_status foliated_problem_bounds(const foliated_problem *problem, double *lower, double *upper,
+                                            size_t dof);
+
+    /** Intersection `i` (< foliated_problem_info.intersections): its two manifolds into `a` and `b` and its
+       configuration into `q` (`dof` values). */
+    foliated_status foliated_problem_intersection(const foliated_problem *problem, size_t i,
+                                                  foliated_manifold *a, foliated_manifold *b, double *q,
+                                                  size_t dof);
 
     /** Number of co-parameters of foliation `foliation`. */
     foliated_status foliated_problem_foliation_size(const foliated_problem *problem, size_t foliation,
@@ -267,6 +281,19 @@ extern "C"
     foliated_status foliated_planner_create(const char *name, const foliated_problem *problem,
                                             const foliated_gmm *gmm, foliated_planner **out);
 
+    /** Sets tunable `name` of a FoliatedRepMap planner to `value` (the RepMapParams keys of
+       src/repmap/weights.rs: `p_small` and `p_large` (the penalties of Eq. 1), `failure_penalty`,
+       `within_cost`, `intersection_cost`, `sample_ratio` (in [0, 1]), `atlas_similarity`, `atlas_per_update`,
+       `max_charts`, `dynamic_threshold`, `dynamic_growth`, `dynamic_initial`, `max_goals`; whole numbers for
+       the counts, >= 0 for all). The planner is remade with the new value, so its experience is forgotten.
+       An unknown name is FOLIATED_ERROR_NOT_FOUND, a value out of range FOLIATED_ERROR_INVALID. MTG and ALEF
+       accept the keys and ignore them. */
+    foliated_status foliated_planner_set_param(foliated_planner *planner, const char *name, double value);
+
+    /** The value of tunable `name` (see foliated_planner_set_param) into `value`. */
+    foliated_status foliated_planner_get_param(const foliated_planner *planner, const char *name,
+                                               double *value);
+
     /** Limits and seed of one query. */
     typedef struct foliated_options
     {
@@ -307,8 +334,8 @@ extern "C"
     typedef struct foliated_motion_result foliated_motion_result;
 
     /** The application's motion planner: plan `task` (read it with foliated_motion_task_*), record the
-       outcome in `result` (foliated_motion_result_*), return FOLIATED_OK. Any other status aborts the query
-       with that status. It must not throw or longjmp across the library. */
+       outcome in `result` (foliated_motion_result_*), return FOLIATED_OK. FOLIATED_STOPPED ends the query
+       without error (no further motion task); any other status aborts the query with that status. It must not throw or longjmp across the library. */
     typedef foliated_status (*foliated_motion_fn)(void *user_data, const foliated_motion_task *task,
                                                   foliated_motion_result *result);
 
@@ -318,6 +345,16 @@ extern "C"
     foliated_status foliated_planner_solve_with(foliated_planner *planner, size_t query,
                                                 const foliated_options *options, foliated_motion_fn motion,
                                                 void *user_data, foliated_solution **out);
+
+    /** foliated_planner_solve_with from `start` (dof values) in `start_manifold` to `goal` in
+       `goal_manifold`, given here instead of as a query of the problem (checked as foliated_problem_add_query
+       checks them); what an OMPL planner uses, whose start and goal come from its ProblemDefinition. */
+    foliated_status foliated_planner_solve_between_with(foliated_planner *planner,
+                                                        foliated_manifold start_manifold, const double *start,
+                                                        foliated_manifold goal_manifold, const double *goal,
+                                                        size_t dof, const foliated_options *options,
+                                                        foliated_motion_fn motion, void *user_data,
+                                                        foliated_solution **out);
 
     /** Releases a planner (NULL is ignored). */
     void foliated_planner_free(foliated_planner *planner);

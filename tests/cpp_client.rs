@@ -221,6 +221,78 @@ fn source_tree_package_builds_and_runs() {
         out.contains("100% tests passed"),
         "ctest should run and pass every example:\n{out}"
     );
+    // ompl_planner's ompl::tools::Benchmark of two FoliatedRepMap variants loads into OMPL's database.
+    let db = fresh("ompl-planner-db").join("results.db");
+    check(
+        Command::new("ompl_benchmark_statistics")
+            .arg(build.join("ompl_planner.log"))
+            .arg("-d")
+            .arg(&db),
+    );
+    let runs = sqlite(
+        &db,
+        "SELECT p.name, COUNT(r.id), SUM(r.solved) FROM runs r JOIN plannerConfigs p \
+         ON p.id = r.plannerid GROUP BY p.name ORDER BY p.name;",
+    );
+    for planner in ["geometric_FoliatedRepMap|3|", "geometric_MTG|3|"] {
+        assert!(
+            runs.lines().any(|l| l.starts_with(planner)),
+            "the benchmark database should hold 3 runs of {planner}; planner|runs|solved:\n{runs}"
+        );
+    }
+}
+
+/// The dynamic symbols an ELF file defines (`nm -D --defined-only`), one name a line.
+fn dynamic_symbols(file: &Path) -> Vec<String> {
+    check(Command::new("nm").args(["-D", "--defined-only"]).arg(file))
+        .stdout
+        .lines()
+        .filter_map(|l| l.split_whitespace().nth(2).map(str::to_owned))
+        .collect()
+}
+
+#[test]
+fn static_library_links_without_replacing_libompl_code() {
+    require_libraries();
+    // The shared library exports the C ABI and no C++ symbol (no template instantiation of ours).
+    let so = dynamic_symbols(&repo().join("target/release/libfoliated.so"));
+    assert!(so
+        .iter()
+        .any(|s| s == "foliated_planner_solve_between_with"));
+    let cxx: Vec<&String> = so.iter().filter(|s| s.starts_with("_Z")).collect();
+    assert!(
+        cxx.is_empty(),
+        "libfoliated.so exports C++ symbols: {cxx:?}"
+    );
+    // An application linking libfoliated.a exports none of the archive's Eigen code, and its projection in
+    // libompl runs (issue 13: it aborted in JacobiSVD with our instantiations exported).
+    let build = fresh("static");
+    check(
+        Command::new("cmake")
+            .arg("-S")
+            .arg(repo().join("tests/cpp"))
+            .arg("-B")
+            .arg(&build)
+            .arg(source_tree_package())
+            .arg("-DFOLIATED_USE_STATIC=ON"),
+    );
+    check(Command::new("cmake").arg("--build").arg(&build).args([
+        "--target",
+        "static_projection",
+        "--parallel",
+        "2",
+    ]));
+    let exe = build.join("static_projection");
+    let eigen: Vec<String> = dynamic_symbols(&exe)
+        .into_iter()
+        .filter(|s| s.contains("Eigen"))
+        .collect();
+    assert!(
+        eigen.is_empty(),
+        "the statically linked application exports Eigen code: {eigen:?}"
+    );
+    let out = check(&mut Command::new(&exe)).stdout;
+    assert!(out.contains("200 of 200 projections converged"), "{out}");
 }
 
 #[test]

@@ -356,6 +356,7 @@ public:
 
     /** \brief The C handle. */
     foliated_planner *get() { return handle_.get(); }
+    const foliated_planner *get() const { return handle_.get(); }
 
 private:
     detail::Handle<foliated_planner, foliated_planner_free> handle_;

@@ -44,6 +44,8 @@ pub const FOLIATED_ERROR_NOT_FOUND: foliated_status = 4;
 pub const FOLIATED_ERROR_UNSUPPORTED: foliated_status = 5;
 /// An internal failure.
 pub const FOLIATED_ERROR_INTERNAL: foliated_status = 6;
+/// Returned by a motion callback: end the query now (not an error).
+pub const FOLIATED_STOPPED: foliated_status = 7;
 /// The ABI version (`FOLIATED_ABI_VERSION` of the header).
 pub const FOLIATED_ABI_VERSION: u32 = 1;
 
@@ -375,6 +377,11 @@ mod header_agrees {
                 "FOLIATED_ERROR_INTERNAL",
                 header::FOLIATED_ERROR_INTERNAL as i64,
                 FOLIATED_ERROR_INTERNAL as i64,
+            ),
+            (
+                "FOLIATED_STOPPED",
+                header::FOLIATED_STOPPED as i64,
+                FOLIATED_STOPPED as i64,
             ),
             (
                 "FOLIATED_ABI_VERSION",

@@ -5,11 +5,11 @@ use std::ffi::{c_char, c_void, CStr};
 use std::time::Instant;
 
 use super::{
-    call, check_out, foliated_gmm, foliated_motion_result, foliated_motion_task, foliated_problem,
-    foliated_solution, free, handle, handle_mut, put_handle, sized_ref, text, Done, Fail,
-    FOLIATED_ERROR_NOT_FOUND, FOLIATED_ERROR_UNSUPPORTED, FOLIATED_OK,
+    call, check_out, foliated_gmm, foliated_manifold, foliated_motion_result, foliated_motion_task,
+    foliated_problem, foliated_solution, free, handle, handle_mut, put_handle, sized_ref, text,
+    values, Done, Fail, FOLIATED_ERROR_NOT_FOUND, FOLIATED_ERROR_UNSUPPORTED, FOLIATED_OK,
 };
-use crate::foliation::Problem;
+use crate::foliation::{Endpoint, Problem};
 use crate::motion::{MotionResult, Outcome};
 use crate::planners::{
     by_name, close, motion_failure, path_length, solve, solve_with, verification_error,
@@ -65,6 +65,10 @@ pub struct foliated_planner {
     problem: foliated_problem,
     planner: Box<dyn TaskPlanner>,
     world: Option<World>,
+    /// What the planner was made from, to remake it when a parameter changes.
+    name: String,
+    gmm: Option<crate::gmm::Gmm>,
+    params: RepMapParams,
 }
 
 /// `foliated_planner_create`.
@@ -93,10 +97,99 @@ pub unsafe extern "C" fn foliated_planner_create(
             problem: p.clone(),
             planner,
             world: None,
+            name: name.to_owned(),
+            gmm: g.cloned(),
+            params,
         };
         // SAFETY: `out` checked above.
         unsafe { put_handle(out, handle) };
         Ok(())
+    })
+}
+
+/// The parameters of [`RepMapParams`] as (name, value) pairs, from its serde form.
+fn param_table(params: &RepMapParams) -> Result<serde_json::Map<String, serde_json::Value>, Fail> {
+    match serde_json::to_value(params) {
+        Ok(serde_json::Value::Object(m)) => Ok(m),
+        _ => Err(Fail::new(
+            super::FOLIATED_ERROR_INTERNAL,
+            "RepMapParams is not a JSON object",
+        )),
+    }
+}
+
+/// `foliated_planner_set_param`.
+#[no_mangle]
+pub unsafe extern "C" fn foliated_planner_set_param(
+    planner: *mut foliated_planner,
+    name: *const c_char,
+    value: f64,
+) -> i32 {
+    call("foliated_planner_set_param", || -> Done {
+        // SAFETY: pointers as the header documents.
+        let p = unsafe { handle_mut(planner, "planner")? };
+        let key = unsafe { text(name, "name")? };
+        let mut table = param_table(&p.params)?;
+        let Some(old) = table.get(key) else {
+            let names: Vec<&String> = table.keys().collect();
+            return Err(Fail::new(
+                FOLIATED_ERROR_NOT_FOUND,
+                format!("`name` is `{key}`, expected one of {names:?}"),
+            ));
+        };
+        if !(value.is_finite() && value >= 0.0) {
+            return Err(Fail::invalid(format!(
+                "`{key}` = {value}: expected a finite number >= 0"
+            )));
+        }
+        let new = if old.is_u64() {
+            if value.fract() != 0.0 {
+                return Err(Fail::invalid(format!(
+                    "`{key}` = {value}: expected a whole number"
+                )));
+            }
+            serde_json::Value::from(value as u64)
+        } else {
+            serde_json::Value::from(value)
+        };
+        if key == "sample_ratio" && value > 1.0 {
+            return Err(Fail::invalid(format!(
+                "`sample_ratio` = {value}: expected a probability in [0, 1]"
+            )));
+        }
+        table.insert(key.to_owned(), new);
+        let params: RepMapParams = serde_json::from_value(serde_json::Value::Object(table))
+            .map_err(|e| Fail::invalid(format!("`{key}` = {value}: {e}")))?;
+        let planner = by_name(&p.name, &p.problem.problem, p.gmm.as_ref(), &params)
+            .map_err(|e| Fail::invalid(e.to_string()))?;
+        p.planner = planner;
+        p.params = params;
+        Ok(())
+    })
+}
+
+/// `foliated_planner_get_param`.
+#[no_mangle]
+pub unsafe extern "C" fn foliated_planner_get_param(
+    planner: *const foliated_planner,
+    name: *const c_char,
+    value: *mut f64,
+) -> i32 {
+    call("foliated_planner_get_param", || -> Done {
+        // SAFETY: pointers as the header documents.
+        let p = unsafe { handle(planner, "planner")? };
+        let key = unsafe { text(name, "name")? };
+        let table = param_table(&p.params)?;
+        let v = table
+            .get(key)
+            .and_then(serde_json::Value::as_f64)
+            .ok_or_else(|| {
+                Fail::new(
+                    FOLIATED_ERROR_NOT_FOUND,
+                    format!("`name` is `{key}`, not a planner parameter"),
+                )
+            })?;
+        unsafe { super::put(value, v, "value") }
     })
 }
 
@@ -211,8 +304,11 @@ struct Callback {
     ) -> i32,
     user_data: *mut c_void,
     bounds: Vec<(f64, f64)>,
-    /// The first status other than FOLIATED_OK the callback returned, with the message then.
+    /// The first status other than FOLIATED_OK (and FOLIATED_STOPPED) the callback returned, with
+    /// the message then.
     aborted: Option<(i32, String)>,
+    /// The callback returned FOLIATED_STOPPED: the query ends without a further motion task.
+    stopped: bool,
 }
 
 impl MotionBackend for Callback {
@@ -226,6 +322,9 @@ impl MotionBackend for Callback {
     ) -> MotionResult {
         if self.aborted.is_some() {
             return motion_failure("the query was aborted by the motion callback".into());
+        }
+        if self.stopped {
+            return motion_failure("the query was stopped by the motion callback".into());
         }
         let started = Instant::now();
         let handle = foliated_motion_task {
@@ -243,6 +342,15 @@ impl MotionBackend for Callback {
         // SAFETY: the application's callback, called with the user data it registered and two
         // handles that live until it returns; the header forbids unwinding out of it.
         let status = unsafe { (self.motion)(self.user_data, &handle, &mut reply) };
+        if status == super::FOLIATED_STOPPED {
+            // The samples drawn so far still teach the planner; no path is taken from a stopped task.
+            self.stopped = true;
+            return MotionResult {
+                samples: reply.samples,
+                time_s: started.elapsed().as_secs_f64(),
+                ..motion_failure("stopped by the motion callback".into())
+            };
+        }
         if status != FOLIATED_OK {
             // SAFETY: foliated_last_error returns a valid NUL-terminated string.
             let message = unsafe { CStr::from_ptr(super::foliated_last_error()) }
@@ -291,35 +399,41 @@ impl MotionBackend for Callback {
             atlas_charts: 0,
         }
     }
+
+    fn stopped(&self) -> bool {
+        self.stopped
+    }
 }
 
-/// `foliated_planner_solve_with`.
-#[no_mangle]
-pub unsafe extern "C" fn foliated_planner_solve_with(
+/// Solves from `endpoints` (a query of the problem, or the start and goal given by the caller)
+/// through the application's motion callback; the body of both `solve_with` functions.
+unsafe fn solve_through_callback(
     planner: *mut foliated_planner,
-    query_index: usize,
+    endpoints: &dyn Fn(&foliated_problem) -> Result<(Endpoint, Endpoint), Fail>,
     options: *const foliated_options,
     motion: foliated_motion_fn,
     user_data: *mut c_void,
     out: *mut *mut foliated_solution,
+    name: &'static str,
 ) -> i32 {
     let mut aborted = None;
-    let status = call("foliated_planner_solve_with", || -> Done {
+    let status = call(name, || -> Done {
         // SAFETY: pointers as the header documents.
         unsafe { check_out(out)? };
         let p = unsafe { handle_mut(planner, "planner")? };
         let (opts, keep) = unsafe { self::options(options)? };
         let motion =
             motion.ok_or_else(|| Fail::new(super::FOLIATED_ERROR_NULL, "`motion` is NULL"))?;
-        let dof = query(&p.problem.problem, query_index)?;
+        let (start, goal) = endpoints(&p.problem)?;
+        let dof = p.problem.problem.joints.len();
         let mut backend = Callback {
             motion,
             user_data,
             bounds: p.problem.bounds.clone(),
             aborted: None,
+            stopped: false,
         };
         let problem = &p.problem.problem;
-        let (start, goal) = problem.start_goal[query_index].clone();
         let result: TrialResult = solve_with(
             &mut backend,
             problem,
@@ -339,10 +453,82 @@ pub unsafe extern "C" fn foliated_planner_solve_with(
     });
     match aborted {
         // The callback's own status and message (foliated_last_error still holds it, prefixed).
-        Some((s, m)) => call("foliated_planner_solve_with", || {
+        Some((s, m)) => call(name, || {
             Err(Fail::new(s, format!("the motion callback failed: {m}")))
         }),
         None => status,
+    }
+}
+
+/// `foliated_planner_solve_with`.
+#[no_mangle]
+pub unsafe extern "C" fn foliated_planner_solve_with(
+    planner: *mut foliated_planner,
+    query_index: usize,
+    options: *const foliated_options,
+    motion: foliated_motion_fn,
+    user_data: *mut c_void,
+    out: *mut *mut foliated_solution,
+) -> i32 {
+    let endpoints = |p: &foliated_problem| {
+        query(&p.problem, query_index)?;
+        Ok(p.problem.start_goal[query_index].clone())
+    };
+    // SAFETY: pointers as the header documents, checked by the callee.
+    unsafe {
+        solve_through_callback(
+            planner,
+            &endpoints,
+            options,
+            motion,
+            user_data,
+            out,
+            "foliated_planner_solve_with",
+        )
+    }
+}
+
+/// `foliated_planner_solve_between_with`.
+#[no_mangle]
+pub unsafe extern "C" fn foliated_planner_solve_between_with(
+    planner: *mut foliated_planner,
+    start_manifold: foliated_manifold,
+    start: *const f64,
+    goal_manifold: foliated_manifold,
+    goal: *const f64,
+    dof: usize,
+    options: *const foliated_options,
+    motion: foliated_motion_fn,
+    user_data: *mut c_void,
+    out: *mut *mut foliated_solution,
+) -> i32 {
+    let endpoints = |p: &foliated_problem| {
+        let (ms, mg) = (
+            p.manifold(start_manifold, "start_manifold")?,
+            p.manifold(goal_manifold, "goal_manifold")?,
+        );
+        // SAFETY: `start` and `goal` hold `dof` values as the header documents (checked for NULL).
+        let (s, g) = unsafe { (values(start, dof, "start")?, values(goal, dof, "goal")?) };
+        let (s, g) = (
+            p.configuration(s, dof, "start")?,
+            p.configuration(g, dof, "goal")?,
+        );
+        Ok((
+            Endpoint { manifold: ms, q: s },
+            Endpoint { manifold: mg, q: g },
+        ))
+    };
+    // SAFETY: pointers as the header documents, checked by the callee.
+    unsafe {
+        solve_through_callback(
+            planner,
+            &endpoints,
+            options,
+            motion,
+            user_data,
+            out,
+            "foliated_planner_solve_between_with",
+        )
     }
 }
 

@@ -3,8 +3,8 @@
 use std::ffi::c_char;
 
 use super::{
-    call, check_out, free, handle, handle_mut, put, put_handle, sized_put, text, values, Done,
-    Fail, FOLIATED_ERROR_NOT_FOUND,
+    call, check_out, free, handle, handle_mut, put, put_handle, sized_put, text, values,
+    values_mut, Done, Fail, FOLIATED_ERROR_NOT_FOUND,
 };
 use crate::bench::Prepared;
 use crate::foliation::{
@@ -360,6 +360,70 @@ pub unsafe extern "C" fn foliated_problem_foliation_size(
             ))
         })?;
         unsafe { put(size, f.len(), "size") }
+    })
+}
+
+/// `foliated_problem_bounds`.
+#[no_mangle]
+pub unsafe extern "C" fn foliated_problem_bounds(
+    problem: *const foliated_problem,
+    lower: *mut f64,
+    upper: *mut f64,
+    dof: usize,
+) -> i32 {
+    call("foliated_problem_bounds", || -> Done {
+        // SAFETY: pointers as the header documents.
+        let p = unsafe { handle(problem, "problem")? };
+        if dof != p.dof() {
+            return Err(Fail::size(format!(
+                "`dof` is {dof}, but the problem has {} joints",
+                p.dof()
+            )));
+        }
+        let (lo, hi) = unsafe {
+            (
+                values_mut(lower, dof, "lower")?,
+                values_mut(upper, dof, "upper")?,
+            )
+        };
+        for (j, (l, h)) in p.bounds.iter().enumerate() {
+            lo[j] = *l;
+            hi[j] = *h;
+        }
+        Ok(())
+    })
+}
+
+/// `foliated_problem_intersection`.
+#[no_mangle]
+pub unsafe extern "C" fn foliated_problem_intersection(
+    problem: *const foliated_problem,
+    i: usize,
+    a: *mut foliated_manifold,
+    b: *mut foliated_manifold,
+    q: *mut f64,
+    dof: usize,
+) -> i32 {
+    call("foliated_problem_intersection", || -> Done {
+        // SAFETY: pointers as the header documents.
+        let p = unsafe { handle(problem, "problem")? };
+        let x = p.problem.intersections.get(i).ok_or_else(|| {
+            Fail::invalid(format!(
+                "`i` is {i}, but the problem has {} intersection(s)",
+                p.problem.intersections.len()
+            ))
+        })?;
+        if dof != p.dof() {
+            return Err(Fail::size(format!(
+                "`dof` is {dof}, but the problem has {} joints",
+                p.dof()
+            )));
+        }
+        unsafe {
+            values_mut(q, dof, "q")?.copy_from_slice(&x.q);
+            put(a, x.a.into(), "a")?;
+            put(b, x.b.into(), "b")
+        }
     })
 }
 

@@ -165,6 +165,12 @@ pub trait MotionBackend {
         seed: u64,
         index: usize,
     ) -> MotionResult;
+
+    /// Whether the backend asked the query to end now (an application's termination condition,
+    /// seen inside its motion callback); the loop then starts no further motion task. Default: never.
+    fn stopped(&self) -> bool {
+        false
+    }
 }
 
 /// The motion backend of our own world: OMPL's constrained spaces over FCL collision checking.
@@ -284,7 +290,16 @@ impl Run<'_> {
             .query_time
             .map_or(f64::INFINITY, |q| q - self.started.elapsed().as_secs_f64());
         let limit = self.opts.motion_time.min(left);
-        (limit >= MIN_MOTION_TIME).then_some(limit)
+        (limit >= MIN_MOTION_TIME && !self.backend.stopped()).then_some(limit)
+    }
+
+    /// Why [`Run::motion_limit`] said no: the backend stopped the query, or its time limit is spent.
+    fn limit_failure(&self) -> String {
+        if self.backend.stopped() {
+            "stopped by the motion backend (termination condition)".into()
+        } else {
+            "query time limit".into()
+        }
     }
 
     /// Plans one motion task within `limit` and lets the planner learn from it.
@@ -359,7 +374,7 @@ impl Run<'_> {
         let mut segments: Vec<Segment> = Vec::new();
         for attempt in 0..self.opts.max_attempts {
             let Some(limit) = self.motion_limit() else {
-                self.result.failure = Some("query time limit".into());
+                self.result.failure = Some(self.limit_failure());
                 return None;
             };
             self.result.attempts = attempt + 1;
@@ -435,7 +450,7 @@ impl Run<'_> {
     ) -> Option<Vec<Segment>> {
         for attempt in 0..self.opts.max_attempts {
             if self.motion_limit().is_none() {
-                self.result.failure = Some("query time limit".into());
+                self.result.failure = Some(self.limit_failure());
                 return None;
             }
             self.result.attempts = attempt + 1;
@@ -449,7 +464,7 @@ impl Run<'_> {
             let mut segments = Vec::new();
             for (i, task) in tasks.iter().enumerate() {
                 let Some(limit) = self.motion_limit() else {
-                    self.result.failure = Some("query time limit".into());
+                    self.result.failure = Some(self.limit_failure());
                     return None;
                 };
                 let r = self.plan(

@@ -33,10 +33,15 @@ find_package(Foliated 0.1 REQUIRED)
 #   atlas_guided     a stock OMPL planner sampling through foliated::GuidedStateSampler (C++ headers only)
 #   foliated_repmap  FoliatedRepMap on its own problem through include/foliated.h and FoliatedPlanner.h
 #   gmm_roundtrip    fit a GMM with options, read it, save and reload it (foliated.h and foliated.hpp)
+#   ompl_planner     FoliatedRepMap as an ompl::base::Planner: SimpleSetup, Benchmark, termination, misuse, leaks
+#   static_projection  a projection in libompl from an application that links the library (static: no
+#                    exported Eigen instantiations of ours may replace libompl's)
 set(FOLIATED_EXAMPLES
     atlas_guided
     foliated_repmap
     gmm_roundtrip
+    ompl_planner
+    static_projection
 )
 
 foreach(example IN LISTS FOLIATED_EXAMPLES)
@@ -45,8 +50,15 @@ foreach(example IN LISTS FOLIATED_EXAMPLES)
     if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
         target_compile_options(${example} PRIVATE -Wall -Wextra)
     endif()
-    add_test(NAME ${example} COMMAND ${example})
+    if(NOT example STREQUAL "ompl_planner")
+        add_test(NAME ${example} COMMAND ${example})
+    endif()
 endforeach()
+
+# ompl_planner writes the log of its ompl::tools::Benchmark (tests/cpp_client.rs loads it into a database).
+if(TARGET ompl_planner)
+    add_test(NAME ompl_planner COMMAND ompl_planner ${CMAKE_CURRENT_BINARY_DIR}/ompl_planner.log)
+endif()
 
 # The same example again, writing an OMPL benchmark log that ompl_benchmark_statistics reads.
 if(TARGET atlas_guided)

@@ -1,0 +1,358 @@
+// foliated::FoliatedRepMap as an ompl::base::Planner, used the OMPL way (include/foliated/FoliatedRepMap.h):
+//
+//   1. SimpleSetup::setPlanner with the plain, Atlas and MTG variants on the two-sphere problem: the path and
+//      its segments are checked here (on their spheres, free of the obstacles, meeting at intersections);
+//   2. the termination condition is honoured inside a motion task (a motion limit of 30 s, a condition of
+//      0.3 s);
+//   3. misuse throws ompl::Exception: a constraint of the wrong ambient dimension, a joint space of the wrong
+//      dimension or bounds, a missing constraint for a manifold not declared free, no start manifold;
+//   4. no growth over many solves: OMPL's list of live state spaces is the same after 40 solves as after one
+//      (the per-solve cycle Recorder -> SpaceInformation -> sampler allocator -> Recorder of issue 13);
+//   5. another motion planner (KPIECE1) through setMotionPlannerAllocator;
+//   6. ompl::tools::Benchmark::addPlanner with two variants, writing the log named by argv[1] (if any) that
+//      ompl_benchmark_statistics reads (tests/cpp_client.rs loads it).
+//
+// Exits non-zero on a failed check.
+
+#include <foliated/FoliatedRepMap.h>
+#include <ompl/base/spaces/RealVectorStateSpace.h>
+#include <ompl/geometric/SimpleSetup.h>
+#include <ompl/geometric/planners/kpiece/KPIECE1.h>
+#include <ompl/tools/benchmark/Benchmark.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <random>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "check.h"
+#include "spheres.h"
+
+namespace
+{
+namespace ob = ompl::base;
+namespace og = ompl::geometric;
+using check::expect;
+using namespace spheres;
+
+// The joint space of the problem, with the obstacles as its validity checker.
+og::SimpleSetupPtr joint_space()
+{
+    auto space = std::make_shared<ob::RealVectorStateSpace>(3);
+    space->setBounds(-2, 2);
+    auto ss = std::make_shared<og::SimpleSetup>(space);
+    ss->setStateValidityChecker([](const ob::State *s)
+                                { return free_of_obstacle(s->as<ob::RealVectorStateSpace::StateType>()->values); });
+    ob::ScopedState<> a(space), b(space);
+    for (int j = 0; j < 3; ++j)
+    {
+        a[j] = kStart[j];
+        b[j] = kGoal[j];
+    }
+    ss->setStartAndGoalStates(a, b);
+    return ss;
+}
+
+foliated::FoliatedRepMapPtr make(const og::SimpleSetupPtr &ss, const Spheres &p, const std::string &variant,
+                                 foliated::ManifoldMotion::ValidityFactory valid = validity())
+{
+    auto planner = std::make_shared<foliated::FoliatedRepMap>(ss->getSpaceInformation(), p.problem,
+                                                              variant.rfind("repmap", 0) == 0 ? &p.gmm : nullptr,
+                                                              constraints(), std::move(valid), variant);
+    planner->setStartManifold({0, 0});
+    planner->setGoalManifold({1, 0});
+    planner->setRange(0.3);
+    planner->setMaxAttempts(20);
+    planner->setSeed(3);
+    return planner;
+}
+
+template <typename F>
+bool throws_ompl(F &&f, const std::string &what)
+{
+    try
+    {
+        f();
+    }
+    catch (const ompl::Exception &e)
+    {
+        std::printf("%s: ompl::Exception: %s\n", what.c_str(), e.what());
+        return true;
+    }
+    catch (const std::exception &e)
+    {
+        std::printf("%s: other exception: %s\n", what.c_str(), e.what());
+        return false;
+    }
+    return false;
+}
+
+void simple_setup_solves(const Spheres &p)
+{
+    for (const std::string variant : {"repmap", "repmap-atlas", "mtg"})
+    {
+        auto ss = joint_space();
+        auto planner = make(ss, p, variant);
+        ss->setPlanner(planner);
+        const ob::PlannerStatus status = ss->solve(20.0);
+        std::printf("SimpleSetup, %s: %s, %zu segment(s), %zu path states\n", planner->getName().c_str(),
+                    status.asString().c_str(), planner->segments().size(),
+                    ss->haveSolutionPath() ? ss->getSolutionPath().getStateCount() : 0);
+        expect(status == ob::PlannerStatus::EXACT_SOLUTION, variant + ": no exact solution");
+        if (status != ob::PlannerStatus::EXACT_SOLUTION)
+            continue;
+        std::vector<foliated::Segment> segments;
+        for (const auto &s : planner->segments())
+        {
+            expect(s.constraint != nullptr, variant + ": a segment without its constraint");
+            segments.push_back({s.manifold, s.waypoints});
+        }
+        check_segments(segments, p.intersections, variant);
+        const og::PathGeometric &path = ss->getSolutionPath();
+        const double *first = path.getState(0)->as<ob::RealVectorStateSpace::StateType>()->values;
+        const double *last =
+            path.getState(path.getStateCount() - 1)->as<ob::RealVectorStateSpace::StateType>()->values;
+        expect(distance({first, first + 3}, kStart) < 1e-9 && distance({last, last + 3}, kGoal) < 1e-9,
+               variant + ": the path does not run from the start to the goal");
+        std::size_t waypoints = 0;
+        for (const auto &s : segments) waypoints += s.waypoints.size();
+        expect(path.getStateCount() == waypoints - (segments.size() - 1),
+               variant + ": the path is not the segments one after another");
+        ob::PlannerData data(ss->getSpaceInformation());
+        planner->getPlannerData(data);
+        expect(data.numVertices() == p.intersections.size() + 2 && data.numEdges() > 0,
+               variant + ": planner data is not the task graph");
+        expect(!planner->getPlannerProgressProperties().empty(), variant + ": no progress properties");
+        expect(planner->params().hasParam("motion_time") && planner->params().hasParam("max_attempts"),
+               variant + ": parameters not declared");
+        if (variant != "mtg")
+        {
+            expect(planner->params().setParam("sample_ratio", "0.5"), variant + ": sample_ratio not set");
+            expect(std::abs(planner->getTunable("sample_ratio") - 0.5) < 1e-12, variant + ": sample_ratio");
+            expect(throws_ompl([&] { planner->params().setParam("sample_ratio", "1.5"); }, "sample_ratio 1.5"),
+                   variant + ": sample_ratio 1.5 accepted");
+        }
+    }
+}
+
+void termination_condition_is_honoured_inside_a_motion_task(const Spheres &p)
+{
+    auto ss = joint_space();
+    // The goal sphere walled off beyond x = 0.3, the goal itself excepted: the motion task into it runs until
+    // its limit, or the termination condition.
+    auto planner = make(ss, p, "repmap",
+                        validity([](const double *q)
+                                 { return free_of_obstacle(q) && (q[0] < 0.3 || distance({q, q + 3}, kGoal) < 1e-9); }));
+    planner->setMotionTime(30.0);
+    ss->setPlanner(planner);
+    const double limit = 0.3;
+    const auto t0 = std::chrono::steady_clock::now();
+    const ob::PlannerStatus status = ss->solve(limit);
+    const double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    std::printf("termination condition of %.2f s with a 30 s motion limit: %s after %.3f s (%.0f ms late)\n",
+                limit, status.asString().c_str(), took, (took - limit) * 1e3);
+    expect(status != ob::PlannerStatus::EXACT_SOLUTION, "the walled-off goal was reached");
+    // 50 ms is the target; the bound leaves room for a loaded machine.
+    expect(took < limit + 0.25, "the solve overshot its termination condition by " +
+                                    std::to_string(took - limit) + " s");
+}
+
+// |x_{0,1}| - 1 = 0 on a 2-dimensional ambient space: the wrong dimension for the 3-joint problem.
+class Circle2 : public ob::Constraint
+{
+public:
+    Circle2() : ob::Constraint(2, 1) {}
+    void function(const Eigen::Ref<const Eigen::VectorXd> &x, Eigen::Ref<Eigen::VectorXd> out) const override
+    {
+        out[0] = x.norm() - 1.0;
+    }
+};
+
+void misuse_throws(const Spheres &p)
+{
+    expect(throws_ompl(
+               [&]
+               {
+                   auto ss = joint_space();
+                   auto planner = std::make_shared<foliated::FoliatedRepMap>(
+                       ss->getSpaceInformation(), p.problem, &p.gmm,
+                       [](const foliated_manifold &) -> ob::ConstraintPtr { return std::make_shared<Circle2>(); },
+                       validity(), "repmap");
+                   planner->setStartManifold({0, 0});
+                   planner->setGoalManifold({1, 0});
+                   ss->setPlanner(planner);
+                   ss->solve(5.0);
+               },
+               "ambient dimension 2 on a 3-joint problem"),
+           "a constraint of the wrong ambient dimension does not throw ompl::Exception");
+    expect(throws_ompl(
+               [&]
+               {
+                   auto space = std::make_shared<ob::RealVectorStateSpace>(2);
+                   space->setBounds(-2, 2);
+                   auto si = std::make_shared<ob::SpaceInformation>(space);
+                   foliated::FoliatedRepMap planner(si, p.problem, &p.gmm, constraints(), validity());
+               },
+               "a joint space of dimension 2"),
+           "a joint space of the wrong dimension does not throw ompl::Exception");
+    expect(throws_ompl(
+               [&]
+               {
+                   auto space = std::make_shared<ob::RealVectorStateSpace>(3);
+                   space->setBounds(-3, 3);
+                   auto si = std::make_shared<ob::SpaceInformation>(space);
+                   foliated::FoliatedRepMap planner(si, p.problem, &p.gmm, constraints(), validity());
+               },
+               "joint bounds of [-3, 3]"),
+           "joint bounds other than the problem's do not throw ompl::Exception");
+    expect(throws_ompl(
+               [&]
+               {
+                   auto ss = joint_space();
+                   auto planner = std::make_shared<foliated::FoliatedRepMap>(
+                       ss->getSpaceInformation(), p.problem, &p.gmm,
+                       [](const foliated_manifold &) -> ob::ConstraintPtr { return nullptr; }, validity());
+                   planner->setStartManifold({0, 0});
+                   planner->setGoalManifold({1, 0});
+                   ss->setPlanner(planner);
+                   ss->solve(5.0);
+               },
+               "a nullptr constraint"),
+           "a nullptr constraint for a manifold not declared free does not throw ompl::Exception");
+    expect(throws_ompl(
+               [&]
+               {
+                   auto ss = joint_space();
+                   auto planner = std::make_shared<foliated::FoliatedRepMap>(ss->getSpaceInformation(), p.problem,
+                                                                             &p.gmm, constraints(), validity());
+                   ss->setPlanner(planner);
+                   ss->solve(5.0);
+               },
+               "no start manifold"),
+           "solve without setStartManifold does not throw ompl::Exception");
+    expect(throws_ompl(
+               [&]
+               {
+                   auto ss = joint_space();
+                   auto planner = make(ss, p, "repmap");
+                   planner->setGoalManifold({1, 7});
+               },
+               "manifold <1, 7>"),
+           "a manifold outside the problem does not throw ompl::Exception");
+}
+
+std::size_t live_state_spaces()
+{
+    std::ostringstream out;
+    ob::StateSpace::List(out);
+    std::size_t lines = 0;
+    for (char c : out.str()) lines += c == '\n' ? 1 : 0;
+    return lines;
+}
+
+long rss_kb()
+{
+    std::ifstream status("/proc/self/status");
+    std::string line;
+    while (std::getline(status, line))
+        if (line.rfind("VmRSS:", 0) == 0)
+            return std::stol(line.substr(6));
+    return -1;
+}
+
+void no_growth_over_many_solves(const Spheres &p)
+{
+    auto ss = joint_space();
+    auto planner = make(ss, p, "mtg");
+    ss->setPlanner(planner);
+    ss->solve(10.0);
+    const std::size_t spaces = live_state_spaces();
+    const long rss = rss_kb();
+    const std::size_t tasks = planner->getPlannerProgressProperties().size();
+    const int solves = 40;
+    int solved = 0;
+    for (int i = 0; i < solves; ++i)
+    {
+        ss->clear();
+        solved += ss->solve(10.0) == ob::PlannerStatus::EXACT_SOLUTION ? 1 : 0;
+    }
+    const std::size_t spaces_after = live_state_spaces();
+    std::printf("%d solves (%d solved): live state spaces %zu -> %zu, RSS %ld -> %ld kB\n", solves, solved,
+                spaces, spaces_after, rss, rss_kb());
+    expect(tasks == 3, "progress properties");
+    expect(solved > solves / 2, "most solves solve");
+    expect(spaces_after <= spaces, "state spaces outlive their solves: " + std::to_string(spaces) + " -> " +
+                                       std::to_string(spaces_after));
+}
+
+void another_motion_planner(const Spheres &p)
+{
+    auto ss = joint_space();
+    auto planner = make(ss, p, "repmap");
+    planner->setMotionPlannerAllocator([](const ob::SpaceInformationPtr &si)
+                                       { return std::make_shared<og::KPIECE1>(si); });
+    ss->setPlanner(planner);
+    const ob::PlannerStatus status = ss->solve(20.0);
+    std::printf("repmap with KPIECE1 motions: %s\n", status.asString().c_str());
+    expect(status == ob::PlannerStatus::EXACT_SOLUTION, "repmap with KPIECE1 motions: no solution");
+    if (status == ob::PlannerStatus::EXACT_SOLUTION)
+    {
+        std::vector<foliated::Segment> segments;
+        for (const auto &s : planner->segments()) segments.push_back({s.manifold, s.waypoints});
+        check_segments(segments, p.intersections, "KPIECE1");
+    }
+}
+
+void benchmark(const Spheres &p, const char *log)
+{
+    auto ss = joint_space();
+    ompl::tools::Benchmark b(*ss, "foliated_two_spheres");
+    b.addPlanner(make(ss, p, "repmap"));
+    b.addPlanner(make(ss, p, "mtg"));
+    // A multi-manifold path must not be shortcut in the joint space (it would leave the manifolds).
+    ompl::tools::Benchmark::Request request(10.0, 4096.0, 3, 0.05, false, false, false);
+    b.benchmark(request);
+    const auto &e = b.getRecordedExperimentData();
+    expect(e.planners.size() == 2, "two planners benchmarked");
+    for (const auto &planner : e.planners)
+    {
+        std::size_t solved = 0;
+        for (const auto &run : planner.runs)
+        {
+            const auto it = run.find("solved BOOLEAN");
+            solved += it != run.end() && it->second == "1" ? 1 : 0;
+        }
+        std::printf("benchmark %s: %zu of %zu runs solved\n", planner.name.c_str(), solved, planner.runs.size());
+        expect(planner.runs.size() == 3 && solved >= 2, planner.name + ": runs not solved");
+    }
+    if (log != nullptr)
+        expect(b.saveResultsToFile(log), std::string("cannot write ") + log);
+}
+}  // namespace
+
+int main(int argc, char **argv)
+{
+    ompl::msg::setLogLevel(ompl::msg::LOG_WARN);
+    try
+    {
+        const Spheres p = make_spheres();
+        simple_setup_solves(p);
+        termination_condition_is_honoured_inside_a_motion_task(p);
+        misuse_throws(p);
+        no_growth_over_many_solves(p);
+        another_motion_planner(p);
+        benchmark(p, argc > 1 ? argv[1] : nullptr);
+    }
+    catch (const std::exception &e)
+    {
+        std::fprintf(stderr, "FAILED: exception: %s\n", e.what());
+        ++check::failures;
+    }
+    if (check::failures > 0)
+        std::fprintf(stderr, "%d check(s) failed\n", check::failures);
+    return check::failures == 0 ? 0 : 1;
+}
