@@ -335,7 +335,8 @@ extern "C"
 
     /** The application's motion planner: plan `task` (read it with foliated_motion_task_*), record the
        outcome in `result` (foliated_motion_result_*), return FOLIATED_OK. FOLIATED_STOPPED ends the query
-       without error (no further motion task); any other status aborts the query with that status. It must not throw or longjmp across the library. */
+       without error (no further motion task); any other status aborts the query with that status. It must not
+       throw or longjmp across the library. */
     typedef foliated_status (*foliated_motion_fn)(void *user_data, const foliated_motion_task *task,
                                                   foliated_motion_result *result);
 

@@ -36,14 +36,14 @@ namespace foliated
 {
 /** \brief Checks that \a lower and \a upper are the joint bounds of \a problem; throws ompl::Exception naming
     the first joint that differs. */
-inline void checkBounds(const Problem &problem, const std::vector<double> &lower, const std::vector<double> &upper,
-                        const std::string &who)
+inline void checkBounds(const Problem &problem, const std::vector<double> &lower,
+                        const std::vector<double> &upper, const std::string &who)
 {
     const std::size_t n = problem.info().dof;
     if (lower.size() != n || upper.size() != n)
         throw ompl::Exception(who + ": bounds of " + std::to_string(lower.size()) + " and " +
-                              std::to_string(upper.size()) + " values, but the problem has " + std::to_string(n) +
-                              " joints");
+                              std::to_string(upper.size()) + " values, but the problem has " +
+                              std::to_string(n) + " joints");
     std::vector<double> lo(n), hi(n);
     check(foliated_problem_bounds(problem.get(), lo.data(), hi.data(), n));
     for (std::size_t j = 0; j < n; ++j)

@@ -59,7 +59,8 @@ struct RepMapSegment
     1), `max_attempts` (motion tasks of the authors' loop, default 50), `range` (RRT-Connect's, 0 = OMPL's
     choice), `rho` (radius of the tangent balls chart points are drawn from, default 0.4), `seed` (of the
     first solve; each solve adds one), `keep_experience` (0/1), and for the `repmap*` variants the tunables
-    of foliated_planner_set_param (`sample_ratio`, the penalties `p_small`, `p_large`, `failure_penalty`, ...).
+    of foliated_planner_set_param (`sample_ratio`, the penalties `p_small`, `p_large`, `failure_penalty`,
+   ...).
 
     @par External documentation
     "Motion Planning in Foliated Manifolds using Repetition Roadmap" (the project's `paper/`). */
@@ -104,30 +105,34 @@ public:
         specs_.directed = true;
         specs_.canReportIntermediateSolutions = false;
 
-        declareParam<double>("motion_time", this, &FoliatedRepMap::setMotionTime, &FoliatedRepMap::getMotionTime,
-                             "0.01:0.1:10.");
+        declareParam<double>("motion_time", this, &FoliatedRepMap::setMotionTime,
+                             &FoliatedRepMap::getMotionTime, "0.01:0.1:10.");
         declareParam<unsigned int>("max_attempts", this, &FoliatedRepMap::setMaxAttempts,
                                    &FoliatedRepMap::getMaxAttempts, "1:1:500");
-        declareParam<double>("range", this, &FoliatedRepMap::setRange, &FoliatedRepMap::getRange, "0.:0.05:5.");
+        declareParam<double>("range", this, &FoliatedRepMap::setRange, &FoliatedRepMap::getRange,
+                             "0.:0.05:5.");
         declareParam<double>("rho", this, &FoliatedRepMap::setChartRadius, &FoliatedRepMap::getChartRadius,
                              "0.05:0.05:2.");
-        declareParam<unsigned int>("seed", this, &FoliatedRepMap::setSeed, &FoliatedRepMap::getSeed, "0:1:1000");
+        declareParam<unsigned int>("seed", this, &FoliatedRepMap::setSeed, &FoliatedRepMap::getSeed,
+                                   "0:1:1000");
         declareParam<bool>("keep_experience", this, &FoliatedRepMap::setKeepExperience,
                            &FoliatedRepMap::getKeepExperience, "0,1");
         if (variant_.rfind("repmap", 0) == 0)
-            for (const char *name : {"sample_ratio", "p_small", "p_large", "failure_penalty", "within_cost",
-                                     "intersection_cost", "atlas_similarity", "dynamic_threshold",
-                                     "dynamic_growth", "dynamic_initial"})
+            for (const char *name :
+                 {"sample_ratio", "p_small", "p_large", "failure_penalty", "within_cost", "intersection_cost",
+                  "atlas_similarity", "dynamic_threshold", "dynamic_growth", "dynamic_initial"})
             {
                 const std::string key = name;
                 params_.declareParam<double>(
-                    key, [this, key](double v) { setTunable(key, v); }, [this, key] { return getTunable(key); });
+                    key, [this, key](double v) { setTunable(key, v); },
+                    [this, key] { return getTunable(key); });
             }
 
         addPlannerProgressProperty("attempts INTEGER", [this] { return std::to_string(attempts_.load()); });
-        addPlannerProgressProperty("motion tasks INTEGER",
-                                   [this] { return std::to_string(motion_.motionTasks() - tasksBefore_.load()); });
-        addPlannerProgressProperty("roadmap nodes INTEGER", [this] { return std::to_string(roadmap_.load()); });
+        addPlannerProgressProperty("motion tasks INTEGER", [this]
+                                   { return std::to_string(motion_.motionTasks() - tasksBefore_.load()); });
+        addPlannerProgressProperty("roadmap nodes INTEGER",
+                                   [this] { return std::to_string(roadmap_.load()); });
     }
 
     ~FoliatedRepMap() override = default;
@@ -197,8 +202,7 @@ public:
     double getTunable(const std::string &name) const
     {
         double v = 0.0;
-        const foliated_status s =
-            foliated_planner_get_param(planner_.get(), name.c_str(), &v);
+        const foliated_status s = foliated_planner_get_param(planner_.get(), name.c_str(), &v);
         if (s != FOLIATED_OK)
             throw ompl::Exception(getName() + ": " + foliated_last_error());
         return v;
@@ -221,7 +225,8 @@ public:
         namespace ob = ompl::base;
         checkValidity();
         if (!startSet_ || !goalSet_)
-            throw ompl::Exception(getName() + ": call setStartManifold() and setGoalManifold() before solve()");
+            throw ompl::Exception(getName() +
+                                  ": call setStartManifold() and setGoalManifold() before solve()");
         if (pdef_->getStartStateCount() == 0)
             throw ompl::Exception(getName() + ": the problem definition has no start state");
         if (pdef_->getStartStateCount() > 1)
@@ -248,8 +253,8 @@ public:
         ++solves_;
         tasksBefore_ = motion_.motionTasks();
         attempts_ = 0;
-        OMPL_INFORM("%s: planning from manifold <%zu, %zu> to <%zu, %zu>", getName().c_str(), start_.foliation,
-                    start_.co_parameter, goal_.foliation, goal_.co_parameter);
+        OMPL_INFORM("%s: planning from manifold <%zu, %zu> to <%zu, %zu>", getName().c_str(),
+                    start_.foliation, start_.co_parameter, goal_.foliation, goal_.co_parameter);
         const Solution solution = motion_.run(
             [&](foliated_motion_fn fn, void *user, foliated_solution **out)
             {
@@ -287,14 +292,15 @@ public:
         }
         si_->freeState(state);
         OMPL_INFORM("%s: solved with %zu segment(s) after %zu attempt(s), %zu motion task(s), %.3f s",
-                    getName().c_str(), segments_.size(), info.attempts, info.motion_tasks, info.planning_time_s);
+                    getName().c_str(), segments_.size(), info.attempts, info.motion_tasks,
+                    info.planning_time_s);
         pdef_->addSolutionPath(path, false, 0.0, getName());
         return ob::PlannerStatus::EXACT_SOLUTION;
     }
 
     /** \brief The task graph: a vertex per intersection (its configuration; tag = its index), the start and
-        goal states of the problem definition (tagged -1 and -2), and an edge between two of them that lie in a
-        common manifold, weighted by their joint-space distance. Properties `manifold <v>` name the vertices'
+        goal states of the problem definition (tagged -1 and -2), and an edge between two of them that lie in
+       a common manifold, weighted by their joint-space distance. Properties `manifold <v>` name the vertices'
         manifolds. */
     void getPlannerData(ompl::base::PlannerData &data) const override
     {
@@ -383,12 +389,14 @@ private:
 
     /** The lower (\a low) or upper bounds of \a si's joint space, checked against \a problem's (when given).
      */
-    static std::vector<double> bounds(const ompl::base::SpaceInformationPtr &si, const Problem *problem, bool low)
+    static std::vector<double> bounds(const ompl::base::SpaceInformationPtr &si, const Problem *problem,
+                                      bool low)
     {
         const auto *rv = dynamic_cast<const ompl::base::RealVectorStateSpace *>(si->getStateSpace().get());
         if (rv == nullptr)
-            throw ompl::Exception("foliated::FoliatedRepMap: the space information must be over a "
-                                  "RealVectorStateSpace (the joint space)");
+            throw ompl::Exception(
+                "foliated::FoliatedRepMap: the space information must be over a "
+                "RealVectorStateSpace (the joint space)");
         const auto &b = rv->getBounds();
         if (problem != nullptr)
         {
@@ -401,7 +409,8 @@ private:
         }
         return low ? b.low : b.high;
     }
-    static std::vector<double> bounds(const ompl::base::SpaceInformationPtr &si, const Problem &problem, bool low)
+    static std::vector<double> bounds(const ompl::base::SpaceInformationPtr &si, const Problem &problem,
+                                      bool low)
     {
         return bounds(si, &problem, low);
     }

@@ -111,8 +111,9 @@ public:
     void raw(const double *q, bool onManifold) override
     {
         const bool valid = isValid(q);
-        const int status = !valid ? FOLIATED_SAMPLE_ENV_COLLISION
-                                  : (onManifold ? FOLIATED_SAMPLE_VALID : FOLIATED_SAMPLE_CONSTRAINT_VIOLATED);
+        const int status = !valid
+                               ? FOLIATED_SAMPLE_ENV_COLLISION
+                               : (onManifold ? FOLIATED_SAMPLE_VALID : FOLIATED_SAMPLE_CONSTRAINT_VIOLATED);
         foliated_motion_result_add_sample(r_, q, n_, FOLIATED_STAGE_BEFORE, status);
     }
 
@@ -203,7 +204,8 @@ class GuardedMotionValidator : public ompl::base::MotionValidator
 {
 public:
     explicit GuardedMotionValidator(const ompl::base::SpaceInformationPtr &si)
-        : ompl::base::MotionValidator(si), inner_(std::make_shared<ompl::base::ConstrainedMotionValidator>(si))
+        : ompl::base::MotionValidator(si),
+          inner_(std::make_shared<ompl::base::ConstrainedMotionValidator>(si))
     {
     }
 
@@ -249,8 +251,8 @@ inline std::string manifoldName(const foliated_manifold &m)
     validity checkers: the C++ side of foliated_planner_solve_with, shared by FoliatedPlanner and
     FoliatedRepMap.
 
-    Each task is planned in a ProjectedStateSpace, or an AtlasStateSpace when the task planner asks for an atlas
-    (the `repmap-atlas*` variants), over the joint bounds; or in the joint space itself for a manifold
+    Each task is planned in a ProjectedStateSpace, or an AtlasStateSpace when the task planner asks for an
+   atlas (the `repmap-atlas*` variants), over the joint bounds; or in the joint space itself for a manifold
     declared free. The motion planner is RRT-Connect unless setPlannerAllocator() gives another OMPL planner
     (KPIECE1, BiTRRT, PRM, ...). It samples through GuidedStateSampler from the task's guidance
     (TaskGuidance), and every sample is reported with its status (TaskRecorder). Paths are interpolated and
@@ -275,7 +277,8 @@ public:
           upper_(std::move(upper))
     {
         if (!constraints_ || !validity_)
-            throw ompl::Exception("foliated::ManifoldMotion: the constraint and validity factories are required");
+            throw ompl::Exception(
+                "foliated::ManifoldMotion: the constraint and validity factories are required");
         if (lower_.size() != upper_.size() || lower_.empty())
             throw ompl::Exception("foliated::ManifoldMotion: joint bounds of different or zero length (" +
                                   std::to_string(lower_.size()) + " lower, " + std::to_string(upper_.size()) +
@@ -363,8 +366,8 @@ public:
             if (constraint->getAmbientDimension() != n)
                 throw ompl::Exception("foliated: the constraint of manifold " +
                                       detail::manifoldName(info.manifold) + " has ambient dimension " +
-                                      std::to_string(constraint->getAmbientDimension()) + ", but the problem has " +
-                                      std::to_string(n) + " joints");
+                                      std::to_string(constraint->getAmbientDimension()) +
+                                      ", but the problem has " + std::to_string(n) + " joints");
             if (constraint->getCoDimension() == 0 || constraint->getCoDimension() >= n)
                 throw ompl::Exception("foliated: the constraint of manifold " +
                                       detail::manifoldName(info.manifold) + " has co-dimension " +
@@ -401,7 +404,8 @@ public:
         }
         else
         {
-            auto s = std::make_shared<WithStateSampler<ob::RealVectorStateSpace>>(static_cast<unsigned int>(n));
+            auto s =
+                std::make_shared<WithStateSampler<ob::RealVectorStateSpace>>(static_cast<unsigned int>(n));
             s->setBounds(bounds);
             hook = s.get();
             space = s;
@@ -450,8 +454,8 @@ public:
                 }
                 catch (const ompl::Exception &e)
                 {
-                    foliated_motion_result_set_failure(result, (std::string("atlas chart at an endpoint: ") +
-                                                                e.what()).c_str());
+                    foliated_motion_result_set_failure(
+                        result, (std::string("atlas chart at an endpoint: ") + e.what()).c_str());
                     return FOLIATED_OK;
                 }
             }
@@ -486,8 +490,9 @@ public:
         if (info.charts > 0)
             source->setCharts(usable, atlas != nullptr ? atlas->getRho_s() : rho_);
         auto recorder = std::make_shared<TaskRecorder>(result, si.get(), n, guard->inner());
-        hook->setSamplerAllocator([source, charts, recorder](const ob::StateSpace *s)
-                                  { return std::make_shared<GuidedStateSampler>(s, source, charts, recorder); });
+        hook->setSamplerAllocator(
+            [source, charts, recorder](const ob::StateSpace *s)
+            { return std::make_shared<GuidedStateSampler>(s, source, charts, recorder); });
         // Whatever happens below, the space forgets the allocator (and with it the recorder) on the way out.
         struct Unhook
         {
@@ -553,7 +558,8 @@ public:
             }
             if (constraint && !constraint->isSatisfied(Eigen::Map<const Eigen::VectorXd>(x, N)))
             {
-                foliated_motion_result_set_failure(result, "an interpolated state of the path is off the manifold");
+                foliated_motion_result_set_failure(result,
+                                                   "an interpolated state of the path is off the manifold");
                 return FOLIATED_OK;
             }
             flat.insert(flat.end(), x, x + n);
@@ -572,7 +578,8 @@ private:
         auto *me = static_cast<ManifoldMotion *>(self);
         try
         {
-            static const ompl::base::PlannerTerminationCondition never = ompl::base::plannerNonTerminatingCondition();
+            static const ompl::base::PlannerTerminationCondition never =
+                ompl::base::plannerNonTerminatingCondition();
             return me->plan(task, result, me->stop_ != nullptr ? *me->stop_ : never);
         }
         catch (...)

@@ -45,8 +45,9 @@ og::SimpleSetupPtr joint_space()
     auto space = std::make_shared<ob::RealVectorStateSpace>(3);
     space->setBounds(-2, 2);
     auto ss = std::make_shared<og::SimpleSetup>(space);
-    ss->setStateValidityChecker([](const ob::State *s)
-                                { return free_of_obstacle(s->as<ob::RealVectorStateSpace::StateType>()->values); });
+    ss->setStateValidityChecker(
+        [](const ob::State *s)
+        { return free_of_obstacle(s->as<ob::RealVectorStateSpace::StateType>()->values); });
     ob::ScopedState<> a(space), b(space);
     for (int j = 0; j < 3; ++j)
     {
@@ -60,9 +61,9 @@ og::SimpleSetupPtr joint_space()
 foliated::FoliatedRepMapPtr make(const og::SimpleSetupPtr &ss, const Spheres &p, const std::string &variant,
                                  foliated::ManifoldMotion::ValidityFactory valid = validity())
 {
-    auto planner = std::make_shared<foliated::FoliatedRepMap>(ss->getSpaceInformation(), p.problem,
-                                                              variant.rfind("repmap", 0) == 0 ? &p.gmm : nullptr,
-                                                              constraints(), std::move(valid), variant);
+    auto planner = std::make_shared<foliated::FoliatedRepMap>(
+        ss->getSpaceInformation(), p.problem, variant.rfind("repmap", 0) == 0 ? &p.gmm : nullptr,
+        constraints(), std::move(valid), variant);
     planner->setStartManifold({0, 0});
     planner->setGoalManifold({1, 0});
     planner->setRange(0.3);
@@ -133,8 +134,9 @@ void simple_setup_solves(const Spheres &p)
         {
             expect(planner->params().setParam("sample_ratio", "0.5"), variant + ": sample_ratio not set");
             expect(std::abs(planner->getTunable("sample_ratio") - 0.5) < 1e-12, variant + ": sample_ratio");
-            expect(throws_ompl([&] { planner->params().setParam("sample_ratio", "1.5"); }, "sample_ratio 1.5"),
-                   variant + ": sample_ratio 1.5 accepted");
+            expect(
+                throws_ompl([&] { planner->params().setParam("sample_ratio", "1.5"); }, "sample_ratio 1.5"),
+                variant + ": sample_ratio 1.5 accepted");
         }
     }
 }
@@ -144,9 +146,12 @@ void termination_condition_is_honoured_inside_a_motion_task(const Spheres &p)
     auto ss = joint_space();
     // The goal sphere walled off beyond x = 0.3, the goal itself excepted: the motion task into it runs until
     // its limit, or the termination condition.
-    auto planner = make(ss, p, "repmap",
-                        validity([](const double *q)
-                                 { return free_of_obstacle(q) && (q[0] < 0.3 || distance({q, q + 3}, kGoal) < 1e-9); }));
+    auto planner =
+        make(ss, p, "repmap",
+             validity(
+                 [](const double *q) {
+                     return free_of_obstacle(q) && (q[0] < 0.3 || distance({q, q + 3}, kGoal) < 1e-9);
+                 }));
     planner->setMotionTime(30.0);
     ss->setPlanner(planner);
     const double limit = 0.3;
@@ -157,8 +162,8 @@ void termination_condition_is_honoured_inside_a_motion_task(const Spheres &p)
                 limit, status.asString().c_str(), took, (took - limit) * 1e3);
     expect(status != ob::PlannerStatus::EXACT_SOLUTION, "the walled-off goal was reached");
     // 50 ms is the target; the bound leaves room for a loaded machine.
-    expect(took < limit + 0.25, "the solve overshot its termination condition by " +
-                                    std::to_string(took - limit) + " s");
+    expect(took < limit + 0.25,
+           "the solve overshot its termination condition by " + std::to_string(took - limit) + " s");
 }
 
 // |x_{0,1}| - 1 = 0 on a 2-dimensional ambient space: the wrong dimension for the 3-joint problem.
@@ -180,7 +185,8 @@ void misuse_throws(const Spheres &p)
                    auto ss = joint_space();
                    auto planner = std::make_shared<foliated::FoliatedRepMap>(
                        ss->getSpaceInformation(), p.problem, &p.gmm,
-                       [](const foliated_manifold &) -> ob::ConstraintPtr { return std::make_shared<Circle2>(); },
+                       [](const foliated_manifold &) -> ob::ConstraintPtr
+                       { return std::make_shared<Circle2>(); },
                        validity(), "repmap");
                    planner->setStartManifold({0, 0});
                    planner->setGoalManifold({1, 0});
@@ -227,8 +233,8 @@ void misuse_throws(const Spheres &p)
                [&]
                {
                    auto ss = joint_space();
-                   auto planner = std::make_shared<foliated::FoliatedRepMap>(ss->getSpaceInformation(), p.problem,
-                                                                             &p.gmm, constraints(), validity());
+                   auto planner = std::make_shared<foliated::FoliatedRepMap>(
+                       ss->getSpaceInformation(), p.problem, &p.gmm, constraints(), validity());
                    ss->setPlanner(planner);
                    ss->solve(5.0);
                },
@@ -326,7 +332,8 @@ void benchmark(const Spheres &p, const char *log)
             const auto it = run.find("solved BOOLEAN");
             solved += it != run.end() && it->second == "1" ? 1 : 0;
         }
-        std::printf("benchmark %s: %zu of %zu runs solved\n", planner.name.c_str(), solved, planner.runs.size());
+        std::printf("benchmark %s: %zu of %zu runs solved\n", planner.name.c_str(), solved,
+                    planner.runs.size());
         expect(planner.runs.size() == 3 && solved >= 2, planner.name + ": runs not solved");
     }
     if (log != nullptr)

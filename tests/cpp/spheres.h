@@ -6,11 +6,11 @@
 #define FOLIATED_TESTS_SPHERES_H_
 
 #include <foliated/ManifoldMotion.h>
-#include <foliated/foliated.hpp>
 #include <ompl/base/Constraint.h>
 
 #include <Eigen/Core>
 #include <cmath>
+#include <foliated/foliated.hpp>
 #include <memory>
 #include <random>
 #include <string>
@@ -48,7 +48,8 @@ private:
 
 inline const Sphere kLeft{Eigen::Vector3d(-0.5, 0, 0), 1.0};
 inline const Sphere kRight[2] = {{Eigen::Vector3d(0.5, 0, 0), 1.0}, {Eigen::Vector3d(0.5, 0, 0), 0.8}};
-inline const Eigen::Vector3d kObstacles[2] = {Eigen::Vector3d(-1.0, 0.0, 0.1), Eigen::Vector3d(-0.5, 0.0, 1.0)};
+inline const Eigen::Vector3d kObstacles[2] = {Eigen::Vector3d(-1.0, 0.0, 0.1),
+                                              Eigen::Vector3d(-0.5, 0.0, 1.0)};
 inline const double kObstacleRadius = 0.4;
 inline const std::vector<double> kLower{-2, -2, -2}, kUpper{2, 2, 2};
 inline const std::vector<double> kStart{-1.5, 0, 0}, kGoal{1.5, 0, 0};
@@ -135,7 +136,8 @@ inline foliated::ManifoldMotion::ConstraintFactory constraints()
     { return std::make_shared<SphereConstraint>(sphere_of(m)); };
 }
 
-inline foliated::ManifoldMotion::ValidityFactory validity(std::function<bool(const double *)> valid = free_of_obstacle)
+inline foliated::ManifoldMotion::ValidityFactory validity(
+    std::function<bool(const double *)> valid = free_of_obstacle)
 {
     return [valid](const ompl::base::SpaceInformationPtr &si, const foliated_manifold &)
     { return std::make_shared<foliated::ConfigurationValidityChecker>(si, valid); };
@@ -152,14 +154,16 @@ inline void check_segments(const std::vector<foliated::Segment> &segments,
         return;
     expect(segments.front().manifold == (foliated_manifold{0, 0}), planner + ": does not start on the left");
     expect(segments.back().manifold == (foliated_manifold{1, 0}), planner + ": does not end on the right");
-    expect(distance(segments.front().waypoints.front(), kStart) < 1e-9, planner + ": does not begin at the start");
+    expect(distance(segments.front().waypoints.front(), kStart) < 1e-9,
+           planner + ": does not begin at the start");
     expect(distance(segments.back().waypoints.back(), kGoal) < 1e-9, planner + ": does not end at the goal");
     for (size_t i = 0; i < segments.size(); ++i)
     {
         const Sphere &sp = sphere_of(segments[i].manifold);
         for (const auto &q : segments[i].waypoints)
         {
-            const double off = std::abs((Eigen::Map<const Eigen::Vector3d>(q.data()) - sp.centre).norm() - sp.radius);
+            const double off =
+                std::abs((Eigen::Map<const Eigen::Vector3d>(q.data()) - sp.centre).norm() - sp.radius);
             expect(off < 1e-3, planner + ": a waypoint is off its sphere by " + std::to_string(off));
             expect(free_of_obstacle(q.data()), planner + ": a waypoint is inside the obstacle");
         }
