@@ -405,11 +405,14 @@ impl MotionBackend for Callback {
     }
 }
 
+/// The start and goal of one solve, read from the planner's problem (or checked against it).
+type Endpoints<'a> = &'a dyn Fn(&foliated_problem) -> Result<(Endpoint, Endpoint), Fail>;
+
 /// Solves from `endpoints` (a query of the problem, or the start and goal given by the caller)
 /// through the application's motion callback; the body of both `solve_with` functions.
 unsafe fn solve_through_callback(
     planner: *mut foliated_planner,
-    endpoints: &dyn Fn(&foliated_problem) -> Result<(Endpoint, Endpoint), Fail>,
+    endpoints: Endpoints<'_>,
     options: *const foliated_options,
     motion: foliated_motion_fn,
     user_data: *mut c_void,
