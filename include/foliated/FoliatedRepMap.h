@@ -300,8 +300,8 @@ public:
 
     /** \brief The task graph: a vertex per intersection (its configuration; tag = its index), the start and
         goal states of the problem definition (tagged -1 and -2), and an edge between two of them that lie in
-       a common manifold, weighted by their joint-space distance. Properties `manifold <v>` name the vertices'
-        manifolds. */
+       a common manifold, weighted by their joint-space distance (no PlannerData properties: Benchmark copies
+       them into its run properties, whose names must carry a type). */
     void getPlannerData(ompl::base::PlannerData &data) const override
     {
         namespace ob = ompl::base;
@@ -338,9 +338,6 @@ public:
                                    : n.tag == -2 ? data.addGoalVertex(ob::PlannerDataVertex(n.state, n.tag))
                                                  : data.addVertex(ob::PlannerDataVertex(n.state, n.tag));
             index.push_back(v);
-            std::string in;
-            for (const auto &m : n.in) in += (in.empty() ? "" : " ") + detail::manifoldName(m);
-            data.properties["manifold " + std::to_string(v)] = in;
         }
         for (std::size_t a = 0; a < nodes.size(); ++a)
             for (std::size_t b = a + 1; b < nodes.size(); ++b)
