@@ -73,6 +73,16 @@ fn first_tasks_have_every_candidate_intersection_as_a_goal() {
                 .filter(|(_, m)| *m == next)
                 .count();
             assert_eq!(task.goals.len(), all, "{name}");
+        } else {
+            // FoliatedRepMap (branch-aware by default): no goal into a dead end when some goal
+            // is not one.
+            let dead = problem.dead_ends();
+            if task.goals.iter().any(|g| !dead[g.exit.unwrap()]) {
+                assert!(
+                    task.goals.iter().all(|g| !dead[g.exit.unwrap()]),
+                    "{name}: a goal into a dead end"
+                );
+            }
         }
         // The whole-lead loop's tasks have one goal each and chain.
         let lead = p.lead(&start, &goal);

@@ -288,10 +288,9 @@ fn repmap_aims_a_grasp_manifold_task_only_at_exits_on_its_entry_branch() {
         },
         q: vec![0.0],
     };
-    let exits = |branches: bool| -> Vec<usize> {
+    let exits_with = |branches: bool, params: RepMapParams| -> Vec<usize> {
         let problem = branched_problem(branches);
-        let mut planner =
-            by_name("repmap", &problem, Some(&gmm), &RepMapParams::default()).unwrap();
+        let mut planner = by_name("repmap", &problem, Some(&gmm), &params).unwrap();
         planner.reset(&problem);
         // The attempt's first task, from the start, then the grasp manifold entered through x0.
         planner.next_task(&at(0, 0.0), None, &goal).unwrap();
@@ -300,10 +299,14 @@ fn repmap_aims_a_grasp_manifold_task_only_at_exits_on_its_entry_branch() {
         xs.sort_unstable();
         xs
     };
+    let exits = |branches: bool| exits_with(branches, RepMapParams::default());
     // Unknown branches: straight to the goal placement through x1 (the roadmap's cheapest).
     assert!(exits(false).contains(&1), "{:?}", exits(false));
     // With branches x1 is on the other branch: the task aims at x2 alone, which leads on.
     assert_eq!(exits(true), vec![2]);
+    // Paper-exact ignores the branches.
+    let exact = exits_with(true, RepMapParams::default().paper_exact());
+    assert!(exact.contains(&1), "{exact:?}");
 }
 
 #[test]

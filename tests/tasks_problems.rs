@@ -135,6 +135,12 @@ fn same_pose_pairs_share_a_branch(robot: &Robot, p: &Problem) -> usize {
                 robot.name,
                 p.task
             );
+            // One configuration, so one branch label (`Intersection::branch`).
+            assert_eq!(
+                x.branch, y.branch,
+                "{} {}: intersections {i} and {j} of {m:?} are one configuration with two branch labels",
+                robot.name, p.task
+            );
         }
     }
     checked
@@ -151,6 +157,12 @@ fn check_all(robot_name: &str) {
             "{robot_name} {task}: no intersections"
         );
         assert_eq!(p.start_goal.len(), 50);
+        // Every generated intersection knows its IK branch, so planners can tell which
+        // intersections a grasp manifold joins (`Problem::joined_in`).
+        assert!(
+            p.intersections.iter().all(|x| x.branch.is_some()),
+            "{robot_name} {task}: an intersection without a branch"
+        );
         recheck(&robot, &p);
         let reach = p
             .start_goal

@@ -214,11 +214,11 @@ pub fn run_bench(
                 settings: vec![
                     ("loop".into(), cfg.solve.loop_kind.as_str().to_owned()),
                     (
-                        "repmap_failure_penalty".into(),
+                        "repmap_extensions".into(),
                         if cfg.extras.paper_exact {
-                            "0 (paper-exact)"
+                            "none (paper-exact)"
                         } else {
-                            "default"
+                            "failure penalty, IK branches"
                         }
                         .into(),
                     ),

@@ -185,7 +185,7 @@ pub fn run_prepared(
     };
     let mut params = RepMapParams::for_robot(robot);
     if extras.paper_exact {
-        params.failure_penalty = 0.0;
+        params = params.paper_exact();
     }
     let built = Instant::now();
     let mut p = match by_name(planner, problem, gmm, &params) {
@@ -246,7 +246,7 @@ pub fn run_prepared(
 pub struct TrialExtras {
     /// Time the oracle lead of a verified solution ([`oracle_time`]).
     pub oracle: bool,
-    /// FoliatedRepMap exactly as the paper: Eq. 1 alone, no failure penalty
+    /// FoliatedRepMap exactly as the paper: Eq. 1 alone, no failure penalty, no IK branches
     /// ([`RepMapParams::failure_penalty`] = 0).
     pub paper_exact: bool,
 }

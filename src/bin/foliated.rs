@@ -74,7 +74,7 @@ struct PlanArgs {
     gmm: Option<String>,
     #[command(flatten)]
     limits: LimitArgs,
-    /// FoliatedRepMap exactly as the paper (Eq. 1 alone, without the failure penalty extension).
+    /// FoliatedRepMap exactly as the paper: Eq. 1 alone, without the extensions (failure penalty, IK branches).
     #[arg(long)]
     paper_exact: bool,
     /// Write the result (JSON) here.
@@ -170,7 +170,7 @@ fn plan(args: PlanArgs) -> Result<()> {
     }
     let mut params = foliated::repmap::RepMapParams::for_robot(&robot.name);
     if args.paper_exact {
-        params.failure_penalty = 0.0;
+        params = params.paper_exact();
     }
     let built = std::time::Instant::now();
     let mut planner = by_name(&args.planner, &problem, gmm.as_ref(), &params)?;
@@ -298,7 +298,7 @@ struct BenchArgs {
     /// re-planned with the same motion planner (table.md's "Oracle" column).
     #[arg(long)]
     oracle: bool,
-    /// FoliatedRepMap exactly as the paper (Eq. 1 alone, without the failure penalty extension).
+    /// FoliatedRepMap exactly as the paper: Eq. 1 alone, without the extensions (failure penalty, IK branches).
     #[arg(long)]
     paper_exact: bool,
     /// The equal-budget comparison: run the grid once per motion-time limit (comma-separated

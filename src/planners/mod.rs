@@ -76,43 +76,6 @@ impl MotionTask {
     }
 }
 
-/// Whether intersection `x` is worth aiming a motion task at, in manifold `m` entered through
-/// `entry`, toward the goal manifold `goal`: joined to the entry inside `m`, and leading on from
-/// the manifold across it ([`Problem::joined_in`], [`Problem::leads_on`]: what generation learned
-/// of the IK branches of each grasp). Every planner filters its goals with it, keeping them all
-/// when none passes.
-pub(crate) fn usable_exit(
-    problem: &Problem,
-    m: ManifoldId,
-    entry: Option<usize>,
-    x: usize,
-    goal: ManifoldId,
-) -> bool {
-    let i = &problem.intersections[x];
-    let next = if i.a == m { i.b } else { i.a };
-    entry.is_none_or(|e| problem.joined_in(m, e, x)) && problem.leads_on(next, x, goal)
-}
-
-/// `xs` without the exits [`usable_exit`] rejects, unless it rejects them all.
-pub(crate) fn usable_exits(
-    problem: &Problem,
-    m: ManifoldId,
-    entry: Option<usize>,
-    xs: Vec<usize>,
-    goal: ManifoldId,
-) -> Vec<usize> {
-    let kept: Vec<usize> = xs
-        .iter()
-        .copied()
-        .filter(|&x| usable_exit(problem, m, entry, x, goal))
-        .collect();
-    if kept.is_empty() {
-        xs
-    } else {
-        kept
-    }
-}
-
 /// Chooses which manifolds to plan in, and learns from every attempt. Implementors own only their
 /// experience (graph, weights, atlases); time limits and attempts belong to [`solve`].
 pub trait TaskPlanner {

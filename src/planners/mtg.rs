@@ -4,7 +4,7 @@
 
 use std::collections::{BinaryHeap, HashMap};
 
-use super::{tasks_from_route, usable_exits, MotionTask, TaskGoal, TaskPlanner};
+use super::{tasks_from_route, MotionTask, TaskGoal, TaskPlanner};
 use crate::foliation::{Endpoint, FoliationId, ManifoldId, Problem};
 use crate::motion::{Guidance, MotionResult, SpaceKind};
 use crate::repmap::leads::Item;
@@ -206,8 +206,7 @@ pub(crate) fn first_task(
                     .filter(|&(x, other)| other == next && Some(x) != via && Some(x) != entry)
                     .map(|(x, _)| x),
             );
-            usable_exits(problem, current.manifold, entry, xs, goal.manifold)
-                .into_iter()
+            xs.into_iter()
                 .map(|x| TaskGoal {
                     q: problem.intersections[x].q.clone(),
                     exit: Some(x),

@@ -166,8 +166,12 @@ impl RepMap {
         // (`Problem::joined_in`;
         // the roadmap's components do not know a thin manifold's pieces). When nothing is
         // reachable that way, every intersection, as the paper.
+        let aware = self.params.branch_aware;
         let crossable: Vec<bool> = (0..self.problem.intersections.len())
             .map(|x| {
+                if !aware {
+                    return true;
+                }
                 let i = &self.problem.intersections[x];
                 let touches = |n: ManifoldId| i.a == n || i.b == n;
                 Some(x) != entry
@@ -177,8 +181,9 @@ impl RepMap {
             .collect();
         let joined = |x: usize| crossable[x];
         let (to_goal, filtered) = match self.goal_distances(s, t, here, &joined) {
-            Some(p) => (p, true),
-            None => (self.goal_distances(s, t, here, &|_| true)?, false),
+            Some(p) => (p, aware),
+            None if aware => (self.goal_distances(s, t, here, &|_| true)?, false),
+            None => return None,
         };
         let within = ShortestPaths::new(
             &self.graph,
@@ -224,7 +229,7 @@ impl RepMap {
             let i = &self.problem.intersections[c.2];
             self.visited.contains(&if i.a == m { i.b } else { i.a })
         };
-        if candidates.iter().any(|c| !back(c)) {
+        if aware && candidates.iter().any(|c| !back(c)) {
             candidates.retain(|c| !back(c));
         }
         candidates.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.2.cmp(&b.2)));
@@ -373,7 +378,7 @@ impl TaskPlanner for RepMap {
         goal: &Endpoint,
     ) -> Option<MotionTask> {
         let task = self.multi_goal_task(current, entry, goal);
-        if let (None, Some(e)) = (&task, entry) {
+        if let (None, Some(e), true) = (&task, entry, self.params.branch_aware) {
             // A dead end behind intersection `e`: charged as a failed motion task aimed at it
             // (without it, the next attempt walks into the same dead end).
             let d = self.graph.intersection_component[e];

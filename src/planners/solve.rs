@@ -345,9 +345,13 @@ impl Run<'_> {
         }
         self.result.motion_tasks += 1;
         self.result.samples += r.samples.counts().samples();
-        let t = Instant::now();
-        planner.update(task, &r);
-        self.result.time.update_s += t.elapsed().as_secs_f64();
+        // Learn from it, unless the query's time is spent: a query ends within its limit, and
+        // its experience is only kept by `keep_experience` (C ABI, bench of one robot's queries).
+        if self.motion_limit().is_some() {
+            let t = Instant::now();
+            planner.update(task, &r);
+            self.result.time.update_s += t.elapsed().as_secs_f64();
+        }
         r
     }
 
@@ -395,6 +399,11 @@ impl Run<'_> {
                 (current, entry) = (start.clone(), None);
                 segments.clear();
                 continue;
+            };
+            // What is left after computing the task (a roadmap search and its guidance).
+            let Some(limit) = self.motion_limit().map(|l| l.min(limit)) else {
+                self.result.failure = Some(self.limit_failure());
+                return None;
             };
             let seed = motion_seed(self.opts.seed, attempt, 0);
             let r = self.plan(planner, &task, limit, seed, segments.len());

@@ -42,6 +42,15 @@ pub struct RepMapParams {
     /// successful one raise the weights alike per sample; this charges the failure to the
     /// transitions the task aimed at, as MTG does. Default 10 (MTG's failure penalty).
     pub failure_penalty: f64,
+    /// Extension beyond the paper (`false` = paper-exact): use the IK branches of the intersections
+    /// (`Problem::joined_in`). A motion task in a manifold aims only at exits joined to its entry,
+    /// with the roadmap distances of that manifold computed through those exits alone (the GMM's
+    /// components do not know that a thin manifold falls into pieces at joint limits); no
+    /// intersection into a dead end (`Problem::dead_ends`); no exit back into a manifold the
+    /// attempt passed through (the distances elsewhere still assume connected manifolds, and
+    /// following them can cycle); and a dead end found is charged as a failed task aimed at its
+    /// entry. Default `true`.
+    pub branch_aware: bool,
     /// Goals of one multi-goal motion task at most (the cheapest routes are kept). Default 100:
     /// the authors' framework gave every candidate; the cap bounds the chart anchoring and
     /// endpoint checks of one motion task.
@@ -64,11 +73,22 @@ impl Default for RepMapParams {
             dynamic_initial: 2.0,
             max_goals: 100,
             failure_penalty: 10.0,
+            branch_aware: true,
         }
     }
 }
 
 impl RepMapParams {
+    /// These parameters without the extensions beyond the paper: no failure penalty, no use of
+    /// IK branches (Eq. 1 alone, the authors' candidate rule).
+    pub fn paper_exact(self) -> RepMapParams {
+        RepMapParams {
+            failure_penalty: 0.0,
+            branch_aware: false,
+            ..self
+        }
+    }
+
     /// The defaults for a robot: the sample ratio of the reference code (Fetch 0.95, UR5 0.7).
     pub fn for_robot(robot: &str) -> RepMapParams {
         RepMapParams {
