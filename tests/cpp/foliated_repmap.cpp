@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "check.h"
+#include "spheres.h"
 
 namespace
 {
@@ -140,165 +141,25 @@ void null_handles_and_wrong_sizes_are_rejected()
     foliated_sampler_free(nullptr);
 }
 
-// ---- The application's own problem: two spheres meeting in a circle
-// ------------------------------------------
-
-struct Sphere
-{
-    Eigen::Vector3d centre;
-    double radius;
-};
-
-// |x - c| - r = 0.
-class SphereConstraint : public ompl::base::Constraint
-{
-public:
-    explicit SphereConstraint(const Sphere &s) : ompl::base::Constraint(3, 1), s_(s) {}
-
-    void function(const Eigen::Ref<const Eigen::VectorXd> &x, Eigen::Ref<Eigen::VectorXd> out) const override
-    {
-        out[0] = (x - s_.centre).norm() - s_.radius;
-    }
-
-    void jacobian(const Eigen::Ref<const Eigen::VectorXd> &x, Eigen::Ref<Eigen::MatrixXd> out) const override
-    {
-        out = (x - s_.centre).transpose().normalized();
-    }
-
-private:
-    Sphere s_;
-};
-
-// Foliation 0: the left sphere; foliation 1: right spheres of radius 1 and 0.8 (similar, 0.5).
-const Sphere kLeft{Eigen::Vector3d(-0.5, 0, 0), 1.0};
-const Sphere kRight[2] = {{Eigen::Vector3d(0.5, 0, 0), 1.0}, {Eigen::Vector3d(0.5, 0, 0), 0.8}};
-// Obstacles on the left sphere: one in front of the start, one on top.
-const Eigen::Vector3d kObstacles[2] = {Eigen::Vector3d(-1.0, 0.0, 0.1), Eigen::Vector3d(-0.5, 0.0, 1.0)};
-const double kObstacleRadius = 0.4;
-
-const Sphere &sphere_of(const foliated_manifold &m)
-{
-    return m.foliation == 0 ? kLeft : kRight[m.co_parameter];
-}
-
-bool free_of_obstacle(const double *q)
-{
-    for (const auto &o : kObstacles)
-        if ((Eigen::Map<const Eigen::Vector3d>(q) - o).norm() <= kObstacleRadius)
-            return false;
-    return true;
-}
-
-// Where left(1) meets right(r): x = (1 - r^2) / 2, on a circle of radius sqrt(1 - (x + 0.5)^2).
-std::vector<std::vector<double>> circle(double r, int count)
-{
-    const double x = (1.0 - r * r) / 2.0;
-    const double rho = std::sqrt(1.0 - (x + 0.5) * (x + 0.5));
-    std::vector<std::vector<double>> out;
-    for (int i = 0; i < count; ++i)
-    {
-        const double t = 2.0 * M_PI * (i + 0.5) / count;
-        out.push_back({x, rho * std::cos(t), rho * std::sin(t)});
-    }
-    return out;
-}
-
-double distance(const std::vector<double> &a, const std::vector<double> &b)
-{
-    double s = 0;
-    for (size_t i = 0; i < a.size(); ++i) s += (a[i] - b[i]) * (a[i] - b[i]);
-    return std::sqrt(s);
-}
-
-void check_solution(const foliated::Solution &s, const std::vector<double> &start,
-                    const std::vector<double> &goal, const std::vector<std::vector<double>> &intersections,
-                    const std::string &planner)
-{
-    const auto segments = s.segments();
-    expect(!segments.empty(), planner + ": no segments");
-    if (segments.empty())
-        return;
-    expect(segments.front().manifold == (foliated_manifold{0, 0}), planner + ": does not start on the left");
-    expect(segments.back().manifold == (foliated_manifold{1, 0}), planner + ": does not end on the right");
-    expect(distance(segments.front().waypoints.front(), start) < 1e-9,
-           planner + ": does not begin at the start");
-    expect(distance(segments.back().waypoints.back(), goal) < 1e-9, planner + ": does not end at the goal");
-    for (size_t i = 0; i < segments.size(); ++i)
-    {
-        const Sphere &sp = sphere_of(segments[i].manifold);
-        for (const auto &q : segments[i].waypoints)
-        {
-            const double off =
-                std::abs((Eigen::Map<const Eigen::Vector3d>(q.data()) - sp.centre).norm() - sp.radius);
-            expect(off < 1e-3, planner + ": a waypoint is off its sphere by " + std::to_string(off));
-            expect(free_of_obstacle(q.data()), planner + ": a waypoint is inside the obstacle");
-        }
-        for (size_t k = 1; k < segments[i].waypoints.size(); ++k)
-            expect(distance(segments[i].waypoints[k - 1], segments[i].waypoints[k]) < 0.3,
-                   planner + ": waypoints too far apart");
-        if (i + 1 < segments.size())
-        {
-            const auto &a = segments[i].waypoints.back();
-            expect(distance(a, segments[i + 1].waypoints.front()) < 1e-9, planner + ": segments do not meet");
-            bool at_intersection = false;
-            for (const auto &x : intersections) at_intersection = at_intersection || distance(a, x) < 1e-9;
-            expect(at_intersection, planner + ": segments meet outside an intersection");
-        }
-    }
-}
+// ---- The application's own problem: two spheres meeting in a circle (tests/cpp/spheres.h)
 
 void own_problem_is_solved()
 {
-    const std::vector<double> lower{-2, -2, -2}, upper{2, 2, 2};
-    foliated::Problem problem(lower, upper);
-    expect(problem.addFoliation("left", 1) == 0, "left foliation index");
-    expect(problem.addFoliation("right", 2, {1.0, 0.5, 0.5, 1.0}) == 1, "right foliation index");
-    std::vector<std::vector<double>> intersections;
-    for (size_t r = 0; r < 2; ++r)
-        for (const auto &q : circle(kRight[r].radius, 8))
-            if (free_of_obstacle(q.data()))
-            {
-                problem.addIntersection({0, 0}, {1, r}, q);
-                intersections.push_back(q);
-            }
-    const std::vector<double> start{-1.5, 0, 0}, goal{1.5, 0, 0};
-    const size_t query = problem.addQuery({0, 0}, start, {1, 0}, goal);
-    const auto info = problem.info();
+    spheres::Spheres sp = spheres::make_spheres();
+    const auto info = sp.problem.info();
     expect(info.dof == 3 && info.foliations == 2 && info.manifolds == 3 && info.queries == 1 &&
                info.has_world == 0,
            "problem info");
-
-    // The roadmap: a GMM fitted to straight paths between random points (the application's own experience).
-    std::mt19937 rng(7);
-    std::uniform_real_distribution<double> u(-2.0, 2.0);
-    std::vector<std::vector<std::vector<double>>> paths;
-    for (int p = 0; p < 40; ++p)
-    {
-        std::vector<double> a{u(rng), u(rng), u(rng)}, b{u(rng), u(rng), u(rng)};
-        std::vector<std::vector<double>> path;
-        for (int i = 0; i < 25; ++i)
-        {
-            const double t = i / 24.0;
-            path.push_back({a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1]), a[2] + t * (b[2] - a[2])});
-        }
-        paths.push_back(path);
-    }
-    const foliated::Gmm gmm = foliated::Gmm::fit(paths, 12, 0);
-
-    auto constraints = [](const foliated_manifold &m) -> ompl::base::ConstraintPtr
-    { return std::make_shared<SphereConstraint>(sphere_of(m)); };
-    auto validity = [](const ompl::base::SpaceInformationPtr &si, const foliated_manifold &)
-    { return std::make_shared<foliated::ConfigurationValidityChecker>(si, free_of_obstacle); };
-
     for (const std::string name : {"repmap", "repmap-atlas-dynamic", "mtg"})
     {
-        foliated::FoliatedPlanner planner(problem, name, name == "mtg" ? nullptr : &gmm, constraints,
-                                          validity, lower, upper);
+        foliated::FoliatedPlanner planner(sp.problem, name, name == "mtg" ? nullptr : &sp.gmm,
+                                          spheres::constraints(), spheres::validity(), spheres::kLower,
+                                          spheres::kUpper);
         planner.setRange(0.3);
         foliated_options options = foliated::defaultOptions();
         options.seed = 3;
         options.max_attempts = 20;
-        const foliated::Solution s = planner.solve(query, options);
+        const foliated::Solution s = planner.solve(0, options);
         const auto si = s.info();
         std::printf(
             "own problem, %s: success %d, %zu segment(s), %zu attempt(s), %zu motion task(s), %zu samples, "
@@ -309,7 +170,7 @@ void own_problem_is_solved()
         expect(si.samples > 0, name + ": no samples were reported");
         expect(planner.motionTasks() == si.motion_tasks, name + ": motion tasks counted differently");
         if (si.success)
-            check_solution(s, start, goal, intersections, name);
+            spheres::check_segments(s.segments(), sp.intersections, name);
     }
 }
 
