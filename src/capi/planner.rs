@@ -7,7 +7,7 @@ use std::time::Instant;
 use super::{
     call, check_out, foliated_gmm, foliated_manifold, foliated_motion_result, foliated_motion_task,
     foliated_problem, foliated_solution, free, handle, handle_mut, put_handle, sized_ref, text,
-    values, Done, Fail, FOLIATED_ERROR_NOT_FOUND, FOLIATED_ERROR_UNSUPPORTED, FOLIATED_OK,
+    Done, Fail, FOLIATED_ERROR_NOT_FOUND, FOLIATED_ERROR_UNSUPPORTED, FOLIATED_OK,
 };
 use crate::foliation::{Endpoint, Problem};
 use crate::motion::{MotionResult, Outcome};
@@ -505,21 +505,9 @@ pub unsafe extern "C" fn foliated_planner_solve_between_with(
     user_data: *mut c_void,
     out: *mut *mut foliated_solution,
 ) -> i32 {
-    let endpoints = |p: &foliated_problem| {
-        let (ms, mg) = (
-            p.manifold(start_manifold, "start_manifold")?,
-            p.manifold(goal_manifold, "goal_manifold")?,
-        );
-        // SAFETY: `start` and `goal` hold `dof` values as the header documents (checked for NULL).
-        let (s, g) = unsafe { (values(start, dof, "start")?, values(goal, dof, "goal")?) };
-        let (s, g) = (
-            p.configuration(s, dof, "start")?,
-            p.configuration(g, dof, "goal")?,
-        );
-        Ok((
-            Endpoint { manifold: ms, q: s },
-            Endpoint { manifold: mg, q: g },
-        ))
+    // SAFETY: `start` and `goal` hold `dof` values as the header documents (checked for NULL).
+    let endpoints = |p: &foliated_problem| unsafe {
+        p.endpoints(start_manifold, start, goal_manifold, goal, dof)
     };
     // SAFETY: pointers as the header documents, checked by the callee.
     unsafe {

@@ -115,6 +115,37 @@ impl foliated_problem {
         Ok(q.to_vec())
     }
 
+    /// A start and a goal given through the C ABI (`start_manifold`, `start`, `goal_manifold`,
+    /// `goal`, each configuration `dof` values), checked.
+    ///
+    /// # Safety
+    /// `start` and `goal` are NULL or point at `dof` readable values.
+    pub(crate) unsafe fn endpoints(
+        &self,
+        start_manifold: foliated_manifold,
+        start: *const f64,
+        goal_manifold: foliated_manifold,
+        goal: *const f64,
+        dof: usize,
+    ) -> Result<(Endpoint, Endpoint), Fail> {
+        let (ms, mg) = (
+            self.manifold(start_manifold, "start_manifold")?,
+            self.manifold(goal_manifold, "goal_manifold")?,
+        );
+        // SAFETY: `dof` readable values each, as the caller promises (NULL is refused).
+        let (s, g) = unsafe { (values(start, dof, "start")?, values(goal, dof, "goal")?) };
+        Ok((
+            Endpoint {
+                manifold: ms,
+                q: self.configuration(s, dof, "start")?,
+            },
+            Endpoint {
+                manifold: mg,
+                q: self.configuration(g, dof, "goal")?,
+            },
+        ))
+    }
+
     fn built(&mut self, what: &str) -> Result<&mut Problem, Fail> {
         if self.world.is_some() {
             return Err(Fail::new(
@@ -299,20 +330,10 @@ pub unsafe extern "C" fn foliated_problem_add_query(
     call("foliated_problem_add_query", || -> Done {
         // SAFETY: pointers as the header documents.
         let p = unsafe { handle_mut(problem, "problem")? };
-        let (ms, mg) = (
-            p.manifold(start_manifold, "start_manifold")?,
-            p.manifold(goal_manifold, "goal_manifold")?,
-        );
-        let (s, g) = unsafe { (values(start, dof, "start")?, values(goal, dof, "goal")?) };
-        let (s, g) = (
-            p.configuration(s, dof, "start")?,
-            p.configuration(g, dof, "goal")?,
-        );
+        // SAFETY: `start` and `goal` hold `dof` values as the header documents.
+        let ends = unsafe { p.endpoints(start_manifold, start, goal_manifold, goal, dof)? };
         let prob = p.built("add a query")?;
-        prob.start_goal.push((
-            Endpoint { manifold: ms, q: s },
-            Endpoint { manifold: mg, q: g },
-        ));
+        prob.start_goal.push(ends);
         let id = prob.start_goal.len() - 1;
         if !query.is_null() {
             // SAFETY: non-null out-pointer as the header documents.

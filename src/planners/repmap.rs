@@ -130,10 +130,13 @@ impl RepMap {
                 crossable,
                 None,
             );
+            // Sec. V-C: a costly (or missing) path grows the sub-roadmap; only a missing one is
+            // searched again.
+            let grew = self.grow_for(paths.dist[s]);
             if paths.dist[s].is_finite() {
                 return Some(paths);
             }
-            if !self.grow_for(f64::INFINITY) {
+            if !grew {
                 return None;
             }
         }
@@ -151,11 +154,9 @@ impl RepMap {
         goal: &Endpoint,
     ) -> Option<MotionTask> {
         let (s, t) = (self.endpoint_node(current), self.endpoint_node(goal));
-        if entry.is_none() {
-            self.ensure_sub(s, t);
-        }
         let m = current.manifold;
         if entry.is_none() {
+            self.ensure_sub(s, t);
             self.visited.clear();
         }
         self.visited.push(m);
@@ -163,9 +164,8 @@ impl RepMap {
         let here = self.graph.manifold_index(m);
         let in_m = move |n: usize| n / k == here;
         // Crossable: not the entry, not a dead end, and in this manifold joined to the entry
-        // (`Problem::joined_in`;
-        // the roadmap's components do not know a thin manifold's pieces). When nothing is
-        // reachable that way, every intersection, as the paper.
+        // (`Problem::joined_in`; the roadmap's components do not know a thin manifold's pieces).
+        // When nothing is reachable that way, every intersection, as the paper.
         let aware = self.params.branch_aware;
         let crossable: Vec<bool> = (0..self.problem.intersections.len())
             .map(|x| {
