@@ -331,8 +331,9 @@ pub fn generate(
                         let branch = match &followed {
                             Some((q, b)) if same_branch(q, &x.q) => *b,
                             _ => {
+                                let b = branches;
                                 branches += 1;
-                                branches - 1
+                                b
                             }
                         };
                         x.branch = Some(branch);
