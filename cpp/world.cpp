@@ -669,6 +669,24 @@ CheckReport World::check_report(rust::Slice<const double> q)
                    });
 }
 
+namespace
+{
+/// The angle `q + 2 pi k` (k integer) within [lower, upper] nearest `guess`; `q` when no other
+/// turn fits the range.
+double nearest_turn(double q, double guess, double lower, double upper)
+{
+    constexpr double turn = 2.0 * 3.14159265358979323846;
+    double best = q;
+    for (int k = -2; k <= 2; ++k)
+    {
+        const double c = q + k * turn;
+        if (c >= lower && c <= upper && std::abs(c - guess) < std::abs(best - guess))
+            best = c;
+    }
+    return best;
+}
+}  // namespace
+
 IkResult World::ik(const IkRequest &request)
 {
     return guarded(
@@ -721,6 +739,14 @@ IkResult World::ik(const IkRequest &request)
                     for (std::size_t j = 0; j < n; ++j) q[j] = std::clamp(q[j], kin_.lower(j), kin_.upper(j));
                 }
                 const bool converged = ep < request.position_tolerance && eo < request.orientation_tolerance;
+                // A joint whose range spans more than 2 pi (UR5: +-2 pi) reaches every angle twice:
+                // q and q -+ 2 pi are one pose but lie apart in joint space, where a path between
+                // them must sweep a full turn (for the UR5's shoulder lift, through the table).
+                // Keep the copy nearest the initial guess, so that a solution found from a random
+                // restart is one the guess's configuration can reach.
+                if (!request.initial.empty())
+                    for (std::size_t j = 0; j < n; ++j)
+                        q[j] = nearest_turn(q[j], request.initial[j], kin_.lower(j), kin_.upper(j));
                 if (ep + eo < best)
                 {
                     best = ep + eo;

@@ -252,3 +252,41 @@ fn unreachable_pose_is_not_found() {
     };
     assert_eq!(w.ik(ee, &far, &opts).unwrap(), None);
 }
+
+#[test]
+fn ur5_ik_keeps_each_full_turn_joint_nearest_the_initial_guess() {
+    // The UR5's joints span ±2π, so every angle is reachable twice; IK restarts sample the whole
+    // range. A solution must be the copy nearest the guess (a path to the other copy sweeps a full
+    // turn), with the pose unchanged.
+    let (robot, mut w) = world("ur5");
+    let ee = w.link_index(&robot.srdf.end_effector).unwrap();
+    let bounds = w.bounds().to_vec();
+    let mut rng = TestRng(11);
+    let mut checked = 0;
+    for i in 0..20 {
+        let target = w.link_pose(&rng.config(&bounds), ee).unwrap();
+        let guess = rng.config(&bounds);
+        let opts = IkOptions {
+            seed: i,
+            attempts: 20,
+            initial: Some(guess.clone()),
+            ..Default::default()
+        };
+        let Some(sol) = w.ik(ee, &target, &opts).unwrap() else {
+            continue;
+        };
+        checked += 1;
+        let got = w.link_pose(&sol, ee).unwrap();
+        assert!((got.translation.vector - target.translation.vector).norm() < 1e-5);
+        for (j, ((v, g), (lo, hi))) in sol.iter().zip(&guess).zip(&bounds).enumerate() {
+            let turn = std::f64::consts::TAU;
+            let nearer = (v - turn >= *lo && (v - turn - g).abs() < (v - g).abs())
+                || (v + turn <= *hi && (v + turn - g).abs() < (v - g).abs());
+            assert!(
+                !nearer,
+                "trial {i}: joint {j} at {v:.3} while {g:.3} was guessed: the other turn is nearer"
+            );
+        }
+    }
+    assert!(checked >= 10, "IK found only {checked} of 20 poses");
+}

@@ -276,7 +276,9 @@ pub struct IkOptions {
     pub attempts: u32,
     /// Require a collision-free solution in the current scene. Default false.
     pub collision_free: bool,
-    /// Configuration the first attempt starts from (random when `None`).
+    /// Configuration the first attempt starts from (random when `None`). With it, a joint whose
+    /// range spans more than 2π (the UR5's ±2π) comes back as the copy q + 2πk nearest this
+    /// guess: the same pose, and one the guess's configuration reaches without a full turn.
     pub initial: Option<Vec<f64>>,
     /// Position tolerance (m). Default 1e-6.
     pub position_tolerance: f64,
