@@ -290,3 +290,40 @@ fn ur5_ik_keeps_each_full_turn_joint_nearest_the_initial_guess() {
     }
     assert!(checked >= 10, "IK found only {checked} of 20 poses");
 }
+
+#[test]
+fn a_rotation_by_pi_survives_re_orthonormalisation() {
+    // A flipped grasp is a rotation by π (quaternion w = 0). Iterating from the identity (nalgebra's
+    // `Rotation3::from_matrix`) stalls there; the verifier then read such grasps' intersections as
+    // π off their constraint (UR5 open_door: 37 of 635).
+    use foliated::motion::Frame;
+    use nalgebra::{Unit, UnitQuaternion};
+    for axis in [
+        Vector3::new(0.2228, 0.9749, 0.0),
+        Vector3::x(),
+        Vector3::y(),
+        Vector3::z(),
+        Vector3::new(1.0, -2.0, 0.5),
+    ] {
+        // `None`: exactly π, w = 0 as a flipped grasp's quaternion is stored.
+        for angle in [None, Some(std::f64::consts::PI), Some(3.1), Some(2.0), Some(0.3)] {
+            let r = match angle {
+                None => UnitQuaternion::new_normalize(nalgebra::Quaternion::new(
+                    0.0, axis.x, axis.y, axis.z,
+                )),
+                Some(a) => UnitQuaternion::from_axis_angle(&Unit::new_normalize(axis), a),
+            };
+            let p = Isometry3::from_parts(nalgebra::Translation3::new(0.1, 0.2, 0.3), r);
+            let back = Frame::from_isometry(&p).to_isometry();
+            assert!(
+                back.rotation.angle_to(&r) < 1e-9,
+                "axis {axis:?} angle {angle:?}: got {:?}",
+                back.rotation
+            );
+            let m = r.to_rotation_matrix();
+            let rows: Vec<f64> = (0..9).map(|k| m[(k / 3, k % 3)]).collect();
+            let q = foliated::world::pose_from_parts([0.0; 3], &rows);
+            assert!(q.rotation.angle_to(&r) < 1e-9, "pose_from_parts at {angle:?}");
+        }
+    }
+}

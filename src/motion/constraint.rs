@@ -8,7 +8,7 @@
 
 use std::f64::consts::PI;
 
-use nalgebra::{DMatrix, Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{DMatrix, Isometry3, Matrix3, Translation3, Vector3};
 use serde::{Deserialize, Serialize};
 
 use super::MotionError;
@@ -65,7 +65,7 @@ impl Frame {
     /// The isometry of this frame (the rotation re-orthonormalised).
     pub fn to_isometry(&self) -> Isometry3<f64> {
         let t = self.translation;
-        let rot = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix(&self.matrix()));
+        let rot = crate::world::rotation_from_matrix(&self.matrix());
         Isometry3::from_parts(Translation3::new(t[0], t[1], t[2]), rot)
     }
 

@@ -329,8 +329,18 @@ pub(crate) fn to_ffi_pose(p: &Isometry3<f64>) -> ffi::Pose {
 /// Builds an isometry from a translation and a row-major rotation matrix (re-orthonormalised).
 pub fn pose_from_parts(t: [f64; 3], r: &[f64]) -> Isometry3<f64> {
     let m = Matrix3::from_row_slice(&r[..9]);
-    let rot = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix(&m));
-    Isometry3::from_parts(Translation3::new(t[0], t[1], t[2]), rot)
+    Isometry3::from_parts(Translation3::new(t[0], t[1], t[2]), rotation_from_matrix(&m))
+}
+
+/// The rotation nearest a (nearly) orthonormal matrix. nalgebra's `Rotation3::from_matrix`
+/// iterates from the identity, which is a stationary point for a rotation by π: it returned the
+/// identity for the flipped grasps (quaternion w = 0), and the verifier then read every
+/// intersection of such a grasp as π off its constraint. Here the iteration starts from the
+/// closed-form quaternion of the matrix (Shepperd's method, exact at π) and only refines it.
+pub fn rotation_from_matrix(m: &Matrix3<f64>) -> UnitQuaternion<f64> {
+    let guess = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(*m));
+    let refined = Rotation3::from_matrix_eps(m, 1e-12, 16, guess.to_rotation_matrix());
+    UnitQuaternion::from_rotation_matrix(&refined)
 }
 
 fn shape_spec(s: &PosedShape) -> ffi::ShapeSpec {
