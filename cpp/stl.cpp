@@ -1,5 +1,6 @@
 #include "stl.h"
 
+#include <cmath>
 #include <cstdint>
 #include <cstring>
 #include <fstream>
@@ -20,8 +21,11 @@ TriangleMesh parse_binary(const std::string &path, const std::string &bytes, con
 {
     std::uint32_t count = 0;
     std::memcpy(&count, bytes.data() + 80, sizeof(count));
+    if (count > kMaxMeshTriangles)
+        fail(path, std::to_string(count) + " triangles is beyond the limit (at most " +
+                       std::to_string(kMaxMeshTriangles) + ")");
     TriangleMesh mesh;
-    mesh.vertices.reserve(3 * count);
+    mesh.vertices.reserve(3 * std::size_t(count));
     mesh.indices.reserve(3 * count);
     const char *p = bytes.data() + 84;
     for (std::uint32_t t = 0; t < count; ++t, p += 50)
@@ -49,8 +53,10 @@ TriangleMesh parse_ascii(const std::string &path, const std::string &text, const
         if (word != "vertex")
             continue;
         double x, y, z;
-        if (!(in >> x >> y >> z))
-            fail(path, "ASCII STL `vertex` not followed by three numbers");
+        if (!(in >> x >> y >> z) || !std::isfinite(x) || !std::isfinite(y) || !std::isfinite(z))
+            fail(path, "ASCII STL `vertex` not followed by three finite numbers");
+        if (mesh.vertices.size() >= 3 * kMaxMeshTriangles)
+            fail(path, "more triangles than the limit (at most " + std::to_string(kMaxMeshTriangles) + ")");
         mesh.vertices.emplace_back(x * scale.x(), y * scale.y(), z * scale.z());
         mesh.indices.push_back(static_cast<int>(mesh.vertices.size()) - 1);
     }
@@ -63,10 +69,19 @@ TriangleMesh parse_ascii(const std::string &path, const std::string &text, const
 
 TriangleMesh load_stl(const std::string &path, const Eigen::Vector3d &scale)
 {
+    for (int i = 0; i < 3; ++i)
+        if (!std::isfinite(scale[i]) || scale[i] <= 0.0)
+            fail(path, "scale must be three finite positive numbers");
     std::ifstream file(path, std::ios::binary);
     if (!file)
         fail(path, "cannot be opened");
-    std::string bytes((std::istreambuf_iterator<char>(file)), std::istreambuf_iterator<char>());
+    // Read at most kMaxMeshBytes + 1 bytes: an endless device (/dev/zero) fails here, fast.
+    std::string bytes;
+    bytes.resize(kMaxMeshBytes + 1);
+    file.read(&bytes[0], static_cast<std::streamsize>(bytes.size()));
+    bytes.resize(static_cast<std::size_t>(file.gcount()));
+    if (bytes.size() > kMaxMeshBytes)
+        fail(path, "larger than the limit (at most " + std::to_string(kMaxMeshBytes) + " bytes)");
     if (bytes.size() >= 84)
     {
         std::uint32_t count = 0;

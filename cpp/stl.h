@@ -2,6 +2,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -14,6 +15,12 @@ struct TriangleMesh
     std::vector<int> indices;  // 3 per triangle
 };
 
-/// Loads a binary or ASCII STL file. Throws std::runtime_error naming the file on any problem.
+/// Largest STL file read (bytes); the same as `foliated::limits::MAX_MESH_BYTES` (src/limits.rs).
+constexpr std::uint64_t kMaxMeshBytes = 64ull << 20;
+/// Largest triangle count of one mesh; the same as `foliated::limits::MAX_MESH_TRIANGLES`.
+constexpr std::uint64_t kMaxMeshTriangles = 1000000;
+
+/// Loads a binary or ASCII STL file of at most kMaxMeshBytes bytes and kMaxMeshTriangles
+/// triangles, with a finite positive `scale`. Throws std::runtime_error naming the file on any problem.
 TriangleMesh load_stl(const std::string &path, const Eigen::Vector3d &scale);
 }  // namespace foliated

@@ -18,6 +18,7 @@
 //! - [`motion`]: planning inside one manifold (pose constraints, guided sampling, sample records).
 //! - [`bench`]: the Table I harness: trial runner, metrics, reports (markdown, SVG, OMPL log).
 //! - [`capi`]: the C ABI of `include/foliated.h` for C and C++ applications.
+//! - [`limits`]: the documented maximum of every count and size an input can ask for.
 #![deny(unsafe_code)]
 #![warn(missing_docs)]
 
@@ -29,6 +30,7 @@ mod error;
 mod ffi;
 pub mod foliation;
 pub mod gmm;
+pub mod limits;
 pub mod motion;
 pub mod planners;
 pub mod repmap;

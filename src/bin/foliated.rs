@@ -92,12 +92,12 @@ struct LimitArgs {
     #[arg(long, default_value_t = 50)]
     attempts: usize,
     /// Time limit of one motion task (s), > 0.
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, allow_hyphen_values = true, default_value_t = 1.0)]
     motion_time: f64,
     /// Time limit of one query (s); it also bounds each motion task, so a query returns within it
     /// plus about 50 ms. The paper had none; 30 s keeps MTG/ALEF failures (50+ s otherwise) from
     /// dominating a run. 0 = none.
-    #[arg(long, default_value_t = foliated::bench::DEFAULT_QUERY_TIME)]
+    #[arg(long, allow_hyphen_values = true, default_value_t = foliated::bench::DEFAULT_QUERY_TIME)]
     query_time: f64,
     /// The attempt loop: `authors` (one multi-goal motion task per attempt, the lead regenerated
     /// from the manifold reached) or `lead` (one whole lead of single-goal motion tasks per attempt).
@@ -111,6 +111,13 @@ impl LimitArgs {
         use foliated::planners::{LoopKind, SolveOptions};
         if self.attempts == 0 {
             bail!("--attempts: 0, expected at least 1");
+        }
+        if self.attempts > foliated::limits::MAX_ATTEMPTS {
+            bail!(
+                "--attempts: {} is beyond the limit (at most {})",
+                self.attempts,
+                foliated::limits::MAX_ATTEMPTS
+            );
         }
         if !(self.motion_time.is_finite() && self.motion_time > 0.0) {
             bail!(
@@ -542,11 +549,40 @@ fn gmm_command(cmd: GmmCommand) -> Result<()> {
                 "em" => FitMethod::Em,
                 other => bail!("--method: `{other}` is not a method (expected dp or em)"),
             };
-            if resolution.is_nan() || resolution <= 0.0 {
-                bail!("--resolution: expected a positive spacing in radians");
+            if !(resolution.is_finite() && resolution > 0.0) {
+                bail!("--resolution: {resolution}, expected a positive spacing in radians");
+            }
+            if resolution < foliated::limits::MIN_RESOLUTION {
+                bail!(
+                    "--resolution: {resolution} is beyond the limit (at least {} rad)",
+                    foliated::limits::MIN_RESOLUTION
+                );
             }
             if paths < 10 {
                 bail!("--paths: expected at least 10 (every 10th path is held out)");
+            }
+            for (flag, value, max) in [
+                ("--paths", paths, foliated::limits::MAX_TRAINING_PATHS),
+                ("--threads", threads, foliated::limits::MAX_THREADS),
+                (
+                    "--components",
+                    components,
+                    foliated::limits::MAX_GMM_COMPONENTS,
+                ),
+                ("--restarts", restarts, foliated::limits::MAX_GMM_RESTARTS),
+            ] {
+                if value > max {
+                    bail!("{flag}: {value} is beyond the limit (at most {max})");
+                }
+            }
+            if components == 0 {
+                bail!("--components: 0, expected at least 1");
+            }
+            if restarts == 0 {
+                bail!("--restarts: 0, expected at least 1");
+            }
+            if !(time.is_finite() && time > 0.0) {
+                bail!("--time: {time}, expected a finite time limit > 0 in seconds");
             }
             let r = Robot::resolve(&robot, None)?;
             let started = std::time::Instant::now();
@@ -1110,12 +1146,13 @@ fn motion(args: MotionArgs) -> Result<()> {
     }
     let constraint = match &args.constraint {
         Some(path) => {
-            let text = std::fs::read_to_string(path)
-                .with_context(|| format!("--constraint: cannot read `{}`", path.display()))?;
-            Some(ConstraintSpec::from_json(
-                &path.display().to_string(),
-                &text,
-            )?)
+            let text =
+                foliated::limits::read_text_capped(path, foliated::limits::MAX_TEXT_FILE_BYTES)
+                    .context("--constraint")?;
+            let spec = ConstraintSpec::from_json(&path.display().to_string(), &text)?;
+            spec.validate(&w)
+                .with_context(|| format!("--constraint {}", path.display()))?;
+            Some(spec)
         }
         None => None,
     };
@@ -1195,7 +1232,28 @@ fn motion(args: MotionArgs) -> Result<()> {
 }
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            use clap::error::ErrorKind;
+            if matches!(
+                e.kind(),
+                ErrorKind::DisplayHelp
+                    | ErrorKind::DisplayVersion
+                    | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand
+            ) {
+                e.exit();
+            }
+            // Bad input is one line on stderr (DESIGN.md, "Command-line contract"): clap's first.
+            let text = e.render().to_string();
+            let line = text
+                .lines()
+                .find(|l| !l.trim().is_empty())
+                .unwrap_or("error: invalid arguments");
+            eprintln!("{}", line.trim_end());
+            return ExitCode::from(2);
+        }
+    };
     let result = match cli.command {
         Command::Robot { command } => robot_command(command),
         Command::Demo(args) => demo(args),

@@ -456,8 +456,35 @@ fn validate_options(o: &FitOptions) -> Result<(), GmmError> {
     if o.components == 0 {
         return bad("components", "at least 1", "0".into());
     }
+    if o.components > crate::limits::MAX_GMM_COMPONENTS {
+        return Err(crate::limits::LimitError::new(
+            "fit options",
+            "components",
+            o.components,
+            format!("at most {}", crate::limits::MAX_GMM_COMPONENTS),
+        )
+        .into());
+    }
+    if o.n_init > crate::limits::MAX_GMM_RESTARTS {
+        return Err(crate::limits::LimitError::new(
+            "fit options",
+            "n_init",
+            o.n_init,
+            format!("at most {}", crate::limits::MAX_GMM_RESTARTS),
+        )
+        .into());
+    }
     if o.max_iter == 0 {
         return bad("max_iter", "at least 1", "0".into());
+    }
+    if o.max_iter > crate::limits::MAX_GMM_ITERATIONS {
+        return Err(crate::limits::LimitError::new(
+            "fit options",
+            "max_iter",
+            o.max_iter,
+            format!("at most {}", crate::limits::MAX_GMM_ITERATIONS),
+        )
+        .into());
     }
     if !(o.tol > 0.0 && o.tol.is_finite()) {
         return bad("tol", "a finite number > 0", o.tol.to_string());
@@ -502,6 +529,16 @@ fn validate_data(data: &[f64], dof: usize, k: usize) -> Result<(), GmmError> {
         ));
     }
     let n = data.len() / dof;
+    // The fit keeps n × K responsibilities: bounded before any is allocated.
+    if n.saturating_mul(k) > crate::limits::MAX_FIT_CELLS {
+        return Err(crate::limits::LimitError::new(
+            "fit data",
+            "rows x components",
+            format!("{n} x {k}"),
+            format!("at most {} in all", crate::limits::MAX_FIT_CELLS),
+        )
+        .into());
+    }
     if n < k {
         return Err(err(
             "data".into(),

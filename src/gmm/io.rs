@@ -131,11 +131,17 @@ pub fn save(gmm: &Gmm, path: impl AsRef<Path>) -> Result<(), GmmError> {
 pub fn load(path: impl AsRef<Path>) -> Result<Gmm, GmmError> {
     let path = path.as_ref();
     let file = path.display().to_string();
-    let bytes = std::fs::read(path).map_err(|source| GmmError::Io {
-        file: file.clone(),
-        action: "read",
-        source,
-    })?;
+    let bytes = match crate::limits::read_capped(path, crate::limits::MAX_DATA_FILE_BYTES) {
+        Ok(b) => b,
+        Err(crate::limits::ReadError::Limit(l)) => return Err(GmmError::Limit(l)),
+        Err(crate::limits::ReadError::Io { message, .. }) => {
+            return Err(GmmError::Io {
+                file,
+                action: "read",
+                source: std::io::Error::other(message),
+            });
+        }
+    };
     parse(&bytes, &file)
 }
 
@@ -254,6 +260,12 @@ fn parse(bytes: &[u8], file: &str) -> Result<Gmm, GmmError> {
         p.get(top, "components", "", "an array of components")?,
         "components",
     )?;
+    crate::limits::at_most(
+        file,
+        "components",
+        comps_v.len(),
+        crate::limits::MAX_GMM_COMPONENTS,
+    )?;
     let mut components = Vec::with_capacity(comps_v.len());
     for (k, cv) in comps_v.iter().enumerate() {
         let path = format!("components[{k}]");
@@ -286,6 +298,7 @@ fn parse(bytes: &[u8], file: &str) -> Result<Gmm, GmmError> {
         components.push(comp);
     }
     let edges_v = p.array(p.get(top, "edges", "", "an array of edges")?, "edges")?;
+    crate::limits::at_most(file, "edges", edges_v.len(), crate::limits::MAX_GMM_EDGES)?;
     let mut edges = Vec::with_capacity(edges_v.len());
     for (i, ev) in edges_v.iter().enumerate() {
         let path = format!("edges[{i}]");

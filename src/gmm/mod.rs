@@ -527,6 +527,9 @@ pub enum GmmError {
         /// What was there.
         found: String,
     },
+    /// A count or size beyond its documented limit ([`crate::limits`]). Fix: ask for less.
+    #[error(transparent)]
+    Limit(#[from] crate::limits::LimitError),
     /// The model file could not be read or written. Fix: check the path and permissions.
     #[error("{file}: cannot {action}: {source}")]
     Io {

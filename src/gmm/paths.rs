@@ -41,6 +41,57 @@ impl Default for PathOptions {
     }
 }
 
+impl PathOptions {
+    /// Checks every option against its limit ([`crate::limits`]) before anything is planned;
+    /// `source` names where they came from in messages (e.g. `"command line"`).
+    ///
+    /// # Errors
+    /// [`GmmError::Limit`] for a count beyond its limit, [`GmmError::Options`] for a value that
+    /// is not a positive finite number.
+    pub fn validate(&self, source: &str) -> Result<(), GmmError> {
+        use crate::limits::{at_most, LimitError, MAX_THREADS, MAX_TRAINING_PATHS, MIN_RESOLUTION};
+        at_most(source, "paths", self.paths, MAX_TRAINING_PATHS)?;
+        at_most(source, "threads", self.threads, MAX_THREADS)?;
+        if !(self.resolution.is_finite() && self.resolution > 0.0) {
+            return Err(GmmError::Options {
+                field: "resolution",
+                expected: "a finite spacing > 0 (rad)",
+                found: self.resolution.to_string(),
+            });
+        }
+        if self.resolution < MIN_RESOLUTION {
+            return Err(LimitError::new(
+                source,
+                "resolution",
+                self.resolution,
+                format!("at least {MIN_RESOLUTION} rad"),
+            )
+            .into());
+        }
+        if !(self.time_limit.is_finite() && self.time_limit > 0.0) {
+            return Err(GmmError::Options {
+                field: "time_limit",
+                expected: "a finite time > 0 (s)",
+                found: self.time_limit.to_string(),
+            });
+        }
+        Ok(())
+    }
+}
+
+/// Joint-space length of a polyline.
+fn polyline_length(path: &[Vec<f64>]) -> f64 {
+    path.windows(2)
+        .map(|w| {
+            w[0].iter()
+                .zip(&w[1])
+                .map(|(x, y)| (y - x) * (y - x))
+                .sum::<f64>()
+                .sqrt()
+        })
+        .sum()
+}
+
 /// Resamples a polyline at `step` spacing along its length (both ends kept).
 pub fn resample(path: &[Vec<f64>], step: f64) -> Vec<Vec<f64>> {
     let Some(first) = path.first() else {
@@ -102,6 +153,7 @@ pub fn training_paths(
     opts: &PathOptions,
     progress: &(dyn Fn(usize) + Sync),
 ) -> Result<(Paths, usize), GmmError> {
+    opts.validate("training paths")?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(opts.threads)
         .build()
@@ -126,9 +178,12 @@ pub fn training_paths(
                     let result = plan_in_manifold(world, &request)
                         .map_err(|e| GmmError::Training(e.to_string()))?;
                     progress(done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1);
-                    Ok(result
-                        .solved()
-                        .then(|| resample(&result.path, opts.resolution)))
+                    // A path that would resample to more than the limit is skipped (failed).
+                    let waypoints = polyline_length(&result.path) / opts.resolution;
+                    Ok(
+                        (result.solved() && waypoints < crate::limits::MAX_PATH_WAYPOINTS as f64)
+                            .then(|| resample(&result.path, opts.resolution)),
+                    )
                 },
             )
             .collect()

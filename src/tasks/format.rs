@@ -9,7 +9,30 @@ use serde::Deserialize;
 
 use super::TaskError;
 use crate::foliation::{FoliationKind, PoseTolerance};
+use crate::limits::{self, at_most, LimitError};
 use crate::motion::{FREE_ORIENTATION_AT, FREE_POSITION_AT};
+
+/// Deserializes an optional array of exactly `N` values: serde's fixed-size arrays ignore extra
+/// values (`position = [x, y, z, 5]` would load), so read a list and check its length.
+fn exact<'de, D, T, const N: usize>(d: D) -> Result<Option<[T; N]>, D::Error>
+where
+    D: serde::Deserializer<'de>,
+    T: Deserialize<'de>,
+{
+    exact_required(d).map(Some)
+}
+
+/// [`exact`] for a required array.
+fn exact_required<'de, D, T, const N: usize>(d: D) -> Result<[T; N], D::Error>
+where
+    D: serde::Deserializer<'de>,
+    T: Deserialize<'de>,
+{
+    let v: Vec<T> = Vec::deserialize(d)?;
+    let n = v.len();
+    v.try_into()
+        .map_err(|_| serde::de::Error::invalid_length(n, &format!("exactly {N} values").as_str()))
+}
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -34,8 +57,11 @@ struct RawGrasps {
     generator: String,
     count: Option<usize>,
     shape: Option<String>,
+    #[serde(default, deserialize_with = "exact")]
     azimuth: Option<[f64; 2]>,
+    #[serde(default, deserialize_with = "exact")]
     height: Option<[f64; 2]>,
+    #[serde(default, deserialize_with = "exact")]
     tilt: Option<[f64; 2]>,
     depth: Option<f64>,
     flip: Option<bool>,
@@ -44,17 +70,22 @@ struct RawGrasps {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawPose {
+    #[serde(default, deserialize_with = "exact")]
     position: Option<[f64; 3]>,
+    #[serde(default, deserialize_with = "exact")]
     rpy: Option<[f64; 3]>,
 }
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawPlacement {
+    #[serde(default, deserialize_with = "exact")]
     position: Option<[f64; 3]>,
     yaw: Option<f64>,
+    #[serde(default, deserialize_with = "exact")]
     rpy: Option<[f64; 3]>,
     grid: Option<RawGrid>,
+    #[serde(default, deserialize_with = "exact")]
     yaw_range: Option<[f64; 3]>,
     line: Option<RawLine>,
 }
@@ -62,15 +93,20 @@ struct RawPlacement {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawGrid {
+    #[serde(deserialize_with = "exact_required")]
     x: [f64; 3],
+    #[serde(deserialize_with = "exact_required")]
     y: [f64; 3],
+    #[serde(deserialize_with = "exact_required")]
     z: [f64; 3],
 }
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawLine {
+    #[serde(deserialize_with = "exact_required")]
     from: [f64; 3],
+    #[serde(deserialize_with = "exact_required")]
     to: [f64; 3],
     count: usize,
 }
@@ -84,13 +120,16 @@ struct RawFoliation {
     placements: Vec<RawPlacement>,
     grasps: Option<String>,
     reference: Option<RawPose>,
+    #[serde(default, deserialize_with = "exact")]
     position_tolerance: Option<[f64; 3]>,
+    #[serde(default, deserialize_with = "exact")]
     orientation_tolerance: Option<[f64; 3]>,
 }
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawIntersection {
+    #[serde(default, deserialize_with = "exact")]
     between: Option<[String; 2]>,
     attempts: Option<usize>,
     #[serde(default)]
@@ -239,11 +278,52 @@ impl Ctx<'_> {
     }
 
     fn finite(&self, field: &str, v: &[f64]) -> Result<(), TaskError> {
-        if v.iter().all(|x| x.is_finite()) {
-            Ok(())
-        } else {
-            Err(self.err(field, "expected finite numbers"))
+        if let Some(x) = v.iter().find(|x| !x.is_finite()) {
+            return Err(self.err(field, format!("expected finite numbers, found {x}")));
         }
+        if let Some(x) = v.iter().find(|x| x.abs() > limits::MAX_ABS_COORDINATE) {
+            return Err(LimitError::new(
+                self.file,
+                field,
+                x,
+                format!("magnitude at most {}", limits::MAX_ABS_COORDINATE),
+            )
+            .into());
+        }
+        Ok(())
+    }
+
+    fn limit<T: PartialOrd + std::fmt::Display>(
+        &self,
+        field: &str,
+        value: T,
+        max: T,
+    ) -> Result<T, TaskError> {
+        Ok(at_most(self.file, field, value, max)?)
+    }
+
+    /// The `count` of a `[from, to, count]` triple: a positive integer, at most `room` (checked
+    /// on the float, before any cast or allocation).
+    fn steps(&self, field: &str, n: f64, room: usize) -> Result<usize, TaskError> {
+        if n.is_nan() || n < 1.0 || n.fract() != 0.0 {
+            return Err(self.err(
+                field,
+                format!("expected [from, to, count] with count a positive integer, found {n}"),
+            ));
+        }
+        if n > room as f64 {
+            return Err(LimitError::new(
+                self.file,
+                field,
+                n,
+                format!(
+                    "at most {} placements per foliation, {room} left",
+                    limits::MAX_CO_PARAMETERS
+                ),
+            )
+            .into());
+        }
+        Ok(n as usize)
     }
 
     fn pose(&self, field: &str, p: &RawPose) -> Result<Isometry3<f64>, TaskError> {
@@ -328,17 +408,36 @@ impl Ctx<'_> {
             let at = |t: Vector3<f64>, r: UnitQuaternion<f64>| {
                 Isometry3::from_parts(Translation3::from(t), r)
             };
+            let room = limits::MAX_CO_PARAMETERS.saturating_sub(out.len());
+            if room == 0 {
+                return Err(LimitError::new(
+                    self.file,
+                    &f,
+                    "another placement",
+                    format!(
+                        "at most {} placements per foliation",
+                        limits::MAX_CO_PARAMETERS
+                    ),
+                )
+                .into());
+            }
             if let Some(g) = &p.grid {
-                self.finite(&f, &[g.x, g.y, g.z].concat())?;
+                self.finite(&f, &[g.x[0], g.x[1], g.y[0], g.y[1], g.z[0], g.z[1]])?;
+                let cells = g.x[2] * g.y[2] * g.z[2];
+                if cells > room as f64 {
+                    return Err(LimitError::new(
+                        self.file,
+                        format!("{f}.grid"),
+                        format!("{cells} cells"),
+                        format!(
+                            "at most {} placements per foliation, {room} left",
+                            limits::MAX_CO_PARAMETERS
+                        ),
+                    )
+                    .into());
+                }
                 let axis = |a: [f64; 3], name: &str| -> Result<Vec<f64>, TaskError> {
-                    let n = a[2];
-                    if n < 1.0 || n.fract() != 0.0 {
-                        return Err(self.err(
-                            format!("{f}.grid.{name}"),
-                            "expected [from, to, count] with count a positive integer",
-                        ));
-                    }
-                    let n = n as usize;
+                    let n = self.steps(&format!("{f}.grid.{name}"), a[2], room)?;
                     Ok((0..n)
                         .map(|k| {
                             if n == 1 {
@@ -361,14 +460,9 @@ impl Ctx<'_> {
                 let t = p.position.ok_or_else(|| {
                     self.missing(format!("{f}.position"), "[x, y, z] for a yaw_range")
                 })?;
-                self.finite(&f, &yr)?;
-                if yr[2] < 1.0 || yr[2].fract() != 0.0 {
-                    return Err(self.err(
-                        format!("{f}.yaw_range"),
-                        "expected [from, to, count] with count a positive integer",
-                    ));
-                }
-                let n = yr[2] as usize;
+                self.finite(&f, &t)?;
+                self.finite(&f, &yr[..2])?;
+                let n = self.steps(&format!("{f}.yaw_range"), yr[2], room)?;
                 for k in 0..n {
                     let yaw = if n == 1 {
                         yr[0]
@@ -385,6 +479,7 @@ impl Ctx<'_> {
                 if l.count == 0 {
                     return Err(self.err(format!("{f}.line.count"), "expected a positive count"));
                 }
+                self.limit(&format!("{f}.line.count"), l.count, room)?;
                 let r = rot(0.0)?;
                 for k in 0..l.count {
                     let s = if l.count == 1 {
@@ -418,10 +513,7 @@ impl TaskSpec {
     pub fn parse(file: &str, default_name: &str, text: &str) -> Result<TaskSpec, TaskError> {
         let raw: RawTask = toml::from_str(text).map_err(|e| TaskError::Toml {
             file: file.to_owned(),
-            message: e.message().to_owned()
-                + &e.span()
-                    .map(|s| format!(" (at byte {})", s.start))
-                    .unwrap_or_default(),
+            message: limits::toml_message(text, &e),
         })?;
         let c = Ctx { file };
         let scene = raw
@@ -447,6 +539,7 @@ impl TaskSpec {
             if count == 0 {
                 return Err(c.err(format!("{f}.count"), "expected at least one grasp"));
             }
+            c.limit(&format!("{f}.count"), count, limits::MAX_GRASPS)?;
             let depth = g.depth.unwrap_or(0.0);
             c.finite(&format!("{f}.depth"), &[depth])?;
             grasp_sets.insert(
@@ -471,6 +564,12 @@ impl TaskSpec {
         if raw.foliation.is_empty() {
             return Err(c.missing("foliation", "at least one [[foliation]]"));
         }
+        c.limit("foliation", raw.foliation.len(), limits::MAX_FOLIATIONS)?;
+        c.limit(
+            "intersection",
+            raw.intersection.len(),
+            limits::MAX_INTERSECTION_ENTRIES,
+        )?;
         let mut foliations: Vec<FoliationSpec> = Vec::new();
         for (i, f) in raw.foliation.iter().enumerate() {
             let field = format!("foliation[{i}]");
@@ -597,7 +696,19 @@ impl TaskSpec {
                 find(&format!("{field}.between[0]"), &a)?,
                 find(&format!("{field}.between[1]"), &b)?,
             );
-            let attempts = x.attempts.unwrap_or(2000);
+            let attempts = c.limit(
+                &format!("{field}.attempts"),
+                x.attempts.unwrap_or(2000),
+                limits::MAX_INTERSECTION_ATTEMPTS,
+            )?;
+            if attempts == 0 {
+                return Err(c.err(format!("{field}.attempts"), "expected at least 1"));
+            }
+            c.limit(
+                &format!("{field}.object_poses"),
+                x.object_poses.len(),
+                limits::MAX_OBJECT_POSES,
+            )?;
             let (ka, kb) = (foliations[ia].kind, foliations[ib].kind);
             let spec = match (ka, kb) {
                 (FoliationKind::Placement, FoliationKind::Placement) => {
@@ -703,6 +814,19 @@ impl TaskSpec {
         if start.len() == 1 && goal == start {
             return Err(c.err("start_goal.goal", "start and goal must be able to differ"));
         }
+        let pairs = c.limit(
+            "start_goal.pairs",
+            sg.pairs.unwrap_or(50),
+            limits::MAX_PAIRS,
+        )?;
+        if pairs == 0 {
+            return Err(c.err("start_goal.pairs", "expected at least 1"));
+        }
+        let ik_restarts = c.limit(
+            "generation.ik_restarts",
+            raw.generation.ik_restarts.unwrap_or(8),
+            limits::MAX_IK_RESTARTS,
+        )?;
         let approach = raw.generation.approach.unwrap_or(0.05);
         if !(approach >= 0.0 && approach.is_finite()) {
             return Err(c.err("generation.approach", "expected a length >= 0 (m)"));
@@ -718,9 +842,9 @@ impl TaskSpec {
                 foliation: fi,
                 start,
                 goal,
-                pairs: sg.pairs.unwrap_or(50),
+                pairs,
             },
-            ik_restarts: raw.generation.ik_restarts.unwrap_or(8),
+            ik_restarts,
             approach,
         })
     }

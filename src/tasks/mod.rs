@@ -70,6 +70,9 @@ pub enum TaskError {
         /// The shipped tasks of the robot.
         known: String,
     },
+    /// A count or size beyond its documented limit ([`crate::limits`]). Fix: ask for less.
+    #[error(transparent)]
+    Limit(#[from] crate::limits::LimitError),
     /// The robot or scene could not be loaded, or a world query failed.
     #[error(transparent)]
     World(#[from] WorldError),
@@ -81,6 +84,15 @@ pub enum TaskError {
         /// The OS error.
         message: String,
     },
+}
+
+impl From<crate::limits::ReadError> for TaskError {
+    fn from(e: crate::limits::ReadError) -> Self {
+        match e {
+            crate::limits::ReadError::Io { path, message } => TaskError::Io { path, message },
+            crate::limits::ReadError::Limit(l) => TaskError::Limit(l),
+        }
+    }
 }
 
 /// A task file resolved: its text, where it came from, and its scene.
@@ -112,10 +124,7 @@ impl TaskSource {
         }
         let path = Path::new(arg);
         if path.is_file() {
-            let text = std::fs::read_to_string(path).map_err(|e| TaskError::Io {
-                path: arg.to_owned(),
-                message: e.to_string(),
-            })?;
+            let text = crate::limits::read_text_capped(path, crate::limits::MAX_TEXT_FILE_BYTES)?;
             return Ok(TaskSource {
                 file: arg.to_owned(),
                 name: path
@@ -145,6 +154,18 @@ impl TaskSource {
             return Ok(Scene::resolve(&spec.scene)?);
         }
         let p = self.dir.join(&spec.scene);
+        if !p.exists() {
+            return Err(TaskError::Field {
+                file: self.file.clone(),
+                field: "scene".into(),
+                message: format!(
+                    "`{}` is neither a shipped scene ({}) nor a file (looked for {})",
+                    spec.scene,
+                    crate::data::scene_names().join(", "),
+                    p.display()
+                ),
+            });
+        }
         Ok(Scene::resolve(p.to_str().unwrap_or(&spec.scene))?)
     }
 }

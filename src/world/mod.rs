@@ -88,9 +88,21 @@ pub enum WorldError {
         /// The robot's links.
         known: String,
     },
+    /// A count or size beyond its documented limit ([`crate::limits`]). Fix: ask for less.
+    #[error(transparent)]
+    Limit(#[from] crate::limits::LimitError),
     /// The C++ shim reported an error (urdfdom, FCL or OMPL), with its context.
     #[error("{0}")]
     Shim(String),
+}
+
+impl From<crate::limits::ReadError> for WorldError {
+    fn from(e: crate::limits::ReadError) -> Self {
+        match e {
+            crate::limits::ReadError::Io { path, message } => WorldError::Io { path, message },
+            crate::limits::ReadError::Limit(l) => WorldError::Limit(l),
+        }
+    }
 }
 
 impl From<cxx::Exception> for WorldError {
@@ -139,11 +151,11 @@ impl Robot {
                 known: crate::data::robot_names().join(", "),
             });
         }
-        let read = |p: &Path| {
-            std::fs::read_to_string(p).map_err(|e| WorldError::Io {
-                path: p.display().to_string(),
-                message: e.to_string(),
-            })
+        let read = |p: &Path| -> Result<String, WorldError> {
+            Ok(crate::limits::read_text_capped(
+                p,
+                crate::limits::MAX_TEXT_FILE_BYTES,
+            )?)
         };
         let srdf_path = srdf
             .map(Path::to_path_buf)

@@ -175,8 +175,20 @@ impl Ctx<'_> {
     ) -> Result<[f64; 3], WorldError> {
         match v {
             None => Ok(default),
-            Some(v) if v.len() == 3 && v.iter().all(|x| x.is_finite()) => Ok([v[0], v[1], v[2]]),
-            Some(_) => Err(self.err(field, "expected 3 finite numbers")),
+            Some(v)
+                if v.len() == 3
+                    && v.iter()
+                        .all(|x| x.is_finite() && x.abs() <= crate::limits::MAX_ABS_COORDINATE) =>
+            {
+                Ok([v[0], v[1], v[2]])
+            }
+            Some(v) => Err(self.err(
+                field,
+                format!(
+                    "expected 3 finite numbers of magnitude at most {}, found {v:?}",
+                    crate::limits::MAX_ABS_COORDINATE
+                ),
+            )),
         }
     }
 
@@ -222,8 +234,14 @@ impl Ctx<'_> {
     fn shape(&self, field: &str, s: &RawShape) -> Result<PosedShape, WorldError> {
         let positive = |name: &str, v: Option<f64>| -> Result<f64, WorldError> {
             match v {
-                Some(x) if x > 0.0 && x.is_finite() => Ok(x),
-                Some(_) => Err(self.err(&format!("{field}.{name}"), "expected a positive number")),
+                Some(x) if x > 0.0 && x <= crate::limits::MAX_ABS_COORDINATE => Ok(x),
+                Some(x) => Err(self.err(
+                    &format!("{field}.{name}"),
+                    format!(
+                        "expected a positive number of at most {}, found {x}",
+                        crate::limits::MAX_ABS_COORDINATE
+                    ),
+                )),
                 None => Err(self.err(
                     &format!("{field}.{name}"),
                     format!("missing (required for a {})", s.shape),
@@ -265,7 +283,7 @@ impl Ctx<'_> {
                     }
                 } else {
                     let length = s.length.unwrap_or(0.0);
-                    if !(length >= 0.0 && length.is_finite()) {
+                    if !(0.0..=crate::limits::MAX_ABS_COORDINATE).contains(&length) {
                         return Err(
                             self.err(&format!("{field}.length"), "expected a non-negative number")
                         );
@@ -294,10 +312,20 @@ impl Ctx<'_> {
                         format!("`{}` does not exist", path.display()),
                     ));
                 }
-                Shape::Mesh {
-                    file: path,
-                    scale: self.vec3(&format!("{field}.scale"), &s.scale, [1.0; 3])?,
+                if !path.is_file() {
+                    return Err(self.err(
+                        &format!("{field}.file"),
+                        format!("`{}` is not a regular file", path.display()),
+                    ));
                 }
+                let scale = self.vec3(&format!("{field}.scale"), &s.scale, [1.0; 3])?;
+                if scale.iter().any(|x| *x <= 0.0) {
+                    return Err(self.err(
+                        &format!("{field}.scale"),
+                        format!("expected 3 positive numbers, found {scale:?}"),
+                    ));
+                }
+                Shape::Mesh { file: path, scale }
             }
             other => {
                 return Err(self.err(
@@ -329,10 +357,7 @@ impl Scene {
     /// [`WorldError::Io`] when the file cannot be read, [`WorldError::Scene`] naming the file
     /// and the field when its content is malformed.
     pub fn from_file(path: &Path) -> Result<Scene, WorldError> {
-        let text = std::fs::read_to_string(path).map_err(|e| WorldError::Io {
-            path: path.display().to_string(),
-            message: e.to_string(),
-        })?;
+        let text = crate::limits::read_text_capped(path, crate::limits::MAX_TEXT_FILE_BYTES)?;
         let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("scene");
         Scene::parse(
             &path.display().to_string(),
@@ -373,11 +398,17 @@ impl Scene {
         let raw: RawScene = toml::from_str(text).map_err(|e| WorldError::Scene {
             file: file.to_owned(),
             field: "toml".to_owned(),
-            message: e.message().to_owned()
-                + &e.span()
-                    .map(|s| format!(" (at byte {})", s.start))
-                    .unwrap_or_default(),
+            message: crate::limits::toml_message(text, &e),
         })?;
+        for (field, n) in [
+            ("obstacle", raw.obstacle.len()),
+            (
+                "object.shape",
+                raw.object.as_ref().map_or(0, |o| o.shape.len()),
+            ),
+        ] {
+            crate::limits::at_most(file, field, n, crate::limits::MAX_SCENE_SHAPES)?;
+        }
         let mut names = HashSet::new();
         let mut obstacles = Vec::new();
         for (i, o) in raw.obstacle.iter().enumerate() {

@@ -47,6 +47,15 @@ pub(crate) fn urdf_joints(file: &str, urdf: &str) -> Result<(String, Vec<UrdfJoi
         return Err(robot_err(file, "the root element must be <robot>"));
     }
     let name = root.attribute("name").unwrap_or("robot").to_owned();
+    check_urdf_numbers(file, &doc)?;
+    let mut links = Vec::new();
+    for l in root.children().filter(|n| n.has_tag_name("link")) {
+        let lname = l
+            .attribute("name")
+            .ok_or_else(|| robot_err(file, "a <link> has no `name`"))?;
+        links.push(lname);
+        crate::limits::at_most(file, "link", links.len(), crate::limits::MAX_LINKS)?;
+    }
     let mut joints = Vec::new();
     for j in root.children().filter(|n| n.has_tag_name("joint")) {
         let jname = j
@@ -71,7 +80,168 @@ pub(crate) fn urdf_joints(file: &str, urdf: &str) -> Result<(String, Vec<UrdfJoi
             child: link_of("child")?,
         });
     }
+    check_tree(file, &links, &joints)?;
     Ok((name, joints))
+}
+
+/// The links and joints form one tree: unique link names, joints between declared links, each
+/// link with at most one parent, exactly one root, every link reachable from it (so no cycle).
+fn check_tree(file: &str, links: &[&str], joints: &[UrdfJoint]) -> Result<(), WorldError> {
+    let mut declared = std::collections::HashSet::new();
+    for l in links {
+        if !declared.insert(*l) {
+            return Err(robot_err(file, format!("link `{l}` is declared twice")));
+        }
+    }
+    let mut joint_names = std::collections::HashSet::new();
+    let mut parent_of: HashMap<&str, &UrdfJoint> = HashMap::new();
+    let mut children: HashMap<&str, Vec<&str>> = HashMap::new();
+    for j in joints {
+        if !joint_names.insert(j.name.as_str()) {
+            return Err(robot_err(
+                file,
+                format!("joint `{}` is declared twice", j.name),
+            ));
+        }
+        for l in [&j.parent, &j.child] {
+            if !declared.contains(l.as_str()) {
+                return Err(robot_err(
+                    file,
+                    format!("joint `{}`: link `{l}` is not a <link>", j.name),
+                ));
+            }
+        }
+        if j.parent == j.child {
+            return Err(robot_err(
+                file,
+                format!("joint `{}`: link `{}` is its own parent", j.name, j.child),
+            ));
+        }
+        if let Some(first) = parent_of.insert(j.child.as_str(), j) {
+            return Err(robot_err(
+                file,
+                format!(
+                    "link `{}` has two parents (joints `{}` and `{}`); a URDF is a tree",
+                    j.child, first.name, j.name
+                ),
+            ));
+        }
+        children
+            .entry(j.parent.as_str())
+            .or_default()
+            .push(j.child.as_str());
+    }
+    let roots: Vec<&str> = links
+        .iter()
+        .copied()
+        .filter(|l| !parent_of.contains_key(l))
+        .collect();
+    let root = match roots.as_slice() {
+        [r] => *r,
+        [] => {
+            return Err(robot_err(
+                file,
+                "no root link (every link has a parent: the joints form a cycle)",
+            ))
+        }
+        many => {
+            return Err(robot_err(
+                file,
+                format!(
+                    "{} root links ({}); a URDF has exactly one",
+                    many.len(),
+                    many.iter().take(5).copied().collect::<Vec<_>>().join(", ")
+                ),
+            ))
+        }
+    };
+    let mut seen = std::collections::HashSet::from([root]);
+    let mut stack = vec![root];
+    while let Some(l) = stack.pop() {
+        for c in children.get(l).into_iter().flatten() {
+            if seen.insert(c) {
+                stack.push(c);
+            }
+        }
+    }
+    if let Some(l) = links.iter().find(|l| !seen.contains(*l)) {
+        return Err(robot_err(
+            file,
+            format!("link `{l}` is not reachable from the root `{root}` (the joints form a cycle)"),
+        ));
+    }
+    Ok(())
+}
+
+/// Every number a URDF element carries is finite, sizes and scales positive, and coordinates of
+/// at most [`crate::limits::MAX_ABS_COORDINATE`].
+fn check_urdf_numbers(file: &str, doc: &roxmltree::Document) -> Result<(), WorldError> {
+    let max = crate::limits::MAX_ABS_COORDINATE;
+    for n in doc.descendants().filter(|n| n.is_element()) {
+        let tag = n.tag_name().name();
+        // (attribute, count of numbers (0 = any), must be > 0)
+        let rules: &[(&str, usize, bool)] = match tag {
+            "origin" => &[("xyz", 3, false), ("rpy", 3, false)],
+            "axis" => &[("xyz", 3, false)],
+            "box" => &[("size", 3, true)],
+            "cylinder" | "capsule" => &[("radius", 1, true), ("length", 1, true)],
+            "sphere" => &[("radius", 1, true)],
+            "mesh" => &[("scale", 3, true)],
+            "limit" => &[
+                ("lower", 1, false),
+                ("upper", 1, false),
+                ("effort", 1, false),
+                ("velocity", 1, false),
+            ],
+            "mass" => &[("value", 1, false)],
+            "inertia" => &[
+                ("ixx", 1, false),
+                ("ixy", 1, false),
+                ("ixz", 1, false),
+                ("iyy", 1, false),
+                ("iyz", 1, false),
+                ("izz", 1, false),
+            ],
+            _ => &[],
+        };
+        for (key, count, positive) in rules {
+            let Some(raw) = n.attribute(*key) else {
+                continue;
+            };
+            let owner = n
+                .ancestors()
+                .find(|a| a.has_tag_name("link") || a.has_tag_name("joint"))
+                .map(|a| {
+                    format!(
+                        "{} `{}`: ",
+                        a.tag_name().name(),
+                        a.attribute("name").unwrap_or("?")
+                    )
+                })
+                .unwrap_or_default();
+            let bad = |what: &str| {
+                robot_err(
+                    file,
+                    format!("{owner}<{tag} {key}=\"{raw}\">: expected {what}"),
+                )
+            };
+            let values: Vec<f64> = raw
+                .split_whitespace()
+                .map(str::parse)
+                .collect::<Result<_, _>>()
+                .map_err(|_| bad("numbers"))?;
+            if values.len() != *count {
+                return Err(bad(&format!("{count} number(s)")));
+            }
+            if values.iter().any(|v| !v.is_finite() || v.abs() > max) {
+                return Err(bad(&format!("finite numbers of magnitude at most {max}")));
+            }
+            if *positive && values.iter().any(|v| *v <= 0.0) {
+                return Err(bad("positive numbers"));
+            }
+        }
+    }
+    Ok(())
 }
 
 fn robot_err(file: &str, message: impl Into<String>) -> WorldError {
@@ -151,6 +321,23 @@ impl Srdf {
         if out.group_joints.is_empty() {
             return Err(robot_err(file, "group `arm` has no movable joints"));
         }
+        crate::limits::at_most(
+            file,
+            "group `arm` joints",
+            out.group_joints.len(),
+            crate::limits::MAX_GROUP_JOINTS,
+        )?;
+        let mut in_group = std::collections::HashSet::new();
+        if let Some(j) = out
+            .group_joints
+            .iter()
+            .find(|j| !in_group.insert(j.as_str()))
+        {
+            return Err(robot_err(
+                file,
+                format!("group `arm`: joint `{j}` is listed twice"),
+            ));
+        }
         if let Some(g) = groups
             .iter()
             .find(|g| g.attribute("name") == Some("gripper"))
@@ -201,14 +388,19 @@ impl Srdf {
             for j in state.children().filter(|n| n.has_tag_name("joint")) {
                 let name = attr(j, "name")?;
                 let raw = attr(j, "value")?;
-                let value: f64 = raw.trim().parse().map_err(|_| {
-                    robot_err(
-                        file,
-                        format!(
-                            "group_state `{sname}`: joint `{name}` value `{raw}` is not a number"
+                let value: f64 = raw
+                    .trim()
+                    .parse()
+                    .ok()
+                    .filter(|v: &f64| v.is_finite())
+                    .ok_or_else(|| {
+                        robot_err(
+                            file,
+                            format!(
+                            "group_state `{sname}`: joint `{name}` value `{raw}` is not a finite number"
                         ),
-                    )
-                })?;
+                        )
+                    })?;
                 if !by_name.contains_key(name.as_str()) {
                     return Err(robot_err(
                         file,
@@ -253,7 +445,19 @@ fn chain(
 ) -> Result<Vec<String>, WorldError> {
     let mut out = Vec::new();
     let mut link = tip.to_owned();
+    // A tree has at most `joints.len()` joints between two links; the bound also ends the walk
+    // on a cyclic input that got past `check_tree`.
+    let mut steps = 0;
     while link != base {
+        steps += 1;
+        if steps > joints.len() {
+            return Err(robot_err(
+                file,
+                format!(
+                    "<chain base_link=\"{base}\" tip_link=\"{tip}\">: does not terminate (a cycle)"
+                ),
+            ));
+        }
         let j = joints.iter().find(|j| j.child == link).ok_or_else(|| {
             robot_err(file, format!("<chain base_link=\"{base}\" tip_link=\"{tip}\">: `{base}` is not an ancestor of `{tip}`"))
         })?;
