@@ -4,10 +4,18 @@
 use std::ffi::c_char;
 
 use super::{
-    call, check_out, free, handle, put, put_handle, sized_put, sized_ref, text, values, values_mut,
-    Done, Fail, FOLIATED_ERROR_NOT_FOUND,
+    at_most, call, check_out, checked_mul, free, handle, put, put_handle, sized_put, sized_ref,
+    text, values, values_mut, Done, Fail, FOLIATED_ERROR_NOT_FOUND,
 };
 use crate::gmm::{edges_from_paths, fit, FitMethod, FitOptions, Gmm, GmmError};
+
+/// A GMM error as a status: a limit is `FOLIATED_ERROR_RANGE`, the rest `FOLIATED_ERROR_INVALID`.
+fn gmm_fail(e: GmmError) -> Fail {
+    match e {
+        GmmError::Limit(_) => Fail::range(e.to_string()),
+        _ => Fail::invalid(e.to_string()),
+    }
+}
 
 /// `FOLIATED_GMM_DP`: the variational Dirichlet-process fit.
 pub const FOLIATED_GMM_DP: i32 = 0;
@@ -115,6 +123,7 @@ pub unsafe extern "C" fn foliated_gmm_load(
         let gmm = crate::data::load_gmm("", Some(name)).map_err(|e| {
             let status = match e {
                 GmmError::Io { .. } => FOLIATED_ERROR_NOT_FOUND,
+                GmmError::Limit(_) => super::FOLIATED_ERROR_RANGE,
                 _ => super::FOLIATED_ERROR_INVALID,
             };
             Fail::new(status, e.to_string())
@@ -215,22 +224,26 @@ unsafe fn fit_paths(
     if dof == 0 || options.components == 0 {
         return Err(Fail::size("`dof` and `components` must be at least 1"));
     }
+    at_most(dof, crate::gmm::MAX_DOF, "dof")?;
+    at_most(
+        options.components,
+        crate::limits::MAX_GMM_COMPONENTS,
+        "components",
+    )?;
     let options = options.to_options()?;
-    let len = configuration_count
-        .checked_mul(dof)
-        .ok_or_else(|| Fail::size("`configuration_count` × `dof` overflows"))?;
+    let len = checked_mul(configuration_count, dof, "configuration_count x dof")?;
     let data = unsafe { values(configurations, len, "configurations")? };
     let lengths = unsafe { values(path_lengths, path_count, "path_lengths")? };
     let total = lengths
         .iter()
         .try_fold(0usize, |a, &n| a.checked_add(n))
-        .ok_or_else(|| Fail::size("the path lengths overflow when summed"))?;
+        .ok_or_else(|| Fail::range("the path lengths overflow size_t when summed"))?;
     if total != configuration_count {
         return Err(Fail::size(format!(
             "the path lengths sum to {total}, but `configuration_count` is {configuration_count}"
         )));
     }
-    let result = fit(data, dof, &options).map_err(|e| Fail::invalid(e.to_string()))?;
+    let result = fit(data, dof, &options).map_err(gmm_fail)?;
     let joints = (0..dof).map(|i| format!("q{i}")).collect();
     let mut gmm = result
         .into_gmm("custom", joints)
@@ -329,7 +342,7 @@ unsafe fn per_component(
     let k = g.components.len();
     let want = per(g.dof())
         .and_then(|p| p.checked_mul(k))
-        .ok_or_else(|| Fail::size(format!("the size of `{what}` overflows")))?;
+        .ok_or_else(|| Fail::range(format!("the size of `{what}` overflows size_t")))?;
     if len != want {
         return Err(Fail::size(format!(
             "`len` is {len}, expected {want} for `{what}` ({k} components of {} joints)",
@@ -466,8 +479,8 @@ mod tests {
 
     use super::*;
     use crate::capi::{
-        foliated_last_error, FOLIATED_ERROR_INVALID, FOLIATED_ERROR_NULL, FOLIATED_ERROR_SIZE,
-        FOLIATED_OK,
+        foliated_last_error, FOLIATED_ERROR_INVALID, FOLIATED_ERROR_NULL, FOLIATED_ERROR_RANGE,
+        FOLIATED_ERROR_SIZE, FOLIATED_OK,
     };
 
     const DOF: usize = 3;
@@ -741,7 +754,7 @@ mod tests {
             );
             rejects(
                 fit_with(data.as_ptr(), usize::MAX, 2, l, p, &o, &mut g),
-                FOLIATED_ERROR_SIZE,
+                FOLIATED_ERROR_RANGE,
                 "overflows",
             );
             rejects(
@@ -752,7 +765,7 @@ mod tests {
             let huge = [usize::MAX, 2];
             rejects(
                 fit_with(data.as_ptr(), n, DOF, huge.as_ptr(), 2, &o, &mut g),
-                FOLIATED_ERROR_SIZE,
+                FOLIATED_ERROR_RANGE,
                 "overflow",
             );
             rejects(

@@ -46,6 +46,12 @@ pub const FOLIATED_ERROR_UNSUPPORTED: foliated_status = 5;
 pub const FOLIATED_ERROR_INTERNAL: foliated_status = 6;
 /// Returned by a motion callback: end the query now (not an error).
 pub const FOLIATED_STOPPED: foliated_status = 7;
+/// A count or size beyond a documented limit ([`crate::limits`]), or a size computation that
+/// would overflow.
+pub const FOLIATED_ERROR_RANGE: foliated_status = 8;
+/// The handle is in use by another call: from another thread, or from a motion callback of the
+/// same handle's solve.
+pub const FOLIATED_ERROR_BUSY: foliated_status = 9;
 /// The ABI version (`FOLIATED_ABI_VERSION` of the header).
 pub const FOLIATED_ABI_VERSION: u32 = 1;
 
@@ -69,6 +75,25 @@ impl Fail {
     pub(crate) fn size(message: impl Into<String>) -> Fail {
         Fail::new(FOLIATED_ERROR_SIZE, message)
     }
+    pub(crate) fn range(message: impl Into<String>) -> Fail {
+        Fail::new(FOLIATED_ERROR_RANGE, message)
+    }
+}
+
+/// `a * b`, or a range failure naming `what` when the product overflows `size_t`.
+pub(crate) fn checked_mul(a: usize, b: usize, what: &str) -> Result<usize, Fail> {
+    a.checked_mul(b)
+        .ok_or_else(|| Fail::range(format!("`{what}` = {a} x {b} overflows size_t")))
+}
+
+/// `value`, or a range failure when it exceeds `max` (a limit of [`crate::limits`]).
+pub(crate) fn at_most(value: usize, max: usize, what: &str) -> Result<usize, Fail> {
+    if value > max {
+        return Err(Fail::range(format!(
+            "`{what}` is {value}, beyond the limit (at most {max})"
+        )));
+    }
+    Ok(value)
 }
 
 type Done = Result<(), Fail>;
@@ -85,6 +110,8 @@ fn set_last_error(message: &str) {
 /// Runs the body of an exported function: its failure or panic becomes a status and the thread's
 /// last error. `function` names the call in messages.
 pub(crate) fn call(function: &str, body: impl FnOnce() -> Done) -> foliated_status {
+    // The last error describes the latest call only: a success clears it.
+    set_last_error("");
     match catch_unwind(AssertUnwindSafe(body)) {
         Ok(Ok(())) => FOLIATED_OK,
         Ok(Err(f)) => {
@@ -115,11 +142,24 @@ pub(crate) unsafe fn handle_mut<'a, T>(p: *mut T, what: &str) -> Result<&'a mut 
     unsafe { p.as_mut() }.ok_or_else(|| Fail::new(FOLIATED_ERROR_NULL, format!("`{what}` is NULL")))
 }
 
+/// Fails when `len` values of `T` cannot be one slice (more than `isize::MAX` bytes): no buffer
+/// of that length exists, so the length is wrong.
+fn slice_bytes<T>(len: usize, what: &str) -> Done {
+    match len.checked_mul(std::mem::size_of::<T>()) {
+        Some(b) if b <= isize::MAX as usize => Ok(()),
+        _ => Err(Fail::range(format!(
+            "`{what}` length {len} x {} bytes is larger than any buffer",
+            std::mem::size_of::<T>()
+        ))),
+    }
+}
+
 /// `len` values at `p` (which may be null only when `len` is 0).
 pub(crate) unsafe fn values<'a, T>(p: *const T, len: usize, what: &str) -> Result<&'a [T], Fail> {
     if len == 0 {
         return Ok(&[]);
     }
+    slice_bytes::<T>(len, what)?;
     if p.is_null() {
         return Err(Fail::new(FOLIATED_ERROR_NULL, format!("`{what}` is NULL")));
     }
@@ -136,6 +176,7 @@ pub(crate) unsafe fn values_mut<'a, T>(
     if len == 0 {
         return Ok(&mut []);
     }
+    slice_bytes::<T>(len, what)?;
     if p.is_null() {
         return Err(Fail::new(FOLIATED_ERROR_NULL, format!("`{what}` is NULL")));
     }
@@ -232,7 +273,7 @@ pub extern "C" fn foliated_version() -> *const c_char {
 /// `foliated_last_error`.
 #[no_mangle]
 pub extern "C" fn foliated_last_error() -> *const c_char {
-    // The CString lives in the thread-local until the next failing call on this thread.
+    // The CString lives in the thread-local until the next call on this thread.
     LAST_ERROR.with(|e| e.borrow().as_ptr())
 }
 
@@ -382,6 +423,16 @@ mod header_agrees {
                 "FOLIATED_STOPPED",
                 header::FOLIATED_STOPPED as i64,
                 FOLIATED_STOPPED as i64,
+            ),
+            (
+                "FOLIATED_ERROR_RANGE",
+                header::FOLIATED_ERROR_RANGE as i64,
+                FOLIATED_ERROR_RANGE as i64,
+            ),
+            (
+                "FOLIATED_ERROR_BUSY",
+                header::FOLIATED_ERROR_BUSY as i64,
+                FOLIATED_ERROR_BUSY as i64,
             ),
             (
                 "FOLIATED_ABI_VERSION",

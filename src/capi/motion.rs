@@ -248,6 +248,15 @@ pub unsafe extern "C" fn foliated_motion_result_add_sample(
         let r = unsafe { handle_mut(result, "result")? };
         check_dof(dof, r.dof, "dof")?;
         let q = unsafe { values(q, dof, "q")? };
+        if let Some(i) = q.iter().position(|v| !v.is_finite()) {
+            return Err(Fail::invalid(format!("`q[{i}]` is {}, not finite", q[i])));
+        }
+        if r.samples.len() >= crate::limits::MAX_TASK_SAMPLES {
+            return Err(Fail::range(format!(
+                "the task already has {} samples, the limit",
+                crate::limits::MAX_TASK_SAMPLES
+            )));
+        }
         let stage = match stage {
             0 => Stage::Before,
             1 => Stage::After,

@@ -1,13 +1,15 @@
 //! `foliated_planner_*` and `foliated_options_default`: the six task planners over a problem,
 //! solving with our world or with the application's motion planner.
 
+use std::cell::UnsafeCell;
 use std::ffi::{c_char, c_void, CStr};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use super::{
     call, check_out, foliated_gmm, foliated_manifold, foliated_motion_result, foliated_motion_task,
-    foliated_problem, foliated_solution, free, handle, handle_mut, put_handle, sized_ref, text,
-    Done, Fail, FOLIATED_ERROR_NOT_FOUND, FOLIATED_ERROR_UNSUPPORTED, FOLIATED_OK,
+    foliated_problem, foliated_solution, free, handle, put_handle, sized_ref, text, Done, Fail,
+    FOLIATED_ERROR_NOT_FOUND, FOLIATED_ERROR_UNSUPPORTED, FOLIATED_OK,
 };
 use crate::foliation::{Endpoint, Problem};
 use crate::motion::{MotionResult, Outcome};
@@ -60,8 +62,17 @@ pub type foliated_motion_fn = Option<
 >;
 
 /// `foliated_planner`: a task planner with its experience, its problem and (for a problem
-/// loaded from a task) its world.
+/// loaded from a task) its world, behind a flag that lets one call at a time in.
 pub struct foliated_planner {
+    /// Set while a call uses the planner ([`acquire`]); a second call meanwhile (another thread,
+    /// or the motion callback of this planner's own solve) is refused with `FOLIATED_ERROR_BUSY`
+    /// instead of racing on the state.
+    busy: AtomicBool,
+    state: UnsafeCell<PlannerState>,
+}
+
+/// What a planner handle holds.
+struct PlannerState {
     problem: foliated_problem,
     planner: Box<dyn TaskPlanner>,
     world: Option<World>,
@@ -69,6 +80,41 @@ pub struct foliated_planner {
     name: String,
     gmm: Option<crate::gmm::Gmm>,
     params: RepMapParams,
+}
+
+/// Releases the planner's busy flag when a call ends (also on a panic).
+struct InUse<'a>(&'a AtomicBool);
+
+impl Drop for InUse<'_> {
+    fn drop(&mut self) {
+        self.0.store(false, Ordering::Release);
+    }
+}
+
+/// The state of `planner` for the duration of one call, or `FOLIATED_ERROR_BUSY` when another
+/// call holds it.
+///
+/// # Safety
+/// `planner` is NULL or a live handle from `foliated_planner_create`.
+unsafe fn acquire<'a>(
+    planner: *const foliated_planner,
+) -> Result<(InUse<'a>, &'a mut PlannerState), Fail> {
+    // SAFETY: NULL or a live handle (the caller's contract); only shared references are made to
+    // the handle itself, the state is reached through its UnsafeCell once the flag is held.
+    let h = unsafe { handle(planner, "planner")? };
+    if h.busy
+        .compare_exchange(false, true, Ordering::Acquire, Ordering::Relaxed)
+        .is_err()
+    {
+        return Err(Fail::new(
+            super::FOLIATED_ERROR_BUSY,
+            "the planner is in use by another call (another thread, or a motion callback of its \
+             own solve); a planner takes one call at a time",
+        ));
+    }
+    let guard = InUse(&h.busy);
+    // SAFETY: the flag was false and is now ours: no other call holds a reference to the state.
+    Ok((guard, unsafe { &mut *h.state.get() }))
 }
 
 /// `foliated_planner_create`.
@@ -94,12 +140,15 @@ pub unsafe extern "C" fn foliated_planner_create(
             PlannerError::Gmm { .. } => Fail::invalid(e.to_string()),
         })?;
         let handle = foliated_planner {
-            problem: p.clone(),
-            planner,
-            world: None,
-            name: name.to_owned(),
-            gmm: g.cloned(),
-            params,
+            busy: AtomicBool::new(false),
+            state: UnsafeCell::new(PlannerState {
+                problem: p.clone(),
+                planner,
+                world: None,
+                name: name.to_owned(),
+                gmm: g.cloned(),
+                params,
+            }),
         };
         // SAFETY: `out` checked above.
         unsafe { put_handle(out, handle) };
@@ -127,7 +176,7 @@ pub unsafe extern "C" fn foliated_planner_set_param(
 ) -> i32 {
     call("foliated_planner_set_param", || -> Done {
         // SAFETY: pointers as the header documents.
-        let p = unsafe { handle_mut(planner, "planner")? };
+        let (_in_use, p) = unsafe { acquire(planner)? };
         let key = unsafe { text(name, "name")? };
         let mut table = param_table(&p.params)?;
         let Some(old) = table.get(key) else {
@@ -177,7 +226,7 @@ pub unsafe extern "C" fn foliated_planner_get_param(
 ) -> i32 {
     call("foliated_planner_get_param", || -> Done {
         // SAFETY: pointers as the header documents.
-        let p = unsafe { handle(planner, "planner")? };
+        let (_in_use, p) = unsafe { acquire(planner)? };
         let key = unsafe { text(name, "name")? };
         let table = param_table(&p.params)?;
         let v = table
@@ -221,9 +270,17 @@ unsafe fn options(p: *const foliated_options) -> Result<(SolveOptions, bool), Fa
             o.motion_time
         )));
     }
-    if o.query_time.is_nan() {
-        return Err(Fail::invalid("`options.query_time` is NaN"));
+    if o.query_time.is_nan() || o.query_time == f64::INFINITY {
+        return Err(Fail::invalid(format!(
+            "`options.query_time` is {}, expected a finite number of seconds, or <= 0 for none",
+            o.query_time
+        )));
     }
+    super::at_most(
+        o.max_attempts as usize,
+        crate::limits::MAX_ATTEMPTS,
+        "options.max_attempts",
+    )?;
     Ok((
         SolveOptions {
             max_attempts: o.max_attempts as usize,
@@ -258,7 +315,7 @@ pub unsafe extern "C" fn foliated_planner_solve(
     call("foliated_planner_solve", || -> Done {
         // SAFETY: pointers as the header documents.
         unsafe { check_out(out)? };
-        let p = unsafe { handle_mut(planner, "planner")? };
+        let (_in_use, p) = unsafe { acquire(planner)? };
         let (opts, keep) = unsafe { self::options(options)? };
         let dof = query(&p.problem.problem, query_index)?;
         let Some(source) = &p.problem.world else {
@@ -423,7 +480,7 @@ unsafe fn solve_through_callback(
     let status = call(name, || -> Done {
         // SAFETY: pointers as the header documents.
         unsafe { check_out(out)? };
-        let p = unsafe { handle_mut(planner, "planner")? };
+        let (_in_use, p) = unsafe { acquire(planner)? };
         let (opts, keep) = unsafe { self::options(options)? };
         let motion =
             motion.ok_or_else(|| Fail::new(super::FOLIATED_ERROR_NULL, "`motion` is NULL"))?;

@@ -3,14 +3,15 @@
 use std::ffi::c_char;
 
 use super::{
-    call, check_out, free, handle, handle_mut, put, put_handle, sized_put, text, values,
-    values_mut, Done, Fail, FOLIATED_ERROR_NOT_FOUND,
+    at_most, call, check_out, checked_mul, free, handle, handle_mut, put, put_handle, sized_put,
+    text, values, values_mut, Done, Fail, FOLIATED_ERROR_NOT_FOUND,
 };
 use crate::bench::Prepared;
 use crate::foliation::{
     Action, Endpoint, Foliation, FoliationId, GenerationStats, Intersection, ManifoldId, Problem,
     Similarity,
 };
+use crate::limits;
 use crate::world::{Robot, Scene, World};
 
 /// `foliated_manifold`.
@@ -112,6 +113,17 @@ impl foliated_problem {
         if let Some(i) = q.iter().position(|v| !v.is_finite()) {
             return Err(Fail::invalid(format!("`{what}[{i}]` is not finite")));
         }
+        if let Some((i, (lo, hi))) = self
+            .bounds
+            .iter()
+            .enumerate()
+            .find(|(i, (lo, hi))| !(q[*i] >= *lo && q[*i] <= *hi))
+        {
+            return Err(Fail::invalid(format!(
+                "`{what}[{i}]` is {}, outside the joint bounds [{lo}, {hi}]",
+                q[i]
+            )));
+        }
         Ok(q.to_vec())
     }
 
@@ -132,6 +144,12 @@ impl foliated_problem {
             self.manifold(start_manifold, "start_manifold")?,
             self.manifold(goal_manifold, "goal_manifold")?,
         );
+        if dof != self.dof() {
+            return Err(Fail::size(format!(
+                "`dof` is {dof}, but the problem has {} joints",
+                self.dof()
+            )));
+        }
         // SAFETY: `dof` readable values each, as the caller promises (NULL is refused).
         let (s, g) = unsafe { (values(start, dof, "start")?, values(goal, dof, "goal")?) };
         Ok((
@@ -201,6 +219,7 @@ pub unsafe extern "C" fn foliated_problem_create(
         if dof == 0 {
             return Err(Fail::size("`dof` is 0, expected at least one joint"));
         }
+        at_most(dof, limits::MAX_PROBLEM_DOF, "dof")?;
         let (lo, hi) = unsafe { (values(lower, dof, "lower")?, values(upper, dof, "upper")?) };
         let mut bounds = Vec::with_capacity(dof);
         for i in 0..dof {
@@ -254,13 +273,20 @@ pub unsafe extern "C" fn foliated_problem_add_foliation(
                 "`co_parameters` is 0, expected at least one manifold",
             ));
         }
+        // Checked before anything is allocated for them.
+        at_most(co_parameters, limits::MAX_CO_PARAMETERS, "co_parameters")?;
+        at_most(
+            p.problem.foliations.len() + 1,
+            limits::MAX_FOLIATIONS,
+            "foliations after this one",
+        )?;
+        let square = checked_mul(co_parameters, co_parameters, "co_parameters²")?;
         let s = if similarity.is_null() && similarity_len == 0 {
             Similarity::identity(co_parameters)
         } else {
-            if similarity_len != co_parameters * co_parameters {
+            if similarity_len != square {
                 return Err(Fail::size(format!(
-                    "`similarity_len` is {similarity_len}, expected co_parameters² = {}",
-                    co_parameters * co_parameters
+                    "`similarity_len` is {similarity_len}, expected co_parameters² = {square}"
                 )));
             }
             let m = unsafe { values(similarity, similarity_len, "similarity")? };
@@ -300,6 +326,17 @@ pub unsafe extern "C" fn foliated_problem_add_intersection(
                 "`a` and `b` are in the same foliation; an intersection joins two foliations",
             ));
         }
+        at_most(
+            p.problem.intersections.len() + 1,
+            limits::MAX_INTERSECTIONS,
+            "intersections after this one",
+        )?;
+        if dof != p.dof() {
+            return Err(Fail::size(format!(
+                "`dof` is {dof}, but the problem has {} joints",
+                p.dof()
+            )));
+        }
         let q = unsafe { values(q, dof, "q")? };
         let q = p.configuration(q, dof, "q")?;
         p.built("add an intersection")?
@@ -330,6 +367,11 @@ pub unsafe extern "C" fn foliated_problem_add_query(
     call("foliated_problem_add_query", || -> Done {
         // SAFETY: pointers as the header documents.
         let p = unsafe { handle_mut(problem, "problem")? };
+        at_most(
+            p.problem.start_goal.len() + 1,
+            limits::MAX_QUERIES,
+            "queries after this one",
+        )?;
         // SAFETY: `start` and `goal` hold `dof` values as the header documents.
         let ends = unsafe { p.endpoints(start_manifold, start, goal_manifold, goal, dof)? };
         let prob = p.built("add a query")?;
