@@ -40,13 +40,28 @@ Eigen::Matrix3d skew(const Eigen::Vector3d &v)
     return m;
 }
 
+// Below this |w| (a rotation within about 2e-9 rad of pi) the sign of the axis is rounding noise; the
+// same as foliated::world::ROTATION_TIE_W (src/world/mod.rs).
+constexpr double kTieW = 1e-9;
+
 // Rotation vector (axis * angle, angle in [0, pi]) of a rotation matrix, accurate near the identity.
+// The same reading as foliated::world::rotation_vector (the Rust verifier): w >= 0, and within kTieW of
+// pi the largest axis component positive (ties to the lower index).
 Eigen::Vector3d rotation_vector(const Eigen::Matrix3d &r)
 {
     Eigen::Quaterniond q(r);
     if (q.w() < 0.0)
         q.coeffs() *= -1.0;
-    const Eigen::Vector3d v = q.vec();
+    Eigen::Vector3d v = q.vec();
+    if (q.w() < kTieW)
+    {
+        int i = 0;
+        for (int k = 1; k < 3; ++k)
+            if (std::abs(v[k]) > std::abs(v[i]))
+                i = k;
+        if (v[i] < 0.0)
+            v = -v;
+    }
     const double s = v.norm();
     if (s < 1e-12)
         return 2.0 * v / q.w();

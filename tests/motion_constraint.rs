@@ -240,10 +240,6 @@ fn rust_row_values_agree_with_the_shim() {
         let (f, _) = c.evaluate(&w, &q).unwrap();
         let pose = c.object_pose(&mut w, &q).unwrap();
         let r = c.row_values(&pose);
-        let e = c.errors(&pose);
-        if e[3..].iter().map(|v| v * v).sum::<f64>().sqrt() > 3.0 {
-            continue;
-        }
         assert_eq!(f.len(), r.len());
         for (a, b) in f.iter().zip(&r) {
             assert!((a - b).abs() < 1e-9, "{f:?} vs {r:?}");
@@ -294,4 +290,78 @@ fn projection_lands_within_tolerance_from_perturbed_manifold_points() {
         }
     }
     assert!(converged >= 98, "{converged}/{tried} projections converged");
+}
+
+/// A 4-joint robot whose first three joints turn the tip about x, y and z at the origin.
+const XYZ_URDF: &str = r#"<robot name="xyz">
+  <link name="base"/><link name="lx"/><link name="ly"/><link name="lz"/><link name="tip"/>
+  <joint name="jx" type="revolute"><parent link="base"/><child link="lx"/><axis xyz="1 0 0"/><limit lower="-4" upper="4" effort="1" velocity="1"/></joint>
+  <joint name="jy" type="revolute"><parent link="lx"/><child link="ly"/><axis xyz="0 1 0"/><limit lower="-4" upper="4" effort="1" velocity="1"/></joint>
+  <joint name="jz" type="revolute"><parent link="ly"/><child link="lz"/><axis xyz="0 0 1"/><limit lower="-4" upper="4" effort="1" velocity="1"/></joint>
+  <joint name="jw" type="revolute"><parent link="lz"/><child link="tip"/><origin xyz="0.1 0 0"/><axis xyz="0 0 1"/><limit lower="-4" upper="4" effort="1" velocity="1"/></joint>
+</robot>"#;
+
+const XYZ_SRDF: &str = r#"<robot name="xyz">
+  <group name="arm"><chain base_link="base" tip_link="tip"/></group>
+  <end_effector name="tip" parent_link="lz" group="arm"/>
+</robot>"#;
+
+#[test]
+fn the_constraint_and_the_verifier_read_rotations_near_pi_alike() {
+    use std::f64::consts::PI;
+    let robot =
+        Robot::from_text("", "xyz.urdf", XYZ_URDF, "xyz.srdf", XYZ_SRDF, ".".into()).unwrap();
+    let mut w = World::new(&robot).unwrap();
+    for reference_roll in [0.0, PI] {
+        // Orientation as equality rows (F = e, the rotation vector itself), position free.
+        let reference = Isometry3::from_parts(
+            Translation3::identity(),
+            UnitQuaternion::from_euler_angles(reference_roll, 0.0, 0.0),
+        );
+        let c = ConstraintSpec {
+            link: "lz".into(),
+            object_in_link: Frame::from_isometry(&Isometry3::identity()),
+            reference: Frame::from_isometry(&reference),
+            position_tolerance: Some([None; 3]),
+            orientation_tolerance: Some([Some(0.0); 3]),
+        };
+        for axis in 0..3 {
+            for angle in [PI - 1e-6, PI, PI + 1e-6] {
+                let mut q = vec![0.0; 4];
+                q[axis] = angle;
+                let (f, _) = c.evaluate(&w, &q).unwrap();
+                let pose = c.object_pose(&mut w, &q).unwrap();
+                let r = c.row_values(&pose);
+                let tol = foliated::foliation::PoseTolerance {
+                    reference,
+                    position: [None; 3],
+                    orientation: [Some(0.0); 3],
+                };
+                let case = format!("reference roll {reference_roll}, axis {axis}, angle {angle}");
+                assert_eq!(f.len(), 3, "{case}");
+                for i in 0..3 {
+                    assert!(
+                        (f[i] - r[i]).abs() < 1e-9,
+                        "{case}: C++ {f:?} vs Rust {r:?}"
+                    );
+                }
+                // The verifier's violation is the same reading.
+                let v = tol.violation(&pose);
+                let largest = r.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+                assert!((v - largest).abs() < 1e-9, "{case}: violation {v} vs {r:?}");
+                if reference_roll == 0.0 {
+                    // The expected vector: angle about +axis below π, about −axis (by 2π − angle)
+                    // above, and +π at π (the tie rule: the largest component positive).
+                    let mut want = [0.0; 3];
+                    want[axis] = if angle > PI { angle - 2.0 * PI } else { angle };
+                    for i in 0..3 {
+                        assert!(
+                            (r[i] - want[i]).abs() < 1e-9,
+                            "{case}: {r:?}, expected {want:?}"
+                        );
+                    }
+                }
+            }
+        }
+    }
 }

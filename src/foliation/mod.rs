@@ -59,7 +59,7 @@ impl PoseTolerance {
     pub fn violation(&self, object: &Isometry3<f64>) -> f64 {
         let rel = self.reference.inverse() * object;
         let ep = rel.translation.vector;
-        let eo = rel.rotation.scaled_axis();
+        let eo = crate::world::rotation_vector(&rel.rotation);
         let band = |e: f64, tol: Option<f64>| match tol {
             None => 0.0,
             Some(t) => (e.abs() - t).max(0.0),

@@ -295,7 +295,8 @@ impl ConstraintSpec {
         let reference = self.reference.to_isometry();
         let ep = reference.rotation.inverse()
             * (object.translation.vector - reference.translation.vector);
-        let eo: Vector3<f64> = (reference.rotation.inverse() * object.rotation).scaled_axis();
+        let eo: Vector3<f64> =
+            crate::world::rotation_vector(&(reference.rotation.inverse() * object.rotation));
         [ep.x, ep.y, ep.z, eo.x, eo.y, eo.z]
     }
 

@@ -555,9 +555,39 @@ impl World {
     }
 }
 
-/// Rotation vector (axis × angle) of a rotation.
+/// Below this |w| of a unit quaternion (a rotation within about 2e-9 rad of π) the sign of the
+/// rotation axis is decided by rounding, not by the rotation: [`rotation_vector`] then makes the
+/// largest axis component positive. The C++ constraint (`cpp/constraint.cpp`, `kTieW`) uses the same.
+pub const ROTATION_TIE_W: f64 = 1e-9;
+
+/// Rotation vector (axis × angle, angle in [0, π]) of a rotation: the one reading of orientation
+/// errors shared by the C++ constraint (`rotation_vector` in `cpp/constraint.cpp`) and the Rust
+/// verifier. Near π, where φ and −φ are the same rotation, the sign follows the quaternion (w ≥ 0);
+/// within [`ROTATION_TIE_W`] of π, where that sign is rounding noise, the largest component of the
+/// axis is made positive (ties to the lower index), so both sides agree.
 pub fn rotation_vector(r: &UnitQuaternion<f64>) -> Vector3<f64> {
-    r.scaled_axis()
+    let q = r.quaternion();
+    let (mut w, mut v) = (q.w, q.imag());
+    if w < 0.0 {
+        w = -w;
+        v = -v;
+    }
+    if w < ROTATION_TIE_W {
+        let mut i = 0;
+        for k in 1..3 {
+            if v[k].abs() > v[i].abs() {
+                i = k;
+            }
+        }
+        if v[i] < 0.0 {
+            v = -v;
+        }
+    }
+    let s = v.norm();
+    if s < 1e-12 {
+        return 2.0 * v / w;
+    }
+    (2.0 * s.atan2(w) / s) * v
 }
 
 // Crate-internal access to the C++ handle for the motion planner (`crate::motion`), which passes it
