@@ -276,9 +276,8 @@ fn a_planner_in_use_refuses_a_second_call_with_busy() {
             let other = other;
             std::thread::sleep(Duration::from_millis(100));
             let mut v = 0.0;
-            // SAFETY: a live planner; the library must refuse the concurrent call.
-            let status =
-                unsafe { foliated_planner_get_param(other.0, c"p_small".as_ptr(), &mut v) };
+            // A live planner; the library must refuse the concurrent call.
+            let status = foliated_planner_get_param(other.0, c"p_small".as_ptr(), &mut v);
             (status, last_error())
         });
         let mut s = null_mut();

@@ -1267,7 +1267,9 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             let chain: Vec<String> = e.chain().map(|c| c.to_string()).collect();
-            eprintln!("error: {}", chain.join(": "));
+            // One line (DESIGN.md, "Command-line contract"), whatever a message quotes from a file.
+            let line = chain.join(": ").replace('\n', "\\n").replace('\r', "\\r");
+            eprintln!("error: {line}");
             ExitCode::from(2)
         }
     }

@@ -203,7 +203,7 @@ fn parse(bytes: &[u8], file: &str) -> Result<Gmm, GmmError> {
                 file: file.into(),
                 line: e.line(),
                 column: e.column(),
-                message: e.to_string(),
+                message: e.to_string().replace('\n', "\\n").replace('\r', "\\r"),
             }
         }
     })?;

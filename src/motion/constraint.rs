@@ -176,7 +176,8 @@ impl ConstraintSpec {
     pub fn from_json(file: &str, text: &str) -> Result<ConstraintSpec, MotionError> {
         serde_json::from_str(text).map_err(|e| MotionError::Constraint {
             field: file.to_owned(),
-            message: e.to_string(),
+            // One line, whatever the file's keys hold.
+            message: e.to_string().replace('\n', "\\n").replace('\r', "\\r"),
         })
     }
 
