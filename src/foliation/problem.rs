@@ -182,7 +182,125 @@ impl Problem {
 
     /// Reads a problem written by [`Problem::to_json`]; `file` names it in errors.
     pub fn from_json(file: &str, text: &str) -> Result<Problem, String> {
-        serde_json::from_str(text).map_err(|e| format!("{file}: not a problem file: {e}"))
+        let p: Problem =
+            serde_json::from_str(text).map_err(|e| format!("{file}: not a problem file: {e}"))?;
+        p.validate().map_err(|e| format!("{file}: {e}"))?;
+        Ok(p)
+    }
+
+    /// Checks what the planners index without bounds checks: every manifold of an intersection or
+    /// an endpoint exists, every configuration has one finite value per joint, the counts are within
+    /// [`crate::limits`]. A problem read from a file (a cache entry) is validated before use.
+    ///
+    /// # Errors
+    /// A message naming the first bad field, e.g. `intersections[3].b.co_parameter`.
+    pub fn validate(&self) -> Result<(), String> {
+        use crate::limits::{
+            MAX_CO_PARAMETERS, MAX_FOLIATIONS, MAX_INTERSECTIONS, MAX_PROBLEM_DOF, MAX_QUERIES,
+        };
+        let dof = self.joints.len();
+        if dof == 0 || dof > MAX_PROBLEM_DOF {
+            return Err(format!(
+                "`joints`: {dof} joints, expected 1 to {MAX_PROBLEM_DOF}"
+            ));
+        }
+        let count = |field: &str, n: usize, max: usize| {
+            if n > max {
+                Err(format!(
+                    "`{field}`: {n} is beyond the limit (at most {max})"
+                ))
+            } else {
+                Ok(())
+            }
+        };
+        count("foliations", self.foliations.len(), MAX_FOLIATIONS)?;
+        count("intersections", self.intersections.len(), MAX_INTERSECTIONS)?;
+        count("start_goal", self.start_goal.len(), MAX_QUERIES)?;
+        for (i, f) in self.foliations.iter().enumerate() {
+            count(
+                &format!("foliations[{i}].co_parameters"),
+                f.co_parameters.len(),
+                MAX_CO_PARAMETERS,
+            )?;
+            if f.co_parameters.is_empty() || f.similarity.len() != f.co_parameters.len() {
+                return Err(format!(
+                    "`foliations[{i}]`: {} co-parameters and a similarity of {}",
+                    f.co_parameters.len(),
+                    f.similarity.len()
+                ));
+            }
+            let finite = |p: &Isometry3<f64>| {
+                p.translation.vector.iter().all(|v| v.is_finite())
+                    && p.rotation.coords.iter().all(|v| v.is_finite())
+            };
+            if let Some(k) = f.co_parameters.iter().position(|p| !finite(p)) {
+                return Err(format!("`foliations[{i}].co_parameters[{k}]`: not finite"));
+            }
+            if let Some(t) = &f.tolerance {
+                if !finite(&t.reference) {
+                    return Err(format!("`foliations[{i}].tolerance.reference`: not finite"));
+                }
+                if let Some(v) = t
+                    .position
+                    .iter()
+                    .chain(&t.orientation)
+                    .flatten()
+                    .find(|v| v.is_nan() || **v < 0.0)
+                {
+                    return Err(format!(
+                        "`foliations[{i}].tolerance`: {v} is not a tolerance (>= 0 or null)"
+                    ));
+                }
+            }
+        }
+        let manifold = |field: String, m: &ManifoldId| -> Result<(), String> {
+            let f = self.foliations.get(m.foliation.0).ok_or_else(|| {
+                format!(
+                    "`{field}.foliation`: {} does not exist ({} foliations)",
+                    m.foliation.0,
+                    self.foliations.len()
+                )
+            })?;
+            if m.co_parameter >= f.len() {
+                return Err(format!(
+                    "`{field}.co_parameter`: {} does not exist (`{}` has {})",
+                    m.co_parameter,
+                    f.name,
+                    f.len()
+                ));
+            }
+            Ok(())
+        };
+        let configuration = |field: String, q: &[f64]| -> Result<(), String> {
+            if q.len() != dof {
+                return Err(format!("`{field}`: {} values, expected {dof}", q.len()));
+            }
+            if let Some(j) = q.iter().position(|v| !v.is_finite()) {
+                return Err(format!("`{field}[{j}]`: not finite"));
+            }
+            Ok(())
+        };
+        for (i, x) in self.intersections.iter().enumerate() {
+            manifold(format!("intersections[{i}].a"), &x.a)?;
+            manifold(format!("intersections[{i}].b"), &x.b)?;
+            if x.a.foliation == x.b.foliation {
+                return Err(format!(
+                    "`intersections[{i}]`: both manifolds in foliation {}",
+                    x.a.foliation.0
+                ));
+            }
+            configuration(format!("intersections[{i}].q"), &x.q)?;
+            if let Some(g) = &x.pre_grasp {
+                configuration(format!("intersections[{i}].pre_grasp"), g)?;
+            }
+        }
+        for (i, (s, g)) in self.start_goal.iter().enumerate() {
+            for (name, e) in [("start", s), ("goal", g)] {
+                manifold(format!("start_goal[{i}].{name}.manifold"), &e.manifold)?;
+                configuration(format!("start_goal[{i}].{name}.q"), &e.q)?;
+            }
+        }
+        Ok(())
     }
 }
 
@@ -258,6 +376,18 @@ mod foliations_serde {
 
     pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<Foliation>, D::Error> {
         let files = Vec::<FoliationFile>::deserialize(d)?;
+        // The similarity is n² values: bound n before computing it.
+        if let Some(f) = files
+            .iter()
+            .find(|f| f.co_parameters.len() > crate::limits::MAX_CO_PARAMETERS)
+        {
+            return Err(serde::de::Error::custom(format!(
+                "foliation `{}`: {} co-parameters is beyond the limit (at most {})",
+                f.name,
+                f.co_parameters.len(),
+                crate::limits::MAX_CO_PARAMETERS
+            )));
+        }
         files
             .into_iter()
             .map(|f| match (f.kind, f.similarity) {

@@ -37,7 +37,7 @@ pub const PAPER_TASKS: [&str; 7] = [
 pub const HARD_TASKS: [&str; 3] = ["hard/pour_water", "hard/slide_cup", "hard/rearrange_shelf"];
 
 /// Version of the generated problem format; part of the cache key.
-const PROBLEM_FORMAT: u32 = 5;
+const PROBLEM_FORMAT: u32 = 6;
 
 /// Errors of task files and problem generation.
 #[derive(Debug, thiserror::Error)]
@@ -217,20 +217,74 @@ pub fn load_problem(
     let key = problem_key(task, robot, &scene, seed);
     let cached = cache_dir().join(format!("{}-{}-{key}.json", robot.name, spec.name));
     if use_cache {
-        if let Ok(text) = std::fs::read_to_string(&cached) {
-            if let Ok(p) = Problem::from_json(&cached.display().to_string(), &text) {
-                if p.key == key {
-                    return Ok((p, true));
-                }
-            }
+        match read_cache_entry(&cached, &key) {
+            Ok(Some(p)) => return Ok((p, true)),
+            Ok(None) => {}
+            // The cache is an optimisation, never a source of truth: a damaged or edited entry is
+            // reported (once: it is rewritten below) and the problem generated again.
+            Err(why) => eprintln!(
+                "warning: {}: damaged cache entry ({why}); generating the problem again",
+                cached.display()
+            ),
         }
     }
-    let problem = generate(&spec, robot, &scene, seed, key)?;
+    let problem = generate(&spec, robot, &scene, seed, key.clone())?;
     if use_cache {
         // A cache that cannot be written only costs time later.
         if std::fs::create_dir_all(cache_dir()).is_ok() {
-            let _ = std::fs::write(&cached, problem.to_json());
+            let _ = write_atomically(&cached, &cache_entry(&key, &problem.to_json()));
         }
     }
     Ok((problem, false))
+}
+
+/// The first words of a cache entry's header line (then its checksum and its key).
+const CACHE_HEADER: &str = "foliated-problem-cache 1";
+
+/// A cache entry: a header line with the FNV-1a checksum of the key and the problem JSON, and the
+/// key; then the problem JSON.
+pub fn cache_entry(key: &str, problem_json: &str) -> String {
+    let sum = fnv1a(&[key.as_bytes(), problem_json.as_bytes()]);
+    format!("{CACHE_HEADER} {sum:016x} {key}\n{problem_json}")
+}
+
+/// The problem of the cache entry at `path` for `key`: `Ok(None)` when there is none, `Err` (why)
+/// when it exists but cannot be trusted: unreadable, too large, a header, checksum or key that does
+/// not match, or a problem that does not validate ([`Problem::validate`]).
+pub fn read_cache_entry(path: &Path, key: &str) -> Result<Option<Problem>, String> {
+    if !path.exists() {
+        return Ok(None);
+    }
+    let text = crate::limits::read_text_capped(path, crate::limits::MAX_DATA_FILE_BYTES)
+        .map_err(|e| e.to_string())?;
+    let (header, body) = text.split_once('\n').ok_or("no header line")?;
+    let (sum, entry_key) = header
+        .strip_prefix(CACHE_HEADER)
+        .and_then(|rest| rest.trim_start().split_once(' '))
+        .ok_or_else(|| format!("the header is not `{CACHE_HEADER} <checksum> <key>`"))?;
+    if entry_key != key {
+        return Err(format!("its key {entry_key} is not the file name's {key}"));
+    }
+    let want = format!("{:016x}", fnv1a(&[key.as_bytes(), body.as_bytes()]));
+    if sum != want {
+        return Err(format!(
+            "checksum {sum} does not match the content ({want}): edited or damaged"
+        ));
+    }
+    let p = Problem::from_json(&path.display().to_string(), body)?;
+    if p.key != key {
+        return Err(format!("the problem's key {} is not {key}", p.key));
+    }
+    Ok(Some(p))
+}
+
+/// Writes `text` to `path` through a temporary file in the same folder and a rename, so a reader
+/// never sees a half-written file.
+fn write_atomically(path: &Path, text: &str) -> std::io::Result<()> {
+    let mut tmp = path.as_os_str().to_owned();
+    tmp.push(format!(".tmp{}", std::process::id()));
+    std::fs::write(&tmp, text)?;
+    std::fs::rename(&tmp, path).inspect_err(|_| {
+        let _ = std::fs::remove_file(&tmp);
+    })
 }
