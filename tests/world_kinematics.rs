@@ -306,7 +306,13 @@ fn a_rotation_by_pi_survives_re_orthonormalisation() {
         Vector3::new(1.0, -2.0, 0.5),
     ] {
         // `None`: exactly π, w = 0 as a flipped grasp's quaternion is stored.
-        for angle in [None, Some(std::f64::consts::PI), Some(3.1), Some(2.0), Some(0.3)] {
+        for angle in [
+            None,
+            Some(std::f64::consts::PI),
+            Some(3.1),
+            Some(2.0),
+            Some(0.3),
+        ] {
             let r = match angle {
                 None => UnitQuaternion::new_normalize(nalgebra::Quaternion::new(
                     0.0, axis.x, axis.y, axis.z,
@@ -323,7 +329,10 @@ fn a_rotation_by_pi_survives_re_orthonormalisation() {
             let m = r.to_rotation_matrix();
             let rows: Vec<f64> = (0..9).map(|k| m[(k / 3, k % 3)]).collect();
             let q = foliated::world::pose_from_parts([0.0; 3], &rows);
-            assert!(q.rotation.angle_to(&r) < 1e-9, "pose_from_parts at {angle:?}");
+            assert!(
+                q.rotation.angle_to(&r) < 1e-9,
+                "pose_from_parts at {angle:?}"
+            );
         }
     }
 }

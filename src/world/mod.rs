@@ -341,7 +341,10 @@ pub(crate) fn to_ffi_pose(p: &Isometry3<f64>) -> ffi::Pose {
 /// Builds an isometry from a translation and a row-major rotation matrix (re-orthonormalised).
 pub fn pose_from_parts(t: [f64; 3], r: &[f64]) -> Isometry3<f64> {
     let m = Matrix3::from_row_slice(&r[..9]);
-    Isometry3::from_parts(Translation3::new(t[0], t[1], t[2]), rotation_from_matrix(&m))
+    Isometry3::from_parts(
+        Translation3::new(t[0], t[1], t[2]),
+        rotation_from_matrix(&m),
+    )
 }
 
 /// The rotation nearest a (nearly) orthonormal matrix. nalgebra's `Rotation3::from_matrix`
