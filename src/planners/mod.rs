@@ -100,6 +100,10 @@ pub trait TaskPlanner {
     fn update(&mut self, task: &MotionTask, result: &MotionResult);
     /// Nodes (or manifolds) of the roadmap in use and in all, for the benchmark's "roadmap size".
     fn roadmap_size(&self) -> (usize, usize);
+    /// The query's deadline ([`solve`] sets it before each query, `None` = none): a planner whose
+    /// [`TaskPlanner::lead`] or [`TaskPlanner::next_task`] can search for long gives up at it
+    /// (returns no task). The default ignores it, for planners whose search is short.
+    fn set_deadline(&mut self, _deadline: Option<std::time::Instant>) {}
 }
 
 /// Errors of planner construction.

@@ -2,6 +2,7 @@
 //! from the plain data and free functions of [`crate::repmap`].
 
 use std::collections::HashMap;
+use std::time::Instant;
 
 use super::{MotionTask, TaskGoal, TaskPlanner};
 use crate::foliation::{Endpoint, ManifoldId, Problem};
@@ -48,6 +49,8 @@ pub struct RepMap {
     dead: Vec<bool>,
     /// Manifolds the current attempt of the authors' loop has planned in (from its start).
     visited: Vec<ManifoldId>,
+    /// The query's deadline ([`TaskPlanner::set_deadline`]).
+    deadline: Option<Instant>,
 }
 
 impl RepMap {
@@ -75,7 +78,13 @@ impl RepMap {
             sub: None,
             dead: problem.dead_ends(),
             visited: Vec::new(),
+            deadline: None,
         }
+    }
+
+    /// Whether the query's deadline has passed (checked between roadmap searches).
+    fn expired(&self) -> bool {
+        self.deadline.is_some_and(|d| Instant::now() >= d)
     }
 
     fn endpoint_node(&self, e: &Endpoint) -> usize {
@@ -118,7 +127,26 @@ impl RepMap {
         crossable: &dyn Fn(usize) -> bool,
     ) -> Option<ShortestPaths> {
         let k = self.graph.k;
+        if self.sub.is_some() {
+            // Growing the sub-roadmap cannot join what the whole roadmap does not: one search over
+            // it first, so an unreachable goal costs one search, not a growth to the whole roadmap.
+            let whole = ShortestPaths::crossing(
+                &self.graph,
+                &self.weights,
+                &self.params,
+                t,
+                &|_| true,
+                crossable,
+                None,
+            );
+            if !whole.dist[s].is_finite() {
+                return None;
+            }
+        }
         for _ in 0..64 {
+            if self.expired() {
+                return None;
+            }
             let sub = self.sub.as_ref().map(|x| &x.2);
             let allowed = |n: usize| n / k == here || sub.is_none_or(|r| r.contains(n));
             let paths = ShortestPaths::crossing(
@@ -328,6 +356,9 @@ impl TaskPlanner for RepMap {
         self.ensure_sub(s, t);
         let mut found = None;
         for _ in 0..64 {
+            if self.expired() {
+                return Vec::new();
+            }
             let sub = self.sub.as_ref().map(|x| &x.2);
             let allowed = |n: usize| sub.is_none_or(|r| r.contains(n));
             let lead = shortest_lead(&self.graph, &self.weights, &self.params, s, t, &allowed);
@@ -470,6 +501,10 @@ impl TaskPlanner for RepMap {
                 &include,
             );
         }
+    }
+
+    fn set_deadline(&mut self, deadline: Option<Instant>) {
+        self.deadline = deadline;
     }
 
     fn roadmap_size(&self) -> (usize, usize) {

@@ -12,7 +12,7 @@
 //! every motion task (the remaining time caps its limit), so a query ends within its limit plus
 //! one check interval of the motion planner.
 
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use serde::{Deserialize, Serialize};
 
@@ -232,6 +232,11 @@ pub fn solve_with(
     if !keep_experience {
         planner.reset(problem);
     }
+    planner.set_deadline(
+        opts.query_time
+            .and_then(|q| Duration::try_from_secs_f64(q).ok())
+            .and_then(|q| started.checked_add(q)),
+    );
     let mut run = Run {
         backend,
         problem,
@@ -386,6 +391,11 @@ impl Run<'_> {
             let task = planner.next_task(&current, entry, goal);
             self.result.time.lead_s += t.elapsed().as_secs_f64();
             let Some(task) = task else {
+                if self.motion_limit().is_none() {
+                    // The planner gave up its search at the query's deadline.
+                    self.result.failure = Some(self.limit_failure());
+                    return None;
+                }
                 if entry.is_none() {
                     self.result.failure =
                         Some("no lead from the start to the goal manifold".into());
@@ -467,7 +477,11 @@ impl Run<'_> {
             let tasks = planner.lead(start, goal);
             self.result.time.lead_s += t.elapsed().as_secs_f64();
             if tasks.is_empty() {
-                self.result.failure = Some("no lead from the start to the goal manifold".into());
+                self.result.failure = Some(if self.motion_limit().is_none() {
+                    self.limit_failure()
+                } else {
+                    "no lead from the start to the goal manifold".into()
+                });
                 return None;
             }
             let mut segments = Vec::new();
