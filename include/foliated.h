@@ -331,8 +331,8 @@ extern "C"
     /** Sets tunable `name` of a FoliatedRepMap planner to `value` (the RepMapParams keys of
        src/repmap/weights.rs: `p_small` and `p_large` (the penalties of Eq. 1), `failure_penalty`,
        `within_cost`, `intersection_cost`, `sample_ratio` (in [0, 1]), `atlas_similarity`, `atlas_per_update`,
-       `max_charts`, `dynamic_threshold`, `dynamic_growth`, `dynamic_initial`, `max_goals`; whole numbers for
-       the counts, >= 0 for all). The planner is remade with the new value, so its experience is forgotten.
+       `max_charts`, `dynamic_threshold`, `dynamic_growth`, `dynamic_initial`, `max_goals`, `branch_aware`
+       (0 or 1); whole numbers for the counts, >= 0 for all). The planner is remade with the new value, so its experience is forgotten.
        An unknown name is FOLIATED_ERROR_NOT_FOUND, a value out of range FOLIATED_ERROR_INVALID. MTG and ALEF
        accept the keys and ignore them.  Thread safety: one call per planner at a time; a concurrent or
        reentrant call (from another thread, or from a motion callback of this planner's solve) returns

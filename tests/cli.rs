@@ -408,6 +408,27 @@ fn plan_and_bench_limits_are_checked_naming_the_option() {
         ("--query-time", "-1", "--query-time: -1"),
         ("--query-time", "inf", "--query-time: inf"),
         ("--loop", "whole", "--loop: `whole`"),
+        (
+            "--param",
+            "max_goalz=1",
+            "`max_goalz` is not a FoliatedRepMap parameter",
+        ),
+        (
+            "--param",
+            "max_goals=2.5",
+            "`max_goals` = 2.5: expected a whole number",
+        ),
+        (
+            "--param",
+            "sample_ratio=1.5",
+            "`sample_ratio` = 1.5: expected a probability",
+        ),
+        (
+            "--param",
+            "branch_aware=2",
+            "`branch_aware` = 2: expected 0 or 1",
+        ),
+        ("--param", "p_small", "`p_small`: expected NAME=VALUE"),
     ] {
         let mut args = plan.to_vec();
         let arg = format!("{flag}={value}");
@@ -433,5 +454,11 @@ fn plan_and_bench_limits_are_checked_naming_the_option() {
     let mut args = bench.to_vec();
     args.extend(["--motion-times", "0.1,0"]);
     rejects(&args, "--motion-times: `0`");
+    let mut args = bench.to_vec();
+    args.extend(["--param", "failure_penalty=-1"]);
+    rejects(
+        &args,
+        "`failure_penalty` = -1: expected a finite number >= 0",
+    );
     assert!(!dir.exists(), "a rejected bench wrote {out}");
 }

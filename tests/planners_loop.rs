@@ -28,16 +28,48 @@ fn planner(
     robot: &Robot,
     problem: &Problem,
 ) -> Box<dyn foliated::planners::TaskPlanner> {
+    planner_with(name, robot, problem, RepMapParams::for_robot(&robot.name))
+}
+
+fn planner_with(
+    name: &str,
+    robot: &Robot,
+    problem: &Problem,
+    params: RepMapParams,
+) -> Box<dyn foliated::planners::TaskPlanner> {
     let gmm = name
         .starts_with("repmap")
         .then(|| foliated::data::load_gmm(&robot.name, None).unwrap());
-    by_name(
-        name,
-        problem,
-        gmm.as_ref(),
-        &RepMapParams::for_robot(&robot.name),
-    )
-    .unwrap()
+    by_name(name, problem, gmm.as_ref(), &params).unwrap()
+}
+
+/// The authors' candidate rule: every downhill intersection edge a goal (up to 100).
+fn authors_goals(robot: &Robot) -> RepMapParams {
+    RepMapParams {
+        max_goals: 100,
+        ..RepMapParams::for_robot(&robot.name)
+    }
+}
+
+#[test]
+fn by_default_the_roadmap_chooses_the_one_goal_the_authors_rule_ranks_first() {
+    let (robot, problem, _) = setup("fetch", "slide_cup");
+    for trial in 0..3 {
+        let (start, goal) = problem.start_goal[trial].clone();
+        let mut all = planner_with("repmap", &robot, &problem, authors_goals(&robot));
+        let mut one = planner("repmap", &robot, &problem);
+        all.reset(&problem);
+        one.reset(&problem);
+        let all = all.next_task(&start, None, &goal).unwrap();
+        let one = one.next_task(&start, None, &goal).unwrap();
+        assert!(
+            all.goals.len() > 1,
+            "trial {trial}: {} goal(s)",
+            all.goals.len()
+        );
+        assert_eq!(one.goals.len(), 1, "trial {trial}");
+        assert_eq!(one.goals[0].exit, all.goals[0].exit, "trial {trial}");
+    }
 }
 
 #[test]
@@ -45,7 +77,7 @@ fn first_tasks_have_every_candidate_intersection_as_a_goal() {
     let (robot, problem, _) = setup("fetch", "slide_cup");
     let (start, goal) = problem.start_goal[0].clone();
     for name in ["repmap", "mtg", "alef"] {
-        let mut p = planner(name, &robot, &problem);
+        let mut p = planner_with(name, &robot, &problem, authors_goals(&robot));
         p.reset(&problem);
         let task = p.next_task(&start, None, &goal).unwrap();
         assert_eq!(task.manifold, start.manifold);

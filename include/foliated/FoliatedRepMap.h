@@ -120,7 +120,7 @@ public:
         if (variant_.rfind("repmap", 0) == 0)
             for (const char *name :
                  {"sample_ratio", "p_small", "p_large", "failure_penalty", "within_cost", "intersection_cost",
-                  "atlas_similarity", "dynamic_threshold", "dynamic_growth", "dynamic_initial"})
+                  "atlas_similarity", "dynamic_threshold", "dynamic_growth", "dynamic_initial", "max_goals"})
             {
                 const std::string key = name;
                 params_.declareParam<double>(

@@ -218,10 +218,11 @@ pub fn run_bench(
                         if cfg.extras.paper_exact {
                             "none (paper-exact)"
                         } else {
-                            "failure penalty, IK branches"
+                            "failure penalty, IK branches, goals chosen by the roadmap"
                         }
                         .into(),
                     ),
+                    ("repmap_params".into(), cfg.extras.params_text()),
                     ("max_attempts".into(), cfg.solve.max_attempts.to_string()),
                     ("motion_time".into(), cfg.solve.motion_time.to_string()),
                     (
@@ -246,9 +247,10 @@ pub fn run_bench(
     }
     write(&out.join("benchmark.log"), &logs, &mut files)?;
     let summaries = summarize(&rows);
-    let header = format!(
-        "Robots {}; {} trial(s) per planner; problem seed {}; {} loop{}; query time limit {}; motion \
-         time limit {} s; at most {} attempts. Generated {}.",
+    let header =
+        format!(
+        "Robots {}; {} trial(s) per planner; problem seed {}; {} loop{}; FoliatedRepMap tunables \
+         set: {}; query time limit {}; motion time limit {} s; at most {} attempts. Generated {}.",
         cfg.robots.join(", "),
         cfg.trials,
         cfg.seed,
@@ -258,6 +260,7 @@ pub fn run_bench(
         } else {
             ""
         },
+        cfg.extras.params_text(),
         cfg.solve.query_time.map_or("none".to_owned(), |q| format!("{q} s")),
         cfg.solve.motion_time,
         cfg.solve.max_attempts,

@@ -187,6 +187,11 @@ pub fn run_prepared(
     if extras.paper_exact {
         params = params.paper_exact();
     }
+    for (name, value) in &extras.params {
+        if let Err(e) = params.set(name, *value) {
+            return err(&e.to_string());
+        }
+    }
     let built = Instant::now();
     let mut p = match by_name(planner, problem, gmm, &params) {
         Ok(p) => p,
@@ -242,13 +247,31 @@ pub fn run_prepared(
 }
 
 /// What a trial does besides solving, and planner variants the bench can run.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct TrialExtras {
     /// Time the oracle lead of a verified solution ([`oracle_time`]).
     pub oracle: bool,
     /// FoliatedRepMap exactly as the paper: Eq. 1 alone, no failure penalty, no IK branches
     /// ([`RepMapParams::failure_penalty`] = 0).
     pub paper_exact: bool,
+    /// FoliatedRepMap tunables set by name after the above ([`RepMapParams::set`]; checked
+    /// before the run).
+    pub params: Vec<(String, f64)>,
+}
+
+impl TrialExtras {
+    /// The `--param` settings as `name=value` separated by spaces, `none` when there are none.
+    pub fn params_text(&self) -> String {
+        if self.params.is_empty() {
+            return "none".into();
+        }
+        let set: Vec<String> = self
+            .params
+            .iter()
+            .map(|(k, v)| format!("{k}={v}"))
+            .collect();
+        set.join(" ")
+    }
 }
 
 /// Tries per segment of the oracle lead.

@@ -74,9 +74,13 @@ struct PlanArgs {
     gmm: Option<String>,
     #[command(flatten)]
     limits: LimitArgs,
-    /// FoliatedRepMap exactly as the paper: Eq. 1 alone, without the extensions (failure penalty, IK branches).
+    /// FoliatedRepMap exactly as the paper: Eq. 1 alone, without the extensions (failure penalty, IK branches, one goal per task).
     #[arg(long)]
     paper_exact: bool,
+    /// A FoliatedRepMap tunable NAME=VALUE (repeatable), set after --paper-exact: the fields of
+    /// RepMapParams (an unknown NAME lists them), e.g. max_goals=100 or failure_penalty=0.
+    #[arg(long = "param", value_name = "NAME=VALUE", value_parser = parse_param)]
+    params: Vec<(String, f64)>,
     /// Write the result (JSON) here.
     #[arg(long)]
     out: Option<PathBuf>,
@@ -175,10 +179,7 @@ fn plan(args: PlanArgs) -> Result<()> {
             );
         }
     }
-    let mut params = foliated::repmap::RepMapParams::for_robot(&robot.name);
-    if args.paper_exact {
-        params = params.paper_exact();
-    }
+    let params = repmap_params(&robot.name, args.paper_exact, &args.params)?;
     let built = std::time::Instant::now();
     let mut planner = by_name(&args.planner, &problem, gmm.as_ref(), &params)?;
     let build_s = built.elapsed().as_secs_f64();
@@ -305,9 +306,13 @@ struct BenchArgs {
     /// re-planned with the same motion planner (table.md's "Oracle" column).
     #[arg(long)]
     oracle: bool,
-    /// FoliatedRepMap exactly as the paper: Eq. 1 alone, without the extensions (failure penalty, IK branches).
+    /// FoliatedRepMap exactly as the paper: Eq. 1 alone, without the extensions (failure penalty, IK branches, one goal per task).
     #[arg(long)]
     paper_exact: bool,
+    /// A FoliatedRepMap tunable NAME=VALUE (repeatable), set after --paper-exact: the fields of
+    /// RepMapParams (an unknown NAME lists them), e.g. max_goals=100 or failure_penalty=0.
+    #[arg(long = "param", value_name = "NAME=VALUE", value_parser = parse_param)]
+    params: Vec<(String, f64)>,
     /// The equal-budget comparison: run the grid once per motion-time limit (comma-separated
     /// seconds, e.g. 0.05,0.1,0.25,1) into OUT/motion-<t>/ and plot OUT/budget-<robot>.svg.
     #[arg(long)]
@@ -315,6 +320,34 @@ struct BenchArgs {
     /// Print JSON.
     #[arg(long)]
     json: bool,
+}
+
+/// `--param NAME=VALUE`: the name and a number (checked against the tunables by [`repmap_params`]).
+fn parse_param(s: &str) -> std::result::Result<(String, f64), String> {
+    let (name, value) = s
+        .split_once('=')
+        .ok_or_else(|| format!("`{s}`: expected NAME=VALUE"))?;
+    let v: f64 = value
+        .trim()
+        .parse()
+        .map_err(|_| format!("`{s}`: the value `{value}` is not a number"))?;
+    Ok((name.trim().to_owned(), v))
+}
+
+/// The robot's FoliatedRepMap tunables, paper-exact if asked, with the `--param` settings.
+fn repmap_params(
+    robot: &str,
+    paper_exact: bool,
+    set: &[(String, f64)],
+) -> Result<foliated::repmap::RepMapParams> {
+    let mut params = foliated::repmap::RepMapParams::for_robot(robot);
+    if paper_exact {
+        params = params.paper_exact();
+    }
+    for (name, value) in set {
+        params.set(name, *value).context("--param")?;
+    }
+    Ok(params)
 }
 
 fn bench_list(arg: &str, all: &[&str], what: &str) -> Result<Vec<String>> {
@@ -361,6 +394,9 @@ fn bench(args: BenchArgs) -> Result<()> {
         bail!("--trials: must be at least 1");
     }
     let solve = args.limits.options()?;
+    for r in &robots {
+        repmap_params(r, args.paper_exact, &args.params)?;
+    }
     let cfg = BenchConfig {
         robots,
         tasks,
@@ -371,6 +407,7 @@ fn bench(args: BenchArgs) -> Result<()> {
         extras: foliated::bench::TrialExtras {
             oracle: args.oracle,
             paper_exact: args.paper_exact,
+            params: args.params.clone(),
         },
     };
     let bar = indicatif::ProgressBar::with_draw_target(

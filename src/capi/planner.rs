@@ -17,7 +17,7 @@ use crate::planners::{
     by_name, close, motion_failure, path_length, solve, solve_with, verification_error,
     MotionBackend, MotionTask, PlannerError, SolveOptions, TaskPlanner, TrialResult,
 };
-use crate::repmap::RepMapParams;
+use crate::repmap::{ParamError, RepMapParams};
 use crate::world::World;
 
 /// `foliated_options`.
@@ -156,17 +156,6 @@ pub unsafe extern "C" fn foliated_planner_create(
     })
 }
 
-/// The parameters of [`RepMapParams`] as (name, value) pairs, from its serde form.
-fn param_table(params: &RepMapParams) -> Result<serde_json::Map<String, serde_json::Value>, Fail> {
-    match serde_json::to_value(params) {
-        Ok(serde_json::Value::Object(m)) => Ok(m),
-        _ => Err(Fail::new(
-            super::FOLIATED_ERROR_INTERNAL,
-            "RepMapParams is not a JSON object",
-        )),
-    }
-}
-
 /// `foliated_planner_set_param`.
 #[no_mangle]
 pub unsafe extern "C" fn foliated_planner_set_param(
@@ -178,37 +167,11 @@ pub unsafe extern "C" fn foliated_planner_set_param(
         // SAFETY: pointers as the header documents.
         let (_in_use, p) = unsafe { acquire(planner)? };
         let key = unsafe { text(name, "name")? };
-        let mut table = param_table(&p.params)?;
-        let Some(old) = table.get(key) else {
-            let names: Vec<&String> = table.keys().collect();
-            return Err(Fail::new(
-                FOLIATED_ERROR_NOT_FOUND,
-                format!("`name` is `{key}`, expected one of {names:?}"),
-            ));
-        };
-        if !(value.is_finite() && value >= 0.0) {
-            return Err(Fail::invalid(format!(
-                "`{key}` = {value}: expected a finite number >= 0"
-            )));
-        }
-        let new = if old.is_u64() {
-            if value.fract() != 0.0 {
-                return Err(Fail::invalid(format!(
-                    "`{key}` = {value}: expected a whole number"
-                )));
-            }
-            serde_json::Value::from(value as u64)
-        } else {
-            serde_json::Value::from(value)
-        };
-        if key == "sample_ratio" && value > 1.0 {
-            return Err(Fail::invalid(format!(
-                "`sample_ratio` = {value}: expected a probability in [0, 1]"
-            )));
-        }
-        table.insert(key.to_owned(), new);
-        let params: RepMapParams = serde_json::from_value(serde_json::Value::Object(table))
-            .map_err(|e| Fail::invalid(format!("`{key}` = {value}: {e}")))?;
+        let mut params = p.params.clone();
+        params.set(key, value).map_err(|e| match e {
+            ParamError::Unknown { .. } => Fail::new(FOLIATED_ERROR_NOT_FOUND, e.to_string()),
+            ParamError::Invalid { .. } => Fail::invalid(e.to_string()),
+        })?;
         let planner = by_name(&p.name, &p.problem.problem, p.gmm.as_ref(), &params)
             .map_err(|e| Fail::invalid(e.to_string()))?;
         p.planner = planner;
@@ -228,16 +191,12 @@ pub unsafe extern "C" fn foliated_planner_get_param(
         // SAFETY: pointers as the header documents.
         let (_in_use, p) = unsafe { acquire(planner)? };
         let key = unsafe { text(name, "name")? };
-        let table = param_table(&p.params)?;
-        let v = table
-            .get(key)
-            .and_then(serde_json::Value::as_f64)
-            .ok_or_else(|| {
-                Fail::new(
-                    FOLIATED_ERROR_NOT_FOUND,
-                    format!("`name` is `{key}`, not a planner parameter"),
-                )
-            })?;
+        let v = p.params.get(key).ok_or_else(|| {
+            Fail::new(
+                FOLIATED_ERROR_NOT_FOUND,
+                format!("`name` is `{key}`, not a planner parameter"),
+            )
+        })?;
         unsafe { super::put(value, v, "value") }
     })
 }

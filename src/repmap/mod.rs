@@ -10,4 +10,4 @@ pub mod leads;
 pub mod weights;
 
 pub use graph::{NodeKey, TaskGraph};
-pub use weights::{NodeWeights, RepMapParams};
+pub use weights::{NodeWeights, ParamError, RepMapParams};

@@ -51,9 +51,17 @@ pub struct RepMapParams {
     /// following them can cycle); and a dead end found is charged as a failed task aimed at its
     /// entry. Default `true`.
     pub branch_aware: bool,
-    /// Goals of one multi-goal motion task at most (the cheapest routes are kept). Default 100:
-    /// the authors' framework gave every candidate; the cap bounds the chart anchoring and
-    /// endpoint checks of one motion task.
+    /// Goals of one multi-goal motion task at most: the candidates of the authors' rule (every
+    /// downhill intersection edge) ranked by their route's cost on the roadmap, the cheapest kept.
+    /// Extension beyond the paper: default 1, so that the roadmap — which holds what the failed
+    /// tasks taught — chooses the exit, not the motion planner, which reaches whichever goal is
+    /// nearest in the current manifold whatever lies behind it (the authors' rule keeps every
+    /// candidate the downhill test admits, so a learnt cost only decides once it turns an edge
+    /// uphill). Measured on Fetch pour_water (20 trials, 1 s motion limit): repmap 3.93 s with
+    /// every candidate, 2.96 s with 3, 2.69 s with 1; open_bottle 95 → 100 % (repmap and
+    /// repmap-atlas); navigate_maze and rearrange_shelf equal within the noise of 20 trials.
+    /// Paper-exact (the authors' framework): 100, which keeps every candidate there is here and
+    /// bounds the chart anchoring and endpoint checks of one motion task.
     pub max_goals: usize,
 }
 
@@ -71,7 +79,7 @@ impl Default for RepMapParams {
             dynamic_threshold: 25.0,
             dynamic_growth: 1.25,
             dynamic_initial: 2.0,
-            max_goals: 100,
+            max_goals: 1,
             failure_penalty: 10.0,
             branch_aware: true,
         }
@@ -80,11 +88,12 @@ impl Default for RepMapParams {
 
 impl RepMapParams {
     /// These parameters without the extensions beyond the paper: no failure penalty, no use of
-    /// IK branches (Eq. 1 alone, the authors' candidate rule).
+    /// IK branches, every candidate a goal (Eq. 1 alone, the authors' candidate rule).
     pub fn paper_exact(self) -> RepMapParams {
         RepMapParams {
             failure_penalty: 0.0,
             branch_aware: false,
+            max_goals: 100,
             ..self
         }
     }
@@ -95,6 +104,94 @@ impl RepMapParams {
             sample_ratio: if robot == "ur5" { 0.7 } else { 0.95 },
             ..Default::default()
         }
+    }
+}
+
+/// A tunable of [`RepMapParams`] that [`RepMapParams::set`] refused.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ParamError {
+    /// No tunable has this name.
+    #[error("`{name}` is not a FoliatedRepMap parameter (expected one of {expected})")]
+    Unknown {
+        /// The name given.
+        name: String,
+        /// The names there are, comma-separated.
+        expected: String,
+    },
+    /// The value is out of the tunable's range.
+    #[error("`{name}` = {value}: expected {expected}")]
+    Invalid {
+        /// The tunable.
+        name: String,
+        /// The value given.
+        value: f64,
+        /// What is accepted.
+        expected: &'static str,
+    },
+}
+
+impl RepMapParams {
+    /// The tunables by name (the field names above) with their values; flags read as 0 or 1.
+    pub fn table(&self) -> Vec<(String, f64)> {
+        let Ok(serde_json::Value::Object(m)) = serde_json::to_value(self) else {
+            return Vec::new();
+        };
+        m.into_iter()
+            .filter_map(|(k, v)| {
+                let x = v.as_f64().or_else(|| v.as_bool().map(f64::from))?;
+                Some((k, x))
+            })
+            .collect()
+    }
+
+    /// The value of tunable `name`, `None` when there is none of that name.
+    pub fn get(&self, name: &str) -> Option<f64> {
+        self.table()
+            .into_iter()
+            .find(|(k, _)| k == name)
+            .map(|p| p.1)
+    }
+
+    /// Sets tunable `name` to `value`: finite and ≥ 0, a whole number for the counts, 0 or 1 for
+    /// the flags, at most 1 for `sample_ratio`. Nothing changes on an error.
+    pub fn set(&mut self, name: &str, value: f64) -> Result<(), ParamError> {
+        let Ok(serde_json::Value::Object(mut m)) = serde_json::to_value(&*self) else {
+            unreachable!("RepMapParams serialises to a JSON object");
+        };
+        let invalid = |expected| ParamError::Invalid {
+            name: name.to_owned(),
+            value,
+            expected,
+        };
+        let Some(old) = m.get(name) else {
+            return Err(ParamError::Unknown {
+                name: name.to_owned(),
+                expected: m.keys().cloned().collect::<Vec<_>>().join(", "),
+            });
+        };
+        if !(value.is_finite() && value >= 0.0) {
+            return Err(invalid("a finite number >= 0"));
+        }
+        let new = if old.is_boolean() {
+            if value != 0.0 && value != 1.0 {
+                return Err(invalid("0 or 1 (a switch)"));
+            }
+            serde_json::Value::from(value == 1.0)
+        } else if old.is_u64() {
+            if value.fract() != 0.0 || value > 1e9 {
+                return Err(invalid("a whole number (at most 1e9)"));
+            }
+            serde_json::Value::from(value as u64)
+        } else {
+            serde_json::Value::from(value)
+        };
+        if name == "sample_ratio" && value > 1.0 {
+            return Err(invalid("a probability in [0, 1]"));
+        }
+        m.insert(name.to_owned(), new);
+        *self = serde_json::from_value(serde_json::Value::Object(m))
+            .map_err(|_| invalid("a value of the tunable's type"))?;
+        Ok(())
     }
 }
 
@@ -318,6 +415,44 @@ mod tests {
         assert_eq!(beta_of(Some(&[3, 1, 0, 4, 0]), false), Some(0.0));
         assert_eq!(beta_of(Some(&[2, 1, 1, 4, 0]), true), Some(0.75));
         assert_eq!(beta_of(Some(&[0; 5]), true), Some(1.0));
+    }
+
+    #[test]
+    fn tunables_are_set_by_name_and_checked() {
+        let mut p = RepMapParams::default();
+        p.set("max_goals", 7.0).unwrap();
+        p.set("failure_penalty", 0.5).unwrap();
+        p.set("branch_aware", 0.0).unwrap();
+        assert_eq!(
+            (p.max_goals, p.failure_penalty, p.branch_aware),
+            (7, 0.5, false)
+        );
+        assert_eq!(p.get("max_goals"), Some(7.0));
+        assert_eq!(p.get("branch_aware"), Some(0.0));
+        assert_eq!(p.get("nope"), None);
+        let before = p.clone();
+        for (name, value) in [
+            ("max_goals", 2.5),
+            ("max_goals", -1.0),
+            ("p_small", f64::NAN),
+            ("p_large", f64::INFINITY),
+            ("sample_ratio", 1.5),
+            ("branch_aware", 0.5),
+        ] {
+            let e = p.set(name, value).unwrap_err();
+            assert!(
+                matches!(e, ParamError::Invalid { .. }),
+                "{name} = {value}: {e}"
+            );
+        }
+        let e = p.set("max_goalz", 1.0).unwrap_err();
+        assert!(e.to_string().contains("max_goals"), "{e}");
+        assert_eq!(p, before, "a refused value changed the tunables");
+        // Every tunable is reachable by name, and reads back as set.
+        for (name, value) in RepMapParams::default().table() {
+            p.set(&name, value).unwrap();
+            assert_eq!(p.get(&name), Some(value), "{name}");
+        }
     }
 
     #[test]
