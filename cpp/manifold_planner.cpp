@@ -606,27 +606,42 @@ private:
         const auto deadline = std::chrono::steady_clock::now() +
                               std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                                   std::chrono::duration<double>(remaining));
-        checker_->setDeadline(deadline);
-        if (motion_validator_)
-            motion_validator_->setSearch(deadline);
-        const ob::PlannerStatus status = planner_->solve(ob::timedPlannerTerminationCondition(remaining));
-        checker_->setDeadline(std::nullopt);
-        if (motion_validator_)
-            motion_validator_->setSearch(std::nullopt);
-        if (atlas_ != nullptr)
-            reply_.atlas_charts = atlas_->getChartCount();
-        if (status == ob::PlannerStatus::TIMEOUT || status == ob::PlannerStatus::APPROXIMATE_SOLUTION)
+        // A path the dense re-check of finish() rejects (a chord grazing an obstacle between the states
+        // the search checked) is not a solution: the search starts again, within the time that is left.
+        std::string rejected;
+        for (;;)
         {
-            fail(PlanStatus::Timeout, "no path within " + std::to_string(req_.time_limit) + " s");
-            return;
-        }
-        if (status != ob::PlannerStatus::EXACT_SOLUTION)
-            throw std::runtime_error(std::string("RRT-Connect: ") + status.asString());
+            const double left = req_.time_limit - elapsed();
+            if (!(left > 0.0))
+                break;
+            checker_->setDeadline(deadline);
+            if (motion_validator_)
+                motion_validator_->setSearch(deadline);
+            const ob::PlannerStatus status = planner_->solve(ob::timedPlannerTerminationCondition(left));
+            checker_->setDeadline(std::nullopt);
+            if (motion_validator_)
+                motion_validator_->setSearch(std::nullopt);
+            if (atlas_ != nullptr)
+                reply_.atlas_charts = atlas_->getChartCount();
+            if (status == ob::PlannerStatus::TIMEOUT || status == ob::PlannerStatus::APPROXIMATE_SOLUTION)
+                break;
+            if (status != ob::PlannerStatus::EXACT_SOLUTION)
+                throw std::runtime_error(std::string("RRT-Connect: ") + status.asString());
 
-        og::PathGeometric path(*pdef_->getSolutionPath()->as<og::PathGeometric>());
-        if (req_.simplify)
-            shortcut(path);
-        finish(path);
+            og::PathGeometric path(*pdef_->getSolutionPath()->as<og::PathGeometric>());
+            if (req_.simplify)
+                shortcut(path);
+            finish(path);
+            if (reply_.status != PlanStatus::PathRejected)
+                return;
+            rejected = std::string(reply_.message);
+            planner_->clear();
+            pdef_->clearSolutionPaths();
+        }
+        if (!rejected.empty())
+            fail(PlanStatus::PathRejected, rejected + " (and no other path within the time limit)");
+        else
+            fail(PlanStatus::Timeout, "no path within " + std::to_string(req_.time_limit) + " s");
     }
 
     // Random shortcuts (a pair of path states joined by the space's own motion check replaces the states
