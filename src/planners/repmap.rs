@@ -127,37 +127,34 @@ impl RepMap {
         crossable: &dyn Fn(usize) -> bool,
     ) -> Option<ShortestPaths> {
         let k = self.graph.k;
-        if self.sub.is_some() {
-            // Growing the sub-roadmap cannot join what the whole roadmap does not: one search over
-            // it first, so an unreachable goal costs one search, not a growth to the whole roadmap.
-            let whole = ShortestPaths::crossing(
-                &self.graph,
-                &self.weights,
-                &self.params,
-                t,
-                &|_| true,
-                crossable,
-                None,
-            );
-            if !whole.dist[s].is_finite() {
-                return None;
-            }
-        }
-        for _ in 0..64 {
+        for round in 0..64 {
             if self.expired() {
                 return None;
             }
             let sub = self.sub.as_ref().map(|x| &x.2);
             let allowed = |n: usize| n / k == here || sub.is_none_or(|r| r.contains(n));
-            let paths = ShortestPaths::crossing(
-                &self.graph,
-                &self.weights,
-                &self.params,
-                t,
-                &allowed,
-                crossable,
-                None,
-            );
+            let search = |allowed: &dyn Fn(usize) -> bool| {
+                ShortestPaths::crossing(
+                    &self.graph,
+                    &self.weights,
+                    &self.params,
+                    t,
+                    allowed,
+                    crossable,
+                    None,
+                )
+            };
+            let paths = search(&allowed);
+            // Growing the sub-roadmap cannot join what the whole roadmap does not: asked once, on
+            // the first miss, so an unreachable goal costs one more search, not a growth to the
+            // whole roadmap.
+            if round == 0
+                && sub.is_some()
+                && !paths.dist[s].is_finite()
+                && !search(&|_| true).dist[s].is_finite()
+            {
+                return None;
+            }
             // Sec. V-C: a costly (or missing) path grows the sub-roadmap; only a missing one is
             // searched again.
             let grew = self.grow_for(paths.dist[s]);

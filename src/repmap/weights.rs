@@ -133,15 +133,21 @@ pub enum ParamError {
 impl RepMapParams {
     /// The tunables by name (the field names above) with their values; flags read as 0 or 1.
     pub fn table(&self) -> Vec<(String, f64)> {
-        let Ok(serde_json::Value::Object(m)) = serde_json::to_value(self) else {
-            return Vec::new();
-        };
-        m.into_iter()
+        self.fields()
+            .into_iter()
             .filter_map(|(k, v)| {
                 let x = v.as_f64().or_else(|| v.as_bool().map(f64::from))?;
                 Some((k, x))
             })
             .collect()
+    }
+
+    /// The fields by name, from the serde form (a struct of numbers and flags: always an object).
+    fn fields(&self) -> serde_json::Map<String, serde_json::Value> {
+        match serde_json::to_value(self) {
+            Ok(serde_json::Value::Object(m)) => m,
+            _ => serde_json::Map::new(),
+        }
     }
 
     /// The value of tunable `name`, `None` when there is none of that name.
@@ -155,9 +161,7 @@ impl RepMapParams {
     /// Sets tunable `name` to `value`: finite and ≥ 0, a whole number for the counts, 0 or 1 for
     /// the flags, at most 1 for `sample_ratio`. Nothing changes on an error.
     pub fn set(&mut self, name: &str, value: f64) -> Result<(), ParamError> {
-        let Ok(serde_json::Value::Object(mut m)) = serde_json::to_value(&*self) else {
-            unreachable!("RepMapParams serialises to a JSON object");
-        };
+        let mut m = self.fields();
         let invalid = |expected| ParamError::Invalid {
             name: name.to_owned(),
             value,
