@@ -1,24 +1,28 @@
 //! The Table I harness (paper Sec. VII): runs every (robot, task, planner, trial) once, writes one
 //! JSON line per trial as it goes, then the reports.
 //!
-//! Entry points: [`run_trial`] (one row, what `foliated plan` does), [`run_bench`] (the whole
-//! grid, what `foliated bench` does), [`summarize`] and [`median`] (the Table I figures), and the
-//! writers in `report`: [`table_markdown`], [`ompl_log`] (OMPL's benchmark log grammar, read by
+//! Entry points: [`run_trial`] (one row, what `foliated plan` does), [`run_bench`] (the grid or a
+//! [`Shard`] of it, resumable, what `foliated bench` does), [`run_merge`] (shards into one run,
+//! `foliated bench merge`), [`summarize`] and [`median`] (the Table I figures), and the writers in
+//! `report`: [`table_markdown`], [`ompl_log`] (OMPL's benchmark log grammar, read by
 //! `ompl_benchmark_statistics`) and [`bar_chart_svg`].
 //!
-//! Outputs of [`run_bench`] in its directory: `results.jsonl`, `table.md`, `benchmark.log` (all
-//! experiments, one after another), `benchmark-<robot>-<task>.log` (one experiment each: the OMPL
-//! script reads only the first experiment of a file), `success.svg`, `time.svg`.
+//! Outputs of [`run_bench`] in its directory: `bench.json` (the settings, [`RunRecord`]),
+//! `results.jsonl`, `table.md`, `benchmark.log` (all experiments, one after another),
+//! `benchmark-<robot>-<task>.log` (one experiment each: the OMPL script reads only the first
+//! experiment of a file), `success.svg`, `time.svg`.
 
 mod metrics;
 mod report;
 mod runner;
+mod shard;
 
 pub use metrics::{mean, mean_ci95, median, summarize, wilson95, Summary};
 pub use report::{
     bar_chart_svg, ompl_log, paper_table, table_markdown, ExperimentInfo, PaperCell,
     PAPER_TABLE1_CSV, RUN_PROPERTIES,
 };
+pub use shard::{merge, read_run, Cell, Merged, RunRecord, Shard, MAX_SHARDS, RUN_FORMAT};
 pub use runner::{
     oracle_time, run_prepared, run_trial, Prepared, TrialExtras, TrialRecord, DEFAULT_QUERY_TIME,
     ORACLE_TRIES,
@@ -29,7 +33,10 @@ use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::{Instant, SystemTime, UNIX_EPOCH};
 
-use crate::planners::SolveOptions;
+use serde::{Deserialize, Serialize};
+
+use crate::gmm::Gmm;
+use crate::planners::{SolveOptions, PLANNERS};
 use crate::world::Robot;
 
 /// Errors of a bench run. Trials never fail the run (they become error rows); only files do.
@@ -43,10 +50,27 @@ pub enum BenchError {
         /// The OS error.
         message: String,
     },
+    /// A run directory's `bench.json` or `results.jsonl` is unreadable, or `--resume` found a
+    /// run of other settings there. Fix: what the message says, or use another `--out`.
+    #[error("{path}: {message}")]
+    Run {
+        /// The file.
+        path: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// Shards that cannot be merged (settings differ, a shard missing, twice or unfinished).
+    #[error("bench merge: {0}")]
+    Merge(String),
+    /// A configuration out of its limits ([`BenchConfig::check`]).
+    #[error("bench: {0}")]
+    Config(String),
 }
 
-/// What to run: the grid of robots × tasks × planners × trials, and the limits of each query.
-#[derive(Debug, Clone, PartialEq)]
+/// What to run: the grid of robots × tasks × planners × trials, the limits of each query, and
+/// which shard of the grid this run is. Written to and read from `bench.json` ([`RunRecord`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct BenchConfig {
     /// Robots (`fetch`, `ur5`).
     pub robots: Vec<String>,
@@ -62,12 +86,96 @@ pub struct BenchConfig {
     pub solve: SolveOptions,
     /// Oracle timing and the paper-exact FoliatedRepMap ([`TrialExtras`]).
     pub extras: TrialExtras,
+    /// The FoliatedRepMap planners' GMM: a shipped name or a file (`None`: each robot's Table I
+    /// model, [`crate::data::default_gmm`]). A GMM belongs to one robot: with one, `robots` has
+    /// one entry.
+    #[serde(default)]
+    pub gmm: Option<String>,
+    /// The part of the grid this run does ([`Shard`]; the whole grid by default).
+    #[serde(default)]
+    pub shard: Shard,
 }
 
+/// Largest number of robots, tasks or planners of one bench grid.
+pub const MAX_GRID_ENTRIES: usize = 64;
+
 impl BenchConfig {
-    /// Number of trials in the grid.
+    /// Number of cells (trials) in the whole grid, every shard together.
     pub fn total(&self) -> usize {
         self.robots.len() * self.tasks.len() * self.planners.len() * self.trials
+    }
+
+    /// Checks the limits before anything runs or is allocated: 1..=[`MAX_GRID_ENTRIES`] robots,
+    /// tasks and planners (known planner names, no repeats), 1..=[`crate::limits::MAX_PAIRS`]
+    /// trials, a valid shard, one robot when `gmm` is given.
+    ///
+    /// # Errors
+    /// A message naming the field and what was expected.
+    pub fn check(&self) -> Result<(), String> {
+        for (what, list) in [
+            ("robots", &self.robots),
+            ("tasks", &self.tasks),
+            ("planners", &self.planners),
+        ] {
+            if list.is_empty() || list.len() > MAX_GRID_ENTRIES {
+                return Err(format!(
+                    "{what}: {} entries (expected 1..={MAX_GRID_ENTRIES})",
+                    list.len()
+                ));
+            }
+            if let Some(d) = list
+                .iter()
+                .enumerate()
+                .find(|(i, x)| list[..*i].contains(x))
+            {
+                return Err(format!("{what}: `{}` is given twice", d.1));
+            }
+        }
+        if let Some(p) = self.planners.iter().find(|p| !PLANNERS.contains(&p.as_str())) {
+            return Err(format!(
+                "planners: `{p}` is not a planner (expected some of {})",
+                PLANNERS.join(", ")
+            ));
+        }
+        if self.trials == 0 || self.trials > crate::limits::MAX_PAIRS {
+            return Err(format!(
+                "trials: {} (expected 1..={})",
+                self.trials,
+                crate::limits::MAX_PAIRS
+            ));
+        }
+        if self.shard.count == 0
+            || self.shard.count > MAX_SHARDS
+            || self.shard.index >= self.shard.count
+        {
+            return Err(format!(
+                "shard: {} (expected I/N with 0 <= I < N <= {MAX_SHARDS})",
+                self.shard
+            ));
+        }
+        if self.gmm.is_some() && self.robots.len() != 1 {
+            return Err(format!(
+                "gmm: a GMM belongs to one robot, but the grid has {} ({}); give one robot",
+                self.robots.len(),
+                self.robots.join(", ")
+            ));
+        }
+        Ok(())
+    }
+
+    /// The GMM as reports write it: its name, or `default (fetch-k91, ur5-k127)`.
+    pub fn gmm_text(&self) -> String {
+        match &self.gmm {
+            Some(g) => g.clone(),
+            None => {
+                let names: Vec<String> = self
+                    .robots
+                    .iter()
+                    .map(|r| crate::data::default_gmm(r).unwrap_or("none").to_owned())
+                    .collect();
+                format!("default ({})", names.join(", "))
+            }
+        }
     }
 }
 
@@ -138,66 +246,215 @@ fn cpu_info() -> String {
     format!("{model} ({cores} threads)")
 }
 
-/// Runs the grid and writes every output into `out` (created if needed). Rows are appended to
-/// `out/results.jsonl` (truncated first) and flushed one by one, so a long run can be stopped and
-/// its rows kept. Problems are generated once per (robot, task); each robot's GMM is loaded once
-/// (a missing one turns the FoliatedRepMap trials into error rows). `progress` advances by one per
-/// trial (use `ProgressBar::hidden()` for none).
+/// Runs the grid (this configuration's shard of it) and writes every output into `out` (created
+/// if needed): `bench.json` (the configuration, [`RunRecord`]), then one row per trial appended to
+/// `results.jsonl` and flushed as it finishes, so an interrupted run keeps its rows; then the
+/// reports ([`write_reports`]). With `resume`, a run already in `out` with the same settings and
+/// shard is continued: its rows are kept (error rows are run again) and only the missing cells
+/// run; without it `results.jsonl` starts empty. Problems are generated once per (robot, task);
+/// each robot's GMM is loaded once (a missing one turns the FoliatedRepMap trials into error
+/// rows). `progress` advances by one per cell of the shard, kept rows included.
+///
+/// # Errors
+/// [`BenchError::Config`] for an invalid configuration, [`BenchError::Run`] when `resume` finds
+/// a run of other settings or an unreadable one, [`BenchError::Io`] when a file cannot be written.
 pub fn run_bench(
     cfg: &BenchConfig,
     out: &Path,
+    resume: bool,
     progress: &indicatif::ProgressBar,
 ) -> Result<BenchOutcome, BenchError> {
+    cfg.check().map_err(BenchError::Config)?;
     std::fs::create_dir_all(out).map_err(|e| io_err(out, e))?;
+    let record = out.join("bench.json");
+    let (started, kept) = if resume && record.exists() {
+        let (run, rows, _cut) = read_run(out)?;
+        if let Some((setting, theirs, ours)) = run.config.differing_setting(cfg) {
+            return Err(BenchError::Run {
+                path: record.display().to_string(),
+                message: format!(
+                    "--resume: this run has `{setting}` = {theirs}, the command {ours}; a run is \
+                     resumed only with its own settings (or use another --out)"
+                ),
+            });
+        }
+        if run.config.shard != cfg.shard {
+            return Err(BenchError::Run {
+                path: record.display().to_string(),
+                message: format!(
+                    "--resume: this run is shard {}, the command asks for {}",
+                    run.config.shard, cfg.shard
+                ),
+            });
+        }
+        let rows: Vec<TrialRecord> = rows.into_iter().filter(|r| !r.is_error()).collect();
+        (run.started, rows)
+    } else {
+        (utc_string(SystemTime::now()), Vec::new())
+    };
+    let run = RunRecord {
+        format: RUN_FORMAT,
+        version: env!("CARGO_PKG_VERSION").to_owned(),
+        started: started.clone(),
+        config: cfg.clone(),
+    };
+    let mut files = Vec::new();
+    write(
+        &record,
+        &serde_json::to_string_pretty(&run).unwrap_or_default(),
+        &mut files,
+    )?;
     let jsonl = out.join("results.jsonl");
     let mut file = std::fs::File::create(&jsonl).map_err(|e| io_err(&jsonl, e))?;
-    let mut files = vec![jsonl.clone()];
-    let mut rows: Vec<TrialRecord> = Vec::new();
-    let mut logs = String::new();
-    let (host, cpu) = (host_name(), cpu_info());
-    for robot_name in &cfg.robots {
-        let robot = Robot::resolve(robot_name, None).map_err(|e| e.to_string());
-        let needs_gmm = cfg.planners.iter().any(|p| p.starts_with("repmap"));
-        let gmm = match (&robot, needs_gmm) {
-            (Ok(r), true) => crate::data::load_gmm(&r.name, None).map_err(|e| e.to_string()),
-            (Err(e), _) => Err(e.clone()),
-            (_, false) => Err("not loaded".to_owned()),
-        };
-        for task in &cfg.tasks {
-            let started = Instant::now();
-            let date = utc_string(SystemTime::now());
+    files.push(jsonl.clone());
+    let mut append = |row: &TrialRecord| {
+        let line = serde_json::to_string(row).unwrap_or_default();
+        writeln!(file, "{line}")
+            .and_then(|()| file.flush())
+            .map_err(|e| io_err(&jsonl, e))
+    };
+    let done: std::collections::BTreeSet<Cell> =
+        kept.iter().filter_map(|r| cfg.cell_of(r)).collect();
+    for row in &kept {
+        append(row)?;
+    }
+    progress.inc(kept.len() as u64);
+    let mut rows = kept;
+    // The robot, its GMM and the problem are made when the first cell needing them runs.
+    let mut robot: Option<(usize, Result<Robot, String>, Result<Gmm, String>)> = None;
+    let mut prep: Option<((usize, usize), Result<Prepared, String>)> = None;
+    let needs_gmm = cfg.planners.iter().any(|p| p.starts_with("repmap"));
+    for cell in cfg.cells().filter(|c| !done.contains(c)) {
+        let (robot_name, task, planner) = (
+            &cfg.robots[cell.robot],
+            &cfg.tasks[cell.task],
+            &cfg.planners[cell.planner],
+        );
+        if robot.as_ref().is_none_or(|r| r.0 != cell.robot) {
+            progress.set_message(format!("{robot_name}: loading the robot and its GMM"));
+            let r = Robot::resolve(robot_name, None).map_err(|e| e.to_string());
+            let gmm = match (&r, needs_gmm) {
+                (Ok(r), true) => crate::data::load_gmm(&r.name, cfg.gmm.as_deref())
+                    .map_err(|e| e.to_string()),
+                (Err(e), _) => Err(e.clone()),
+                (_, false) => Err("not loaded".to_owned()),
+            };
+            robot = Some((cell.robot, r, gmm));
+        }
+        let Some((_, r, gmm)) = &robot else { continue };
+        if prep.as_ref().is_none_or(|p| p.0 != (cell.robot, cell.task)) {
             progress.set_message(format!("{robot_name}/{task}: generating the problem"));
-            let prep = robot
+            let p = r
                 .as_ref()
                 .map_err(Clone::clone)
                 .and_then(|r| Prepared::new(r, task, cfg.seed).map_err(|e| e.to_string()));
-            let first = rows.len();
-            for planner in &cfg.planners {
-                for trial in 0..cfg.trials {
-                    progress.set_message(format!("{robot_name}/{task}/{planner} #{trial}"));
-                    let row = match &prep {
-                        Ok(p) => run_prepared(
-                            p,
-                            gmm.as_ref().map_err(String::as_str),
-                            planner,
-                            trial,
-                            &cfg.solve,
-                            &cfg.extras,
-                        ),
-                        Err(e) => TrialRecord::error(robot_name, task, planner, trial, cfg.seed, e),
-                    };
-                    let line = serde_json::to_string(&row).unwrap_or_default();
-                    writeln!(file, "{line}")
-                        .and_then(|()| file.flush())
-                        .map_err(|e| io_err(&jsonl, e))?;
-                    rows.push(row);
-                    progress.inc(1);
-                }
-            }
+            prep = Some(((cell.robot, cell.task), p));
+        }
+        let Some((_, p)) = &prep else { continue };
+        progress.set_message(format!("{robot_name}/{task}/{planner} #{}", cell.trial));
+        let wall = Instant::now();
+        let mut row = match p {
+            Ok(p) => run_prepared(
+                p,
+                gmm.as_ref().map_err(String::as_str),
+                planner,
+                cell.trial,
+                &cfg.solve,
+                &cfg.extras,
+            ),
+            Err(e) => TrialRecord::error(robot_name, task, planner, cell.trial, cfg.seed, e),
+        };
+        row.wall_s = wall.elapsed().as_secs_f64();
+        append(&row)?;
+        rows.push(row);
+        progress.inc(1);
+    }
+    rows.sort_by_key(|r| cfg.cell_of(r));
+    files.extend(write_reports(cfg, &rows, &started, out)?);
+    let summaries = summarize(&rows);
+    Ok(BenchOutcome {
+        rows,
+        summaries,
+        files,
+    })
+}
+
+/// `bench merge`: combines the shards in `dirs` ([`merge`]) and writes the whole grid into `out`
+/// as one run would have: `bench.json` (shard 0/1), `results.jsonl` in grid order, the reports.
+///
+/// # Errors
+/// [`BenchError::Merge`] as [`merge`], or when `out` is one of `dirs`; [`BenchError::Io`].
+pub fn run_merge(dirs: &[PathBuf], out: &Path) -> Result<BenchOutcome, BenchError> {
+    let same = |a: &Path| {
+        let c = |p: &Path| std::fs::canonicalize(p).unwrap_or_else(|_| p.to_path_buf());
+        c(a) == c(out)
+    };
+    if let Some(d) = dirs.iter().find(|d| same(d)) {
+        return Err(BenchError::Merge(format!(
+            "--out {} is one of the shards; write the merged run elsewhere",
+            d.display()
+        )));
+    }
+    let merged = merge(dirs)?;
+    std::fs::create_dir_all(out).map_err(|e| io_err(out, e))?;
+    let mut files = Vec::new();
+    let run = RunRecord {
+        format: RUN_FORMAT,
+        version: env!("CARGO_PKG_VERSION").to_owned(),
+        started: merged.started.clone(),
+        config: merged.config.clone(),
+    };
+    write(
+        &out.join("bench.json"),
+        &serde_json::to_string_pretty(&run).unwrap_or_default(),
+        &mut files,
+    )?;
+    let mut lines = String::new();
+    for r in &merged.rows {
+        lines.push_str(&serde_json::to_string(r).unwrap_or_default());
+        lines.push('\n');
+    }
+    write(&out.join("results.jsonl"), &lines, &mut files)?;
+    files.extend(write_reports(
+        &merged.config,
+        &merged.rows,
+        &merged.started,
+        out,
+    )?);
+    Ok(BenchOutcome {
+        summaries: summarize(&merged.rows),
+        rows: merged.rows,
+        files,
+    })
+}
+
+/// The reports of a run's rows into `out`: `benchmark-<robot>-<task>.log` per experiment and
+/// `benchmark.log` (OMPL's grammar; an experiment's total time is the sum of its trials' wall
+/// clock), `table.md`, `success.svg` and `time.svg`. Returns the files written.
+///
+/// # Errors
+/// [`BenchError::Io`] when a file cannot be written.
+pub fn write_reports(
+    cfg: &BenchConfig,
+    rows: &[TrialRecord],
+    started: &str,
+    out: &Path,
+) -> Result<Vec<PathBuf>, BenchError> {
+    let mut files = Vec::new();
+    let mut logs = String::new();
+    let (host, cpu) = (host_name(), cpu_info());
+    let gmm_text = cfg.gmm_text();
+    for robot_name in &cfg.robots {
+        for task in &cfg.tasks {
+            let mine: Vec<TrialRecord> = rows
+                .iter()
+                .filter(|r| &r.robot == robot_name && &r.task == task)
+                .cloned()
+                .collect();
             let info = ExperimentInfo {
                 name: format!("{robot_name}-{task}"),
                 host: host.clone(),
-                date,
+                date: started.to_owned(),
                 setup: vec![
                     format!(
                         "foliated bench: robot {robot_name}, task {task}, problem seed {}",
@@ -205,12 +462,13 @@ pub fn run_bench(
                     ),
                     format!("trials {} (start/goal pairs 0..{})", cfg.trials, cfg.trials),
                     format!("planners {}", cfg.planners.join(" ")),
+                    format!("shard {} ({} of the grid's cells)", cfg.shard, cfg.shard_total()),
                 ],
                 cpuinfo: cpu.clone(),
                 seed: cfg.seed,
                 time_limit_s: cfg.solve.query_time.unwrap_or(f64::INFINITY),
                 runs_per_planner: cfg.trials,
-                total_time_s: started.elapsed().as_secs_f64(),
+                total_time_s: mine.iter().map(|r| r.wall_s).sum(),
                 settings: vec![
                     ("loop".into(), cfg.solve.loop_kind.as_str().to_owned()),
                     (
@@ -223,6 +481,7 @@ pub fn run_bench(
                         .into(),
                     ),
                     ("repmap_params".into(), cfg.extras.params_text()),
+                    ("gmm".into(), gmm_text.clone()),
                     ("max_attempts".into(), cfg.solve.max_attempts.to_string()),
                     ("motion_time".into(), cfg.solve.motion_time.to_string()),
                     (
@@ -233,7 +492,7 @@ pub fn run_bench(
                     ),
                 ],
             };
-            let log = ompl_log(&info, &cfg.planners, &rows[first..]);
+            let log = ompl_log(&info, &cfg.planners, &mine);
             write(
                 &out.join(format!(
                     "benchmark-{robot_name}-{}.log",
@@ -246,11 +505,12 @@ pub fn run_bench(
         }
     }
     write(&out.join("benchmark.log"), &logs, &mut files)?;
-    let summaries = summarize(&rows);
+    let summaries = summarize(rows);
     let header =
         format!(
         "Robots {}; {} trial(s) per planner; problem seed {}; {} loop{}; FoliatedRepMap tunables \
-         set: {}; query time limit {}; motion time limit {} s; at most {} attempts. Generated {}.",
+         set: {}; GMM {}; query time limit {}; motion time limit {} s; at most {} attempts{}. \
+         Started {}, reported {}.",
         cfg.robots.join(", "),
         cfg.trials,
         cfg.seed,
@@ -261,9 +521,16 @@ pub fn run_bench(
             ""
         },
         cfg.extras.params_text(),
+        gmm_text,
         cfg.solve.query_time.map_or("none".to_owned(), |q| format!("{q} s")),
         cfg.solve.motion_time,
         cfg.solve.max_attempts,
+        if cfg.shard.count > 1 {
+            format!("; shard {} of the grid ({} cells)", cfg.shard, cfg.shard_total())
+        } else {
+            String::new()
+        },
+        started,
         utc_string(SystemTime::now())
     );
     write(
@@ -310,21 +577,18 @@ pub fn run_bench(
         |g, p| cell(g, p).and_then(|s| s.mean_time_s),
     );
     write(&out.join("time.svg"), &time, &mut files)?;
-    Ok(BenchOutcome {
-        rows,
-        summaries,
-        files,
-    })
+    Ok(files)
 }
 
 /// The equal-budget comparison: the grid of `cfg` run once per motion-time limit in `budgets`
-/// (each into `out/motion-<t>/`, as [`run_bench`]), then per robot one SVG (`budget-<robot>.svg`:
+/// (each into `out/motion-<t>/`, as [`run_bench`], resumed there with `resume`), then per robot one SVG (`budget-<robot>.svg`:
 /// success % and mean planning time of the successful trials against the budget, one bar per
 /// planner, over all of the grid's tasks) and `budget.md` with the same figures.
 pub fn run_budget_sweep(
     cfg: &BenchConfig,
     budgets: &[f64],
     out: &Path,
+    resume: bool,
     progress: &indicatif::ProgressBar,
 ) -> Result<Vec<PathBuf>, BenchError> {
     let mut runs: Vec<(f64, Vec<TrialRecord>)> = Vec::new();
@@ -332,7 +596,7 @@ pub fn run_budget_sweep(
     for &b in budgets {
         let mut c = cfg.clone();
         c.solve.motion_time = b;
-        let o = run_bench(&c, &out.join(format!("motion-{b}")), progress)?;
+        let o = run_bench(&c, &out.join(format!("motion-{b}")), resume, progress)?;
         files.extend(o.files);
         runs.push((b, o.rows));
     }

@@ -74,6 +74,10 @@ pub struct TrialRecord {
     /// with the same motion planner ([`oracle_time`]); `None` unless asked for and verified.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub oracle_s: Option<f64>,
+    /// Wall clock of the whole trial as the bench ran it (s): planning, the independent check
+    /// and the oracle. The OMPL log's experiment time is their sum. 0 outside the bench.
+    #[serde(default)]
+    pub wall_s: f64,
 }
 
 impl TrialRecord {
@@ -108,6 +112,7 @@ impl TrialRecord {
             samples: 0,
             failure: Some(format!("error: {message}")),
             oracle_s: None,
+            wall_s: 0.0,
         }
     }
 
@@ -243,11 +248,13 @@ pub fn run_prepared(
         samples: result.samples,
         failure: if verified { None } else { failure },
         oracle_s,
+        wall_s: 0.0,
     }
 }
 
 /// What a trial does besides solving, and planner variants the bench can run.
-#[derive(Debug, Clone, PartialEq, Default)]
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct TrialExtras {
     /// Time the oracle lead of a verified solution ([`oracle_time`]).
     pub oracle: bool,

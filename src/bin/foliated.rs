@@ -280,7 +280,10 @@ fn plan(args: PlanArgs) -> Result<()> {
 }
 
 #[derive(Args, Clone)]
+#[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
 struct BenchArgs {
+    #[command(subcommand)]
+    action: Option<BenchAction>,
     /// `fetch`, `ur5` or `all`.
     #[arg(long, default_value = "all")]
     robot: String,
@@ -299,9 +302,20 @@ struct BenchArgs {
     seed: u64,
     /// Output directory.
     #[arg(long)]
-    out: PathBuf,
+    out: Option<PathBuf>,
     #[command(flatten)]
     limits: LimitArgs,
+    /// The FoliatedRepMap planners' GMM: a shipped name (fetch-k91, fetch-k262, ur5-k127,
+    /// ur5-k275) or a GMM file; default the robot's Table I model. Needs one --robot.
+    #[arg(long)]
+    gmm: Option<String>,
+    /// Run only shard I of N (0-based, e.g. a Slurm array index): the cells k of the grid with
+    /// k % N == I; combine the shards' directories with `foliated bench merge`.
+    #[arg(long, value_name = "I/N", value_parser = foliated::bench::Shard::parse)]
+    shard: Option<foliated::bench::Shard>,
+    /// Continue the run in --out (same settings and shard): keep its finished trials, run the rest.
+    #[arg(long)]
+    resume: bool,
     /// Also time the oracle lead of every verified solution: its manifolds and intersections
     /// re-planned with the same motion planner (table.md's "Oracle" column).
     #[arg(long)]
@@ -320,6 +334,24 @@ struct BenchArgs {
     /// Print JSON.
     #[arg(long)]
     json: bool,
+}
+
+#[derive(Subcommand, Clone)]
+enum BenchAction {
+    /// Combines the shards of one grid (`bench --shard I/N` directories) into one run: the same
+    /// results.jsonl, table.md, OMPL logs and plots as the unsharded run. Refuses shards of
+    /// different settings (naming the setting), a missing, repeated or unfinished shard.
+    Merge {
+        /// The shards' output directories.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// Output directory of the merged run.
+        #[arg(long)]
+        out: PathBuf,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 /// `--param NAME=VALUE`: the name and a number (checked against the tunables by [`repmap_params`]).
@@ -368,6 +400,27 @@ fn bench_list(arg: &str, all: &[&str], what: &str) -> Result<Vec<String>> {
 fn bench(args: BenchArgs) -> Result<()> {
     use foliated::bench::{run_bench, BenchConfig};
     use foliated::planners::PLANNERS;
+    if let Some(BenchAction::Merge { dirs, out, json }) = &args.action {
+        let outcome = foliated::bench::run_merge(dirs, out)?;
+        let value = json!({
+            "out": out,
+            "trials": outcome.rows.len(),
+            "files": outcome.files,
+            "summaries": outcome.summaries,
+        });
+        print(*json, &value, || {
+            format!(
+                "merged {} shard(s), {} trial(s); wrote {}",
+                dirs.len(),
+                outcome.rows.len(),
+                out.display()
+            )
+        });
+        return Ok(());
+    }
+    let Some(out) = args.out.clone() else {
+        bail!("--out: the output directory is required");
+    };
     let robots = bench_list(&args.robot, &["fetch", "ur5"], "robot")?;
     let tasks = if args.tasks.trim() == "hard" {
         foliated::tasks::HARD_TASKS.map(str::to_owned).to_vec()
@@ -397,6 +450,24 @@ fn bench(args: BenchArgs) -> Result<()> {
     for r in &robots {
         repmap_params(r, args.paper_exact, &args.params)?;
     }
+    if let Some(g) = &args.gmm {
+        if robots.len() != 1 {
+            bail!("--gmm: a GMM belongs to one robot; give --robot fetch or --robot ur5");
+        }
+        if planners.iter().any(|p| p.starts_with("repmap")) {
+            let gmm = foliated::data::load_gmm(&robots[0], Some(g)).context("--gmm")?;
+            let robot = foliated::world::Robot::resolve(&robots[0], None)?;
+            if gmm.joints != robot.srdf.group_joints {
+                bail!(
+                    "--gmm: `{g}` is for `{}` with joints {:?}, robot `{}` plans {:?}",
+                    gmm.robot,
+                    gmm.joints,
+                    robots[0],
+                    robot.srdf.group_joints
+                );
+            }
+        }
+    }
     let cfg = BenchConfig {
         robots,
         tasks,
@@ -409,9 +480,11 @@ fn bench(args: BenchArgs) -> Result<()> {
             paper_exact: args.paper_exact,
             params: args.params.clone(),
         },
+        gmm: args.gmm.clone(),
+        shard: args.shard.unwrap_or_default(),
     };
     let bar = indicatif::ProgressBar::with_draw_target(
-        Some(cfg.total() as u64),
+        Some(cfg.shard_total() as u64),
         indicatif::ProgressDrawTarget::stderr(),
     );
     if let Ok(style) = indicatif::ProgressStyle::with_template(
@@ -432,22 +505,22 @@ fn bench(args: BenchArgs) -> Result<()> {
                     })
             })
             .collect::<Result<_>>()?;
-        bar.set_length((cfg.total() * budgets.len()) as u64);
-        let files = foliated::bench::run_budget_sweep(&cfg, &budgets, &args.out, &bar)?;
+        bar.set_length((cfg.shard_total() * budgets.len()) as u64);
+        let files = foliated::bench::run_budget_sweep(&cfg, &budgets, &out, args.resume, &bar)?;
         bar.finish_and_clear();
-        let value = json!({"out": args.out, "budgets": budgets, "files": files});
+        let value = json!({"out": out, "budgets": budgets, "files": files});
         print(args.json, &value, || {
             format!(
                 "equal-budget sweep over {budgets:?} s; wrote {}",
-                args.out.join("budget.md").display()
+                out.join("budget.md").display()
             )
         });
         return Ok(());
     }
-    let outcome = run_bench(&cfg, &args.out, &bar)?;
+    let outcome = run_bench(&cfg, &out, args.resume, &bar)?;
     bar.finish_and_clear();
     let value = json!({
-        "out": args.out,
+        "out": out,
         "trials": outcome.rows.len(),
         "files": outcome.files,
         "summaries": outcome.summaries,
@@ -456,7 +529,7 @@ fn bench(args: BenchArgs) -> Result<()> {
         let mut s = format!(
             "{} trial(s); wrote {}",
             outcome.rows.len(),
-            args.out.display()
+            out.display()
         );
         for c in &outcome.summaries {
             s += &format!(
