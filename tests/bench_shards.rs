@@ -93,12 +93,7 @@ fn two_shards_merge_into_the_unsharded_run_and_mismatches_are_refused() {
     assert_eq!(outcomes(&s0).len(), 3, "shard 0/2 of 6 cells");
     assert_eq!(outcomes(&s1).len(), 3, "shard 1/2 of 6 cells");
     let m = foliated(
-        &[
-            "bench",
-            "merge",
-            s1.to_str().unwrap(),
-            s0.to_str().unwrap(),
-        ],
+        &["bench", "merge", s1.to_str().unwrap(), s0.to_str().unwrap()],
         &merged,
     );
     assert!(
@@ -110,7 +105,12 @@ fn two_shards_merge_into_the_unsharded_run_and_mismatches_are_refused() {
     let (mt, wt) = (table_without_times(&merged), table_without_times(&whole));
     assert_eq!(mt.len(), 2, "{mt:?}");
     assert_eq!(mt, wt);
-    for f in ["benchmark.log", "benchmark-fetch-slide_cup.log", "success.svg", "bench.json"] {
+    for f in [
+        "benchmark.log",
+        "benchmark-fetch-slide_cup.log",
+        "success.svg",
+        "bench.json",
+    ] {
         assert!(merged.join(f).is_file(), "merge did not write {f}");
     }
     let log = std::fs::read_to_string(merged.join("benchmark.log")).unwrap();
@@ -150,18 +150,36 @@ fn an_interrupted_run_resumes_without_redoing_its_finished_trials() {
     let lines: Vec<&str> = full.lines().collect();
     assert_eq!(lines.len(), 6);
     // Killed while writing the fourth row: three rows and half a line.
-    let cut = format!("{}\n{}", lines[..3].join("\n"), &lines[3][..lines[3].len() / 2]);
+    let cut = format!(
+        "{}\n{}",
+        lines[..3].join("\n"),
+        &lines[3][..lines[3].len() / 2]
+    );
     std::fs::write(dir.join("results.jsonl"), cut).unwrap();
     bench(&["--resume"], &dir);
     let again = std::fs::read_to_string(dir.join("results.jsonl")).unwrap();
     let again: Vec<&str> = again.lines().collect();
     assert_eq!(again.len(), 6, "{again:?}");
-    assert_eq!(&again[..3], &lines[..3], "finished rows are kept as they were");
+    assert_eq!(
+        &again[..3],
+        &lines[..3],
+        "finished rows are kept as they were"
+    );
     let redone: Vec<_> = outcomes(&dir);
     assert_eq!(redone.len(), 6);
     assert_eq!(
-        redone.iter().map(|r| (r.0.as_str(), r.1)).collect::<Vec<_>>(),
-        [("mtg", 0), ("mtg", 1), ("mtg", 2), ("alef", 0), ("alef", 1), ("alef", 2)]
+        redone
+            .iter()
+            .map(|r| (r.0.as_str(), r.1))
+            .collect::<Vec<_>>(),
+        [
+            ("mtg", 0),
+            ("mtg", 1),
+            ("mtg", 2),
+            ("alef", 0),
+            ("alef", 1),
+            ("alef", 2)
+        ]
     );
     // Another setting: refused, naming it, and the run is left as it was.
     let args: Vec<&str> = GRID

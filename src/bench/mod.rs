@@ -22,11 +22,11 @@ pub use report::{
     bar_chart_svg, ompl_log, paper_table, table_markdown, ExperimentInfo, PaperCell,
     PAPER_TABLE1_CSV, RUN_PROPERTIES,
 };
-pub use shard::{merge, read_run, Cell, Merged, RunRecord, Shard, MAX_SHARDS, RUN_FORMAT};
 pub use runner::{
     oracle_time, run_prepared, run_trial, Prepared, TrialExtras, TrialRecord, DEFAULT_QUERY_TIME,
     ORACLE_TRIES,
 };
+pub use shard::{merge, read_run, Cell, Merged, RunRecord, Shard, MAX_SHARDS, RUN_FORMAT};
 
 use std::fmt::Write as _;
 use std::io::Write as _;
@@ -131,7 +131,11 @@ impl BenchConfig {
                 return Err(format!("{what}: `{}` is given twice", d.1));
             }
         }
-        if let Some(p) = self.planners.iter().find(|p| !PLANNERS.contains(&p.as_str())) {
+        if let Some(p) = self
+            .planners
+            .iter()
+            .find(|p| !PLANNERS.contains(&p.as_str()))
+        {
             return Err(format!(
                 "planners: `{p}` is not a planner (expected some of {})",
                 PLANNERS.join(", ")
@@ -319,9 +323,11 @@ pub fn run_bench(
         append(row)?;
     }
     progress.inc(kept.len() as u64);
+    // The estimate of the time left counts only the trials this run does.
+    progress.reset_eta();
     let mut rows = kept;
     // The robot, its GMM and the problem are made when the first cell needing them runs.
-    let mut robot: Option<(usize, Result<Robot, String>, Result<Gmm, String>)> = None;
+    let mut robot: Option<LoadedRobot> = None;
     let mut prep: Option<((usize, usize), Result<Prepared, String>)> = None;
     let needs_gmm = cfg.planners.iter().any(|p| p.starts_with("repmap"));
     for cell in cfg.cells().filter(|c| !done.contains(c)) {
@@ -334,8 +340,9 @@ pub fn run_bench(
             progress.set_message(format!("{robot_name}: loading the robot and its GMM"));
             let r = Robot::resolve(robot_name, None).map_err(|e| e.to_string());
             let gmm = match (&r, needs_gmm) {
-                (Ok(r), true) => crate::data::load_gmm(&r.name, cfg.gmm.as_deref())
-                    .map_err(|e| e.to_string()),
+                (Ok(r), true) => {
+                    crate::data::load_gmm(&r.name, cfg.gmm.as_deref()).map_err(|e| e.to_string())
+                }
                 (Err(e), _) => Err(e.clone()),
                 (_, false) => Err("not loaded".to_owned()),
             };
@@ -378,6 +385,9 @@ pub fn run_bench(
         files,
     })
 }
+
+/// A robot of the grid (by index) and its GMM, or why either could not be loaded.
+type LoadedRobot = (usize, Result<Robot, String>, Result<Gmm, String>);
 
 /// `bench merge`: combines the shards in `dirs` ([`merge`]) and writes the whole grid into `out`
 /// as one run would have: `bench.json` (shard 0/1), `results.jsonl` in grid order, the reports.
@@ -462,7 +472,11 @@ pub fn write_reports(
                     ),
                     format!("trials {} (start/goal pairs 0..{})", cfg.trials, cfg.trials),
                     format!("planners {}", cfg.planners.join(" ")),
-                    format!("shard {} ({} of the grid's cells)", cfg.shard, cfg.shard_total()),
+                    format!(
+                        "shard {} ({} of the grid's cells)",
+                        cfg.shard,
+                        cfg.shard_total()
+                    ),
                 ],
                 cpuinfo: cpu.clone(),
                 seed: cfg.seed,

@@ -151,7 +151,11 @@ fn first_difference(
             } else {
                 format!("{path}.{k}")
             };
-            first_difference(&p, x.get(k).unwrap_or(&Value::Null), y.get(k).unwrap_or(&Value::Null))
+            first_difference(
+                &p,
+                x.get(k).unwrap_or(&Value::Null),
+                y.get(k).unwrap_or(&Value::Null),
+            )
         });
     }
     (a != b).then(|| (path.to_owned(), a.to_string(), b.to_string()))
@@ -208,7 +212,9 @@ pub fn read_run(dir: &Path) -> Result<(RunRecord, Vec<TrialRecord>, usize), Benc
     let run: RunRecord = serde_json::from_str(&text).map_err(|e| {
         bad(
             &path,
-            format!("not a bench run record ({e}); expected the bench.json `foliated bench` writes"),
+            format!(
+                "not a bench run record ({e}); expected the bench.json `foliated bench` writes"
+            ),
         )
     })?;
     if run.format != RUN_FORMAT {
@@ -241,12 +247,7 @@ pub fn read_run(dir: &Path) -> Result<(RunRecord, Vec<TrialRecord>, usize), Benc
                 cut += 1;
                 continue;
             }
-            Err(e) => {
-                return Err(bad(
-                    &path,
-                    format!("line {}: not a trial row ({e})", i + 1),
-                ))
-            }
+            Err(e) => return Err(bad(&path, format!("line {}: not a trial row ({e})", i + 1))),
         };
         let cell = run.config.cell_of(&row).filter(|c| cells.contains(c));
         let Some(cell) = cell else {
@@ -407,8 +408,19 @@ mod tests {
         let whole = cfg(5);
         let all: Vec<Cell> = whole.all_cells().collect();
         assert_eq!(all.len(), 60);
-        assert!(all.windows(2).all(|w| w[0] < w[1]), "run order is the grid order");
-        assert_eq!(all[59], Cell { robot: 1, task: 2, planner: 1, trial: 4 });
+        assert!(
+            all.windows(2).all(|w| w[0] < w[1]),
+            "run order is the grid order"
+        );
+        assert_eq!(
+            all[59],
+            Cell {
+                robot: 1,
+                task: 2,
+                planner: 1,
+                trial: 4
+            }
+        );
         for n in [1, 2, 7, 60, 61] {
             let mut union = Vec::new();
             for i in 0..n {

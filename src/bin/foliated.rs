@@ -526,11 +526,7 @@ fn bench(args: BenchArgs) -> Result<()> {
         "summaries": outcome.summaries,
     });
     print(args.json, &value, || {
-        let mut s = format!(
-            "{} trial(s); wrote {}",
-            outcome.rows.len(),
-            out.display()
-        );
+        let mut s = format!("{} trial(s); wrote {}", outcome.rows.len(), out.display());
         for c in &outcome.summaries {
             s += &format!(
                 "\n  {:>5} {:>16} {:>21}: {:5.1}% of {}, mean time {} (median {}), mean length {}{}",
