@@ -1,5 +1,6 @@
 //! The C++ clients of `tests/cpp/`, built with CMake as an outside project builds them: the source-tree
-//! package (`-DFoliated_DIR=<repo>/cmake`), the same under AddressSanitizer and LeakSanitizer, the
+//! package (`-DFoliated_DIR=<repo>/cmake`), the same under AddressSanitizer and LeakSanitizer (and the C
+//! misuse program `capi_misuse.c` under UndefinedBehaviorSanitizer too), the
 //! installed package (`cmake -DPREFIX=... -P cmake/install.cmake`), and OMPL's benchmark database
 //! holding both `foliated bench`'s and `atlas_guided`'s experiments.
 //!
@@ -295,6 +296,39 @@ fn static_library_links_without_replacing_libompl_code() {
     assert!(out.contains("200 of 200 projections converged"), "{out}");
 }
 
+/// The names `foliated_xxx` written directly before `(` in `text`: the header's functions, or the
+/// calls of a source file.
+fn called_names(text: &str) -> std::collections::BTreeSet<String> {
+    let mut names = std::collections::BTreeSet::new();
+    for (i, _) in text.match_indices("foliated_") {
+        let name: String = text[i..]
+            .chars()
+            .take_while(|c| c.is_ascii_lowercase() || *c == '_')
+            .collect();
+        let before = text[..i].chars().next_back();
+        if text[i + name.len()..].starts_with('(')
+            && !before.is_some_and(|c| c.is_ascii_alphanumeric() || c == '_')
+        {
+            names.insert(name);
+        }
+    }
+    names
+}
+
+#[test]
+fn the_c_misuse_program_calls_every_function_of_the_header() {
+    let header = std::fs::read_to_string(repo().join("include/foliated.h")).unwrap();
+    let program = std::fs::read_to_string(repo().join("tests/cpp/capi_misuse.c")).unwrap();
+    let declared = called_names(&header);
+    assert!(declared.len() >= 50, "{declared:?}");
+    let called = called_names(&program);
+    let missing: Vec<&String> = declared.difference(&called).collect();
+    assert!(
+        missing.is_empty(),
+        "tests/cpp/capi_misuse.c does not call {missing:?}"
+    );
+}
+
 #[test]
 fn examples_run_clean_under_address_sanitizer() {
     require_libraries();
@@ -310,6 +344,13 @@ fn examples_run_clean_under_address_sanitizer() {
     assert!(
         flags.contains("-fsanitize=address"),
         "FOLIATED_SANITIZE=ON should compile with -fsanitize=address:\n{flags}"
+    );
+    // The C misuse program also under UndefinedBehaviorSanitizer (ctest runs it below).
+    let c_flags = std::fs::read_to_string(build.join("CMakeFiles/capi_misuse.dir/flags.make"))
+        .unwrap_or_default();
+    assert!(
+        c_flags.contains("-fsanitize=undefined") && c_flags.contains("-fsanitize=address"),
+        "capi_misuse should be built with ASan and UBSan:\n{c_flags}"
     );
     // ASan (and LSan, at exit) make the process exit non-zero on any error or leak.
     ctest(&build, &[("ASAN_OPTIONS", "detect_leaks=1")]);

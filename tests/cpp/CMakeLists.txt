@@ -9,7 +9,7 @@
 # (read by FoliatedConfig.cmake) links libfoliated.a instead of libfoliated.so.
 
 cmake_minimum_required(VERSION 3.16)
-project(foliated_cpp_examples CXX)
+project(foliated_cpp_examples C CXX)
 enable_testing()
 
 set(CMAKE_CXX_STANDARD 17)
@@ -20,7 +20,8 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 
 # AddressSanitizer, with LeakSanitizer when run under ASAN_OPTIONS=detect_leaks=1. atlas_guided runs clean
-# under both (OMPL 1.5.2 and boost included), so no suppressions file is used.
+# under both (OMPL 1.5.2 and boost included), so no suppressions file is used. capi_misuse (C) also gets
+# UndefinedBehaviorSanitizer, every finding fatal.
 option(FOLIATED_SANITIZE "Build the examples with AddressSanitizer (-fsanitize=address)" OFF)
 if(FOLIATED_SANITIZE)
     add_compile_options(-fsanitize=address -fno-omit-frame-pointer)
@@ -54,6 +55,23 @@ foreach(example IN LISTS FOLIATED_EXAMPLES)
         add_test(NAME ${example} COMMAND ${example})
     endif()
 endforeach()
+
+# capi_misuse: every foliated_* function of include/foliated.h called from C with NULLs, zero and huge sizes,
+# wrapped size products, out-of-range indices and non-finite values; each must return a status.
+set(CMAKE_C_STANDARD 11)
+add_executable(capi_misuse capi_misuse.c)
+# Linked as C++: the static library needs the C++ runtime (FOLIATED_USE_STATIC=ON).
+set_target_properties(capi_misuse PROPERTIES LINKER_LANGUAGE CXX)
+target_link_libraries(capi_misuse PRIVATE Foliated::foliated m)
+if(CMAKE_C_COMPILER_ID MATCHES "GNU|Clang")
+    target_compile_options(capi_misuse PRIVATE -Wall -Wextra)
+endif()
+if(FOLIATED_SANITIZE)
+    target_compile_options(capi_misuse PRIVATE -fsanitize=undefined -fno-sanitize-recover=undefined)
+    target_link_options(capi_misuse PRIVATE -fsanitize=undefined)
+endif()
+add_test(NAME capi_misuse COMMAND capi_misuse)
+set_tests_properties(capi_misuse PROPERTIES WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 
 # ompl_planner writes the log of its ompl::tools::Benchmark (tests/cpp_client.rs loads it into a database).
 if(TARGET ompl_planner)
