@@ -97,6 +97,16 @@ pub fn toml_message(text: &str, e: &toml::de::Error) -> String {
     }
 }
 
+/// A number as messages write it: plain (`0.25`, `10000`) in the usual range, in exponent form
+/// (`-1e308`, `1e-7`) when the plain form would run to many digits.
+pub fn number(x: f64) -> String {
+    if x != 0.0 && x.is_finite() && !(1e-4..1e6).contains(&x.abs()) {
+        format!("{x:e}")
+    } else {
+        format!("{x}")
+    }
+}
+
 /// A count, size or number outside its documented limit.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("{file}: `{field}`: {value} is beyond the limit ({limit})")]
@@ -214,6 +224,16 @@ pub fn read_text_capped(path: &Path, max: u64) -> Result<String, ReadError> {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn numbers_in_messages_are_short() {
+        assert_eq!(number(0.25), "0.25");
+        assert_eq!(number(10000.0), "10000");
+        assert_eq!(number(-1e308), "-1e308");
+        assert_eq!(number(1e-7), "1e-7");
+        assert_eq!(number(0.0), "0");
+        assert_eq!(number(f64::NAN), "NaN");
+    }
+
     use super::*;
 
     #[test]

@@ -109,6 +109,8 @@ fn task_counts_beyond_the_limits_fail_before_allocating() {
         assert!(msg.contains(field) && msg.starts_with("t.toml: "), "{msg}");
         assert!(msg.contains("limit"), "{msg}");
         assert_eq!(msg.lines().count(), 1, "{msg}");
+        // Numbers are written short (-1e308, not 309 digits).
+        assert!(msg.len() < 200, "{} characters: {msg}", msg.len());
         assert!(
             t.elapsed().as_secs_f64() < 1.0,
             "{field} took {:?}",
@@ -387,7 +389,7 @@ fn cli_numbers_beyond_the_limits_exit_2_with_one_line() {
     for (extra, needle) in [
         (
             vec!["--resolution", "1e-7"],
-            "--resolution: 0.0000001 is beyond the limit",
+            "--resolution: 1e-7 is beyond the limit",
         ),
         (
             vec!["--threads", "100000"],
@@ -445,4 +447,74 @@ fn cli_numbers_beyond_the_limits_exit_2_with_one_line() {
         ],
         "/dev/zero",
     );
+}
+
+#[test]
+fn a_rejected_task_file_writes_nothing_not_even_a_cache_entry() {
+    let dir = std::env::temp_dir().join(format!("foliated-nothing-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let bad = dir.join("bad.toml");
+    std::fs::write(&bad, task_with("count = 150", "count = 1000000000")).unwrap();
+    let cache = dir.join("cache");
+    let bad_s = bad.to_str().unwrap();
+    let (p, b) = (dir.join("p.json"), dir.join("bench"));
+    let needle = "`grasps.side.count`: 1000000000 is beyond the limit";
+    let runs: [Vec<&str>; 3] = [
+        vec![
+            "task",
+            "generate",
+            "--robot",
+            "fetch",
+            "--task",
+            bad_s,
+            "--out",
+            p.to_str().unwrap(),
+        ],
+        vec![
+            "plan",
+            "--robot",
+            "fetch",
+            "--task",
+            bad_s,
+            "--planner",
+            "mtg",
+        ],
+        vec![
+            "bench",
+            "--robot",
+            "fetch",
+            "--tasks",
+            bad_s,
+            "--planners",
+            "mtg",
+            "--trials",
+            "1",
+            "--out",
+            b.to_str().unwrap(),
+        ],
+    ];
+    for args in runs {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_foliated"))
+            .args(&args)
+            .env("FOLIATED_CACHE", &cache)
+            .output()
+            .expect("the binary runs");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(
+            err.contains(needle) && err.trim_end().lines().count() == 1,
+            "{args:?}: {err}"
+        );
+    }
+    let left: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(
+        left,
+        [std::ffi::OsString::from("bad.toml")],
+        "written: {left:?}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
 }

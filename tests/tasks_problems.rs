@@ -23,7 +23,26 @@ fn recheck(robot: &Robot, p: &Problem) {
     let mut w = World::new(robot).unwrap();
     w.set_scene(&source.scene(&spec).unwrap()).unwrap();
     let ee = w.link_index(&p.end_effector).unwrap();
+    // Every configuration the generator writes lies within the joint bounds (the C ABI and the
+    // planners' state spaces refuse any other).
+    let bounds = w.bounds().to_vec();
+    let within = |q: &[f64]| {
+        q.len() == bounds.len() && q.iter().zip(&bounds).all(|(x, (lo, hi))| lo <= x && x <= hi)
+    };
+    for (k, (s, g)) in p.start_goal.iter().enumerate() {
+        assert!(
+            within(&s.q) && within(&g.q),
+            "{} pair {k}: start or goal outside the joint bounds",
+            p.task
+        );
+    }
     for (i, x) in p.intersections.iter().enumerate() {
+        assert!(
+            within(&x.q),
+            "{} intersection {i} outside the joint bounds: {:?}",
+            p.task,
+            x.q
+        );
         let gripper = w.link_pose(&x.q, ee).unwrap();
         for m in [x.a, x.b] {
             p.prepare_world(&mut w, m).unwrap();

@@ -433,8 +433,12 @@ fn bench(args: BenchArgs) -> Result<()> {
             bail!("--robot: `{r}` is not a robot (expected fetch, ur5 or all)");
         }
         for t in &tasks {
-            foliated::tasks::TaskSource::resolve(r, t)
-                .with_context(|| format!("--tasks: `{t}` for robot `{r}`"))?;
+            // Parsed here, before anything is written: a task file beyond its limits is refused
+            // with exit 2, not run as error rows.
+            let context = || format!("--tasks: `{t}` for robot `{r}`");
+            let source = foliated::tasks::TaskSource::resolve(r, t).with_context(context)?;
+            let spec = source.spec().with_context(context)?;
+            source.scene(&spec).with_context(context)?;
         }
     }
     if let Some(p) = planners.iter().find(|p| !PLANNERS.contains(&p.as_str())) {
@@ -660,7 +664,8 @@ fn gmm_command(cmd: GmmCommand) -> Result<()> {
             }
             if resolution < foliated::limits::MIN_RESOLUTION {
                 bail!(
-                    "--resolution: {resolution} is beyond the limit (at least {} rad)",
+                    "--resolution: {} is beyond the limit (at least {} rad)",
+                    foliated::limits::number(resolution),
                     foliated::limits::MIN_RESOLUTION
                 );
             }

@@ -285,7 +285,7 @@ impl Ctx<'_> {
             return Err(LimitError::new(
                 self.file,
                 field,
-                x,
+                limits::number(*x),
                 format!("magnitude at most {}", limits::MAX_ABS_COORDINATE),
             )
             .into());
