@@ -216,27 +216,22 @@ static foliated_gmm *gmms(void)
     REJECTS(foliated_gmm_fit_with(x, SIZE_MAX / 2 + 2, 2, lengths, 2, &o, &g), ANY_ERROR, NULL);
     REJECTS(foliated_gmm_fit_with(x, N, 0, lengths, 2, &o, &g), ANY_ERROR, NULL);
     REJECTS(foliated_gmm_fit_with(x, N, 1000, lengths, 2, &o, &g), FOLIATED_ERROR_RANGE, NULL);
-    foliated_gmm_fit_options bad = o;
-    bad.struct_size = 3;
-    REJECTS(foliated_gmm_fit_with(x, N, 2, lengths, 2, &bad, &g), FOLIATED_ERROR_SIZE, NULL);
-    bad = o;
-    bad.method = 7;
-    REJECTS(foliated_gmm_fit_with(x, N, 2, lengths, 2, &bad, &g), FOLIATED_ERROR_INVALID, NULL);
-    bad = o;
-    bad.tolerance = NAN;
-    REJECTS(foliated_gmm_fit_with(x, N, 2, lengths, 2, &bad, &g), FOLIATED_ERROR_INVALID, NULL);
-    bad = o;
-    bad.components = 0;
-    REJECTS(foliated_gmm_fit_with(x, N, 2, lengths, 2, &bad, &g), ANY_ERROR, NULL);
-    bad = o;
-    bad.components = 1000000000;
-    REJECTS(foliated_gmm_fit_with(x, N, 2, lengths, 2, &bad, &g), FOLIATED_ERROR_RANGE, NULL);
-    bad = o;
-    bad.restarts = 0;
-    REJECTS(foliated_gmm_fit_with(x, N, 2, lengths, 2, &bad, &g), ANY_ERROR, NULL);
-    bad = o;
-    bad.max_iterations = SIZE_MAX;
-    REJECTS(foliated_gmm_fit_with(x, N, 2, lengths, 2, &bad, &g), FOLIATED_ERROR_RANGE, NULL);
+    /* One field of the options out of range at a time. */
+#define REJECTS_FIT_OPTION(field, value, want)                                                                 \
+    do                                                                                                         \
+    {                                                                                                          \
+        foliated_gmm_fit_options bad = o;                                                                      \
+        bad.field = (value);                                                                                   \
+        expect_error(__LINE__, "foliated_gmm_fit_with with " #field " = " #value,                              \
+                     foliated_gmm_fit_with(x, N, 2, lengths, 2, &bad, &g), (want), NULL);                      \
+    } while (0)
+    REJECTS_FIT_OPTION(struct_size, 3, FOLIATED_ERROR_SIZE);
+    REJECTS_FIT_OPTION(method, 7, FOLIATED_ERROR_INVALID);
+    REJECTS_FIT_OPTION(tolerance, NAN, FOLIATED_ERROR_INVALID);
+    REJECTS_FIT_OPTION(components, 0, ANY_ERROR);
+    REJECTS_FIT_OPTION(components, 1000000000, FOLIATED_ERROR_RANGE);
+    REJECTS_FIT_OPTION(restarts, 0, ANY_ERROR);
+    REJECTS_FIT_OPTION(max_iterations, SIZE_MAX, FOLIATED_ERROR_RANGE);
     double nan_x[N * 2];
     memcpy(nan_x, x, sizeof x);
     nan_x[17] = NAN;
@@ -455,26 +450,23 @@ static void planners(foliated_problem *p, foliated_gmm *g)
     REJECTS(foliated_options_default(NULL), FOLIATED_ERROR_NULL, NULL);
     OK(foliated_options_default(&o));
     o.max_attempts = 5;
-    foliated_options bad = o;
     foliated_solution *sol = NULL;
     callback_state st = {pl, 0};
-    bad.struct_size = 1;
-    REJECTS(foliated_planner_solve_with(pl, 0, &bad, motion, &st, &sol), FOLIATED_ERROR_SIZE, NULL);
-    bad = o;
-    bad.motion_time = NAN;
-    REJECTS(foliated_planner_solve_with(pl, 0, &bad, motion, &st, &sol), FOLIATED_ERROR_INVALID, NULL);
-    bad = o;
-    bad.motion_time = -1.0;
-    REJECTS(foliated_planner_solve_with(pl, 0, &bad, motion, &st, &sol), FOLIATED_ERROR_INVALID, NULL);
-    bad = o;
-    bad.query_time = INFINITY;
-    REJECTS(foliated_planner_solve_with(pl, 0, &bad, motion, &st, &sol), FOLIATED_ERROR_INVALID, NULL);
-    bad = o;
-    bad.max_attempts = 0;
-    REJECTS(foliated_planner_solve_with(pl, 0, &bad, motion, &st, &sol), ANY_ERROR, NULL);
-    bad = o;
-    bad.max_attempts = UINT32_MAX;
-    REJECTS(foliated_planner_solve_with(pl, 0, &bad, motion, &st, &sol), FOLIATED_ERROR_RANGE, NULL);
+    /* One field of the options out of range at a time. */
+#define REJECTS_SOLVE_OPTION(field, value, want)                                                               \
+    do                                                                                                         \
+    {                                                                                                          \
+        foliated_options bad = o;                                                                              \
+        bad.field = (value);                                                                                   \
+        expect_error(__LINE__, "foliated_planner_solve_with with " #field " = " #value,                        \
+                     foliated_planner_solve_with(pl, 0, &bad, motion, &st, &sol), (want), NULL);               \
+    } while (0)
+    REJECTS_SOLVE_OPTION(struct_size, 1, FOLIATED_ERROR_SIZE);
+    REJECTS_SOLVE_OPTION(motion_time, NAN, FOLIATED_ERROR_INVALID);
+    REJECTS_SOLVE_OPTION(motion_time, -1.0, FOLIATED_ERROR_INVALID);
+    REJECTS_SOLVE_OPTION(query_time, INFINITY, FOLIATED_ERROR_INVALID);
+    REJECTS_SOLVE_OPTION(max_attempts, 0, ANY_ERROR);
+    REJECTS_SOLVE_OPTION(max_attempts, UINT32_MAX, FOLIATED_ERROR_RANGE);
     REJECTS(foliated_planner_solve_with(NULL, 0, &o, motion, &st, &sol), FOLIATED_ERROR_NULL, NULL);
     REJECTS(foliated_planner_solve_with(pl, 0, &o, NULL, &st, &sol), FOLIATED_ERROR_NULL, NULL);
     REJECTS(foliated_planner_solve_with(pl, 0, &o, motion, &st, NULL), FOLIATED_ERROR_NULL, NULL);
