@@ -595,3 +595,45 @@ fn unknown_planner_is_refused() {
         .to_string();
     assert!(err.contains("needs a GMM"));
 }
+
+#[test]
+fn a_goal_search_stopped_at_a_manifolds_nodes_agrees_with_the_full_search_where_it_is_read() {
+    use foliated::repmap::leads::{ShortestPaths, Stop};
+    let robot = Robot::resolve("fetch", None).unwrap();
+    let source = TaskSource::resolve("fetch", "slide_cup").unwrap();
+    let (problem, _) = load_problem(&robot, &source, 0, true).unwrap();
+    let gmm = foliated::data::load_gmm("fetch", None).unwrap();
+    let g = TaskGraph::new(&problem, &gmm);
+    let p = RepMapParams::for_robot("fetch");
+    let w = NodeWeights::new(g.len(), false);
+    let (k, manifolds) = (g.k, g.len() / g.k);
+    let t = g.len() - 1;
+    let full = ShortestPaths::crossing(&g, &w, &p, t, &|_| true, &|_| true, Stop::Never);
+    let mut checked = 0;
+    for here in (0..manifolds).step_by(5) {
+        let list: Vec<usize> = (here * k..(here + 1) * k).collect();
+        let part = ShortestPaths::crossing(&g, &w, &p, t, &|_| true, &|_| true, Stop::AllOf(&list));
+        let far = list
+            .iter()
+            .map(|&u| full.dist[u])
+            .filter(|d| d.is_finite())
+            .fold(f64::NEG_INFINITY, f64::max);
+        for &u in &list {
+            assert_eq!(
+                part.dist[u], full.dist[u],
+                "manifold {here}, listed node {u}"
+            );
+        }
+        for v in 0..g.len() {
+            assert!(part.dist[v] >= full.dist[v], "node {v}: below its distance");
+            if full.dist[v] < far {
+                assert_eq!(
+                    part.dist[v], full.dist[v],
+                    "manifold {here}: node {v} nearer"
+                );
+                checked += 1;
+            }
+        }
+    }
+    assert!(checked > 1000, "only {checked} nodes compared");
+}

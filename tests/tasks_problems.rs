@@ -27,7 +27,10 @@ fn recheck(robot: &Robot, p: &Problem) {
     // planners' state spaces refuse any other).
     let bounds = w.bounds().to_vec();
     let within = |q: &[f64]| {
-        q.len() == bounds.len() && q.iter().zip(&bounds).all(|(x, (lo, hi))| lo <= x && x <= hi)
+        q.len() == bounds.len()
+            && q.iter()
+                .zip(&bounds)
+                .all(|(x, (lo, hi))| lo <= x && x <= hi)
     };
     for (k, (s, g)) in p.start_goal.iter().enumerate() {
         assert!(

@@ -10,7 +10,7 @@ use crate::gmm::Gmm;
 use crate::motion::{MotionResult, SampleStatus, SpaceKind, Stage};
 use crate::repmap::dynamic::SubRoadmap;
 use crate::repmap::guidance::{build_guidance, Atlases};
-use crate::repmap::leads::{shortest_lead, ShortestPaths};
+use crate::repmap::leads::{shortest_lead, ShortestPaths, Stop};
 use crate::repmap::weights::{apply_failure, apply_update, beta_of, count_samples};
 use crate::repmap::{NodeWeights, RepMapParams, TaskGraph};
 
@@ -118,13 +118,16 @@ impl RepMap {
 
     /// Distances to goal node `t` over the (dynamic) roadmap, every node of manifold `here` allowed,
     /// crossing only the intersections `crossable` admits; grows the dynamic sub-roadmap while
-    /// the current node `s` cannot reach `t`. `None` when it still cannot.
+    /// the current node `s` cannot reach `t`. `None` when it still cannot. The search ends once
+    /// the nodes `settle` (with `s`) are settled ([`Stop::AllOf`]): exact for them and for every
+    /// node nearer the goal than one of them, which is all a motion task's candidates need.
     fn goal_distances(
         &mut self,
         s: usize,
         t: usize,
         here: usize,
         crossable: &dyn Fn(usize) -> bool,
+        settle: &[usize],
     ) -> Option<ShortestPaths> {
         let k = self.graph.k;
         for round in 0..64 {
@@ -141,7 +144,7 @@ impl RepMap {
                     t,
                     allowed,
                     crossable,
-                    None,
+                    Stop::AllOf(settle),
                 )
             };
             let paths = search(&allowed);
@@ -205,11 +208,6 @@ impl RepMap {
             })
             .collect();
         let joined = |x: usize| crossable[x];
-        let (to_goal, filtered) = match self.goal_distances(s, t, here, &joined) {
-            Some(p) => (p, aware),
-            None if aware => (self.goal_distances(s, t, here, &|_| true)?, false),
-            None => return None,
-        };
         let within = ShortestPaths::new(
             &self.graph,
             &self.weights,
@@ -218,6 +216,16 @@ impl RepMap {
             &in_m,
             (m == goal.manifold).then_some(t),
         );
+        // The candidates below read the goal distances of the nodes of this manifold that `s`
+        // reaches, and of nodes nearer the goal than those: the goal search may stop there.
+        let settle: Vec<usize> = std::iter::once(s)
+            .chain((here * k..(here + 1) * k).filter(|&u| within.dist[u].is_finite()))
+            .collect();
+        let (to_goal, filtered) = match self.goal_distances(s, t, here, &joined, &settle) {
+            Some(p) => (p, aware),
+            None if aware => (self.goal_distances(s, t, here, &|_| true, &settle)?, false),
+            None => return None,
+        };
         if m == goal.manifold {
             let nodes = within
                 .steps_to(t)

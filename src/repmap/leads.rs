@@ -32,9 +32,24 @@ pub struct LeadStep {
     pub via: Option<usize>,
 }
 
+/// When a shortest-path search may end before it has settled every node it can reach.
+#[derive(Debug, Clone, Copy)]
+pub enum Stop<'a> {
+    /// Settle every reachable node.
+    Never,
+    /// Once this node is settled.
+    At(usize),
+    /// Once every node of the list is settled (one that cannot be reached keeps the search going
+    /// to the end). Every node strictly nearer the source than the farthest of the list is then
+    /// settled too, with its exact distance; any other node holds an upper bound of its distance
+    /// or ∞. Enough to compare a listed node u with any node v by `d(u) > d(v)`: when it holds,
+    /// v is settled.
+    AllOf(&'a [usize]),
+}
+
 /// Weighted shortest paths from `source` (Dijkstra). Edge cost = w(u) + w(v) + the edge's base
 /// cost, the same in both directions, so the distances from a goal are the distances to it.
-/// Nodes with `allowed(n) == false` are skipped; the search stops once `stop` is settled.
+/// Nodes with `allowed(n) == false` are skipped; the search may stop early ([`Stop`]).
 #[derive(Debug, Clone)]
 pub struct ShortestPaths {
     /// Distance of every node (∞ where not reached).
@@ -57,6 +72,7 @@ impl ShortestPaths {
         allowed: &dyn Fn(usize) -> bool,
         stop: Option<usize>,
     ) -> ShortestPaths {
+        let stop = stop.map_or(Stop::Never, Stop::At);
         ShortestPaths::crossing(g, w, p, source, allowed, &|_| true, stop)
     }
 
@@ -68,20 +84,36 @@ impl ShortestPaths {
         source: usize,
         allowed: &dyn Fn(usize) -> bool,
         crossable: &dyn Fn(usize) -> bool,
-        stop: Option<usize>,
+        stop: Stop<'_>,
     ) -> ShortestPaths {
         let n = g.len();
         let mut dist = vec![f64::INFINITY; n];
         let mut prev: Vec<(u32, u32)> = vec![(u32::MAX, u32::MAX); n];
         let mut heap = BinaryHeap::new();
+        // Stop::AllOf: the listed nodes not settled yet.
+        let mut wanted = vec![false; if matches!(stop, Stop::AllOf(_)) { n } else { 0 }];
+        let mut remaining = 0usize;
+        if let Stop::AllOf(list) = stop {
+            for &x in list.iter().filter(|&&x| x < n) {
+                remaining += usize::from(!wanted[x]);
+                wanted[x] = true;
+            }
+        }
         dist[source] = 0.0;
         heap.push(Item(0.0, source));
         while let Some(Item(d, u)) = heap.pop() {
-            if Some(u) == stop {
+            if matches!(stop, Stop::At(x) if x == u) {
                 break;
             }
             if d > dist[u] {
                 continue;
+            }
+            if remaining > 0 && wanted[u] {
+                wanted[u] = false;
+                remaining -= 1;
+                if remaining == 0 {
+                    break;
+                }
             }
             let wu = w.get(u);
             g.for_each_neighbour(u, |v, e| {
