@@ -98,11 +98,18 @@ pub struct BenchConfig {
 
 /// Largest number of robots, tasks or planners of one bench grid.
 pub const MAX_GRID_ENTRIES: usize = 64;
+/// Largest number of cells (trials) of one bench grid (hundreds of hours at a second each).
+pub const MAX_GRID_CELLS: usize = 1_000_000;
 
 impl BenchConfig {
-    /// Number of cells (trials) in the whole grid, every shard together.
+    /// Number of cells (trials) in the whole grid, every shard together (saturating; at most
+    /// [`MAX_GRID_CELLS`] once [`BenchConfig::check`] passes).
     pub fn total(&self) -> usize {
-        self.robots.len() * self.tasks.len() * self.planners.len() * self.trials
+        self.robots
+            .len()
+            .saturating_mul(self.tasks.len())
+            .saturating_mul(self.planners.len())
+            .saturating_mul(self.trials)
     }
 
     /// Checks the limits before anything runs or is allocated: 1..=[`MAX_GRID_ENTRIES`] robots,
@@ -131,6 +138,15 @@ impl BenchConfig {
                 return Err(format!("{what}: `{}` is given twice", d.1));
             }
         }
+        if let Some(r) = self
+            .robots
+            .iter()
+            .find(|r| !["fetch", "ur5"].contains(&r.as_str()))
+        {
+            return Err(format!(
+                "robots: `{r}` is not a robot (expected fetch or ur5)"
+            ));
+        }
         if let Some(p) = self
             .planners
             .iter()
@@ -146,6 +162,16 @@ impl BenchConfig {
                 "trials: {} (expected 1..={})",
                 self.trials,
                 crate::limits::MAX_PAIRS
+            ));
+        }
+        if self.total() > MAX_GRID_CELLS {
+            return Err(format!(
+                "{} robot(s) x {} task(s) x {} planner(s) x {} trial(s) is beyond the limit (at \
+                 most {MAX_GRID_CELLS} trials in one grid)",
+                self.robots.len(),
+                self.tasks.len(),
+                self.planners.len(),
+                self.trials
             ));
         }
         if self.shard.count == 0
@@ -271,6 +297,15 @@ pub fn run_bench(
     cfg.check().map_err(BenchError::Config)?;
     std::fs::create_dir_all(out).map_err(|e| io_err(out, e))?;
     let record = out.join("bench.json");
+    let jsonl = out.join("results.jsonl");
+    if resume && !record.exists() && std::fs::metadata(&jsonl).is_ok_and(|m| m.len() > 0) {
+        return Err(BenchError::Run {
+            path: jsonl.display().to_string(),
+            message: "--resume: rows without the bench.json that says how they were run (a run \
+                      of an earlier version?); finish it with that version or use another --out"
+                .into(),
+        });
+    }
     let (started, kept) = if resume && record.exists() {
         let (run, rows, _cut) = read_run(out)?;
         if let Some((setting, theirs, ours)) = run.config.differing_setting(cfg) {
@@ -308,8 +343,20 @@ pub fn run_bench(
         &serde_json::to_string_pretty(&run).unwrap_or_default(),
         &mut files,
     )?;
-    let jsonl = out.join("results.jsonl");
-    let mut file = std::fs::File::create(&jsonl).map_err(|e| io_err(&jsonl, e))?;
+    // The kept rows go to a temporary file renamed over results.jsonl, so a run killed now
+    // still has them; new rows are appended to it.
+    let mut text = String::new();
+    for row in &kept {
+        text.push_str(&serde_json::to_string(row).unwrap_or_default());
+        text.push('\n');
+    }
+    let tmp = out.join("results.jsonl.tmp");
+    std::fs::write(&tmp, &text).map_err(|e| io_err(&tmp, e))?;
+    std::fs::rename(&tmp, &jsonl).map_err(|e| io_err(&jsonl, e))?;
+    let mut file = std::fs::OpenOptions::new()
+        .append(true)
+        .open(&jsonl)
+        .map_err(|e| io_err(&jsonl, e))?;
     files.push(jsonl.clone());
     let mut append = |row: &TrialRecord| {
         let line = serde_json::to_string(row).unwrap_or_default();
@@ -319,9 +366,6 @@ pub fn run_bench(
     };
     let done: std::collections::BTreeSet<Cell> =
         kept.iter().filter_map(|r| cfg.cell_of(r)).collect();
-    for row in &kept {
-        append(row)?;
-    }
     progress.inc(kept.len() as u64);
     // The estimate of the time left counts only the trials this run does.
     progress.reset_eta();
@@ -384,6 +428,20 @@ pub fn run_bench(
         summaries,
         files,
     })
+}
+
+/// A task name as part of a file name: anything but letters, digits, `_` and `.` becomes `-`
+/// (`hard/pour_water` → `hard-pour_water`; a task file's path cannot leave the directory).
+fn file_name_part(task: &str) -> String {
+    task.chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '_' || c == '.' {
+                c
+            } else {
+                '-'
+            }
+        })
+        .collect()
 }
 
 /// A robot of the grid (by index) and its GMM, or why either could not be loaded.
@@ -510,7 +568,7 @@ pub fn write_reports(
             write(
                 &out.join(format!(
                     "benchmark-{robot_name}-{}.log",
-                    task.replace('/', "-")
+                    file_name_part(task)
                 )),
                 &log,
                 &mut files,

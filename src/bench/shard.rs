@@ -117,6 +117,17 @@ impl BenchConfig {
         })
     }
 
+    /// The index of a cell in the grid's run order.
+    pub fn index_of(&self, c: Cell) -> usize {
+        ((c.robot * self.tasks.len() + c.task) * self.planners.len() + c.planner) * self.trials
+            + c.trial
+    }
+
+    /// Whether a cell belongs to this run's shard.
+    pub fn holds(&self, c: Cell) -> bool {
+        self.shard.holds(self.index_of(c))
+    }
+
     /// Number of cells in this run's shard.
     pub fn shard_total(&self) -> usize {
         let (t, n) = (self.total(), self.shard.count);
@@ -236,7 +247,6 @@ pub fn read_run(dir: &Path) -> Result<(RunRecord, Vec<TrialRecord>, usize), Benc
     let mut rows = Vec::new();
     let mut cut = 0;
     let mut seen = BTreeSet::new();
-    let cells: BTreeSet<Cell> = run.config.cells().collect();
     for (i, line) in lines.iter().enumerate() {
         if line.trim().is_empty() {
             continue;
@@ -249,7 +259,7 @@ pub fn read_run(dir: &Path) -> Result<(RunRecord, Vec<TrialRecord>, usize), Benc
             }
             Err(e) => return Err(bad(&path, format!("line {}: not a trial row ({e})", i + 1))),
         };
-        let cell = run.config.cell_of(&row).filter(|c| cells.contains(c));
+        let cell = run.config.cell_of(&row).filter(|c| run.config.holds(*c));
         let Some(cell) = cell else {
             return Err(bad(
                 &path,

@@ -402,6 +402,14 @@ fn bench(args: BenchArgs) -> Result<()> {
     use foliated::planners::PLANNERS;
     if let Some(BenchAction::Merge { dirs, out, json }) = &args.action {
         let outcome = foliated::bench::run_merge(dirs, out)?;
+        let errors = outcome.rows.iter().filter(|r| r.is_error()).count();
+        if errors > 0 {
+            eprintln!(
+                "warning: {errors} of {} merged trials could not be run (error rows, counted as \
+                 failures); their reasons are in results.jsonl",
+                outcome.rows.len()
+            );
+        }
         let value = json!({
             "out": out,
             "trials": outcome.rows.len(),
@@ -487,6 +495,9 @@ fn bench(args: BenchArgs) -> Result<()> {
         gmm: args.gmm.clone(),
         shard: args.shard.unwrap_or_default(),
     };
+    if let Err(e) = cfg.check() {
+        bail!("{e}");
+    }
     let bar = indicatif::ProgressBar::with_draw_target(
         Some(cfg.shard_total() as u64),
         indicatif::ProgressDrawTarget::stderr(),

@@ -208,6 +208,25 @@ impl RepMap {
             })
             .collect();
         let joined = |x: usize| crossable[x];
+        // The candidates below read the goal distances of the nodes of this manifold that `s`
+        // reaches, and of nodes nearer the goal than those: the goal search may stop once those
+        // are settled. Which nodes `s` reaches does not depend on the weights (only their
+        // distances do), so a first search finds them before `goal_distances` may grow the
+        // sub-roadmap (which clears the weights of the nodes it adds).
+        let settle: Vec<usize> = if m == goal.manifold {
+            vec![s]
+        } else {
+            let reach =
+                ShortestPaths::new(&self.graph, &self.weights, &self.params, s, &in_m, None);
+            (here * k..(here + 1) * k)
+                .filter(|&u| u == s || reach.dist[u].is_finite())
+                .collect()
+        };
+        let (to_goal, filtered) = match self.goal_distances(s, t, here, &joined, &settle) {
+            Some(p) => (p, aware),
+            None if aware => (self.goal_distances(s, t, here, &|_| true, &settle)?, false),
+            None => return None,
+        };
         let within = ShortestPaths::new(
             &self.graph,
             &self.weights,
@@ -216,16 +235,6 @@ impl RepMap {
             &in_m,
             (m == goal.manifold).then_some(t),
         );
-        // The candidates below read the goal distances of the nodes of this manifold that `s`
-        // reaches, and of nodes nearer the goal than those: the goal search may stop there.
-        let settle: Vec<usize> = std::iter::once(s)
-            .chain((here * k..(here + 1) * k).filter(|&u| within.dist[u].is_finite()))
-            .collect();
-        let (to_goal, filtered) = match self.goal_distances(s, t, here, &joined, &settle) {
-            Some(p) => (p, aware),
-            None if aware => (self.goal_distances(s, t, here, &|_| true, &settle)?, false),
-            None => return None,
-        };
         if m == goal.manifold {
             let nodes = within
                 .steps_to(t)

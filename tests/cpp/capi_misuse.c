@@ -98,8 +98,10 @@ static foliated_problem *problems(void)
     REJECTS(foliated_problem_add_foliation(p, NULL, 1, NULL, 0, &f), FOLIATED_ERROR_NULL, NULL);
     REJECTS(foliated_problem_add_foliation(p, "a", 0, NULL, 0, &f), ANY_ERROR, NULL);
     REJECTS(foliated_problem_add_foliation(p, "a", 100000, NULL, 0, &f), FOLIATED_ERROR_RANGE, NULL);
+#if SIZE_MAX > 0xFFFFFFFFu
     /* 2^32 co-parameters: co_parameters^2 wraps to 0 in 64 bits. */
     REJECTS(foliated_problem_add_foliation(p, "a", (size_t)1 << 32, NULL, 0, &f), FOLIATED_ERROR_RANGE, NULL);
+#endif
     REJECTS(foliated_problem_add_foliation(p, "a", 2, bad_sim, 3, &f), FOLIATED_ERROR_SIZE, NULL);
     REJECTS(foliated_problem_add_foliation(p, "a", 2, NULL, 4, &f), FOLIATED_ERROR_NULL, NULL);
     REJECTS(foliated_problem_add_foliation(p, "a", 2, bad_sim, 4, &f), FOLIATED_ERROR_INVALID, NULL);
@@ -405,8 +407,8 @@ static foliated_status motion(void *user_data, const foliated_motion_task *task,
     REJECTS(foliated_motion_result_set_path(result, NULL, 2, 4), FOLIATED_ERROR_NULL, NULL);
     REJECTS(foliated_motion_result_set_path(result, path, 2, 3), FOLIATED_ERROR_SIZE, NULL);
     REJECTS(foliated_motion_result_set_path(result, path, 0, 0), ANY_ERROR, NULL);
-    /* waypoint_count * dof wraps: (2^63 + 2) * 2 = 4 in 64 bits. */
-    REJECTS(foliated_motion_result_set_path(result, path, ((size_t)1 << 63) + 2, 4), ANY_ERROR, NULL);
+    /* waypoint_count * dof wraps: (SIZE_MAX / 2 + 3) * 2 = 4. */
+    REJECTS(foliated_motion_result_set_path(result, path, SIZE_MAX / 2 + 3, 4), ANY_ERROR, NULL);
     REJECTS(foliated_motion_result_set_path(result, nan_path, 2, 4), FOLIATED_ERROR_INVALID, NULL);
     REJECTS(foliated_motion_result_set_failure(NULL, "x"), FOLIATED_ERROR_NULL, NULL);
     OK(foliated_motion_result_set_failure(result, NULL));
@@ -493,7 +495,10 @@ static void planners(foliated_problem *p, foliated_gmm *g)
     /* A valid solve: every motion task goes through the misuse callback above, then reports a path. */
     OK(foliated_planner_solve_with(pl, 0, &o, motion, &st, &sol));
     if (sol == NULL)
+    {
+        foliated_planner_free(pl);
         return;
+    }
     TRUE(st.calls >= 2);
     if (st.calls < 2)
         fprintf(stderr, "  %d motion task(s); failure: %s\n", st.calls, foliated_solution_failure(sol));
@@ -516,6 +521,11 @@ static void planners(foliated_problem *p, foliated_gmm *g)
     if (n < 2)
         n = 2;
     double *w = (double *)calloc(n * 2, sizeof(double));
+    if (w == NULL)
+    {
+        fprintf(stderr, "capi_misuse.c: out of memory\n");
+        exit(1);
+    }
     REJECTS(foliated_solution_waypoints(sol, 0, w, n * 2 - 1), FOLIATED_ERROR_SIZE, NULL);
     REJECTS(foliated_solution_waypoints(sol, si.segments, w, n * 2), FOLIATED_ERROR_INVALID, NULL);
     REJECTS(foliated_solution_waypoints(sol, 0, NULL, n * 2), FOLIATED_ERROR_NULL, NULL);
