@@ -198,5 +198,16 @@ fn an_interrupted_run_resumes_without_redoing_its_finished_trials() {
             .count(),
         6
     );
+    // Rows without the bench.json that says how they were run: refused, and kept.
+    std::fs::remove_file(dir.join("bench.json")).unwrap();
+    let resumed: Vec<&str> = GRID.iter().copied().chain(["--resume"]).collect();
+    let o = foliated(&resumed, &dir);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("without the bench.json") && err.trim_end().lines().count() == 1,
+        "{err}"
+    );
+    assert_eq!(outcomes(&dir).len(), 6, "the rows are kept");
     let _ = std::fs::remove_dir_all(dir);
 }

@@ -448,6 +448,55 @@ mod tests {
     }
 
     #[test]
+    fn configurations_beyond_the_limits_are_refused_before_anything_is_counted() {
+        let ok = cfg(5);
+        assert_eq!(ok.check(), Ok(()));
+        let huge = BenchConfig {
+            trials: 10_000,
+            tasks: (0..64).map(|i| format!("t{i}")).collect(),
+            ..ok.clone()
+        };
+        let e = huge.check().expect_err("2 x 64 x 2 x 10,000 cells");
+        assert!(e.contains("beyond the limit"), "{e}");
+        let overflow = BenchConfig {
+            trials: usize::MAX,
+            ..ok.clone()
+        };
+        assert_eq!(
+            overflow.total(),
+            usize::MAX,
+            "saturates instead of wrapping"
+        );
+        assert!(overflow.check().is_err());
+        let robot = BenchConfig {
+            robots: vec!["../../x".into()],
+            ..ok.clone()
+        };
+        assert!(robot
+            .check()
+            .expect_err("robot")
+            .contains("`../../x` is not a robot"));
+        let shard = BenchConfig {
+            shard: Shard { index: 3, count: 2 },
+            ..ok
+        };
+        assert!(shard.check().expect_err("shard").starts_with("shard: 3/2"));
+    }
+
+    #[test]
+    fn a_cell_is_in_a_shard_by_its_index() {
+        let c = BenchConfig {
+            shard: Shard { index: 2, count: 7 },
+            ..cfg(5)
+        };
+        let held: Vec<Cell> = c.cells().collect();
+        for (k, cell) in c.all_cells().enumerate() {
+            assert_eq!(c.index_of(cell), k);
+            assert_eq!(c.holds(cell), held.contains(&cell));
+        }
+    }
+
+    #[test]
     fn shard_text_is_checked() {
         assert_eq!(Shard::parse("1/4"), Ok(Shard { index: 1, count: 4 }));
         assert_eq!(Shard::parse("0/1"), Ok(Shard::default()));
