@@ -224,6 +224,8 @@ pub fn read_text_capped(path: &Path, max: u64) -> Result<String, ReadError> {
 
 #[cfg(test)]
 mod tests {
+    use super::*;
+
     #[test]
     fn numbers_in_messages_are_short() {
         assert_eq!(number(0.25), "0.25");
@@ -233,8 +235,6 @@ mod tests {
         assert_eq!(number(0.0), "0");
         assert_eq!(number(f64::NAN), "NaN");
     }
-
-    use super::*;
 
     #[test]
     fn an_endless_device_fails_fast_at_the_cap() {

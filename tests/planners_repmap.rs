@@ -467,12 +467,18 @@ fn guidance_uses_the_task_components_and_no_atlas_means_beta_zero() {
     );
 }
 
-#[test]
-fn every_planner_solves_slide_cup_on_fetch_and_the_solution_verifies() {
+/// Fetch slide_cup (seed 0, generated or, with `cached`, from the cache) and the shipped GMM.
+fn fetch_slide_cup(cached: bool) -> (Robot, TaskSource, Problem, Gmm) {
     let robot = Robot::resolve("fetch", None).unwrap();
     let source = TaskSource::resolve("fetch", "slide_cup").unwrap();
-    let (problem, _) = load_problem(&robot, &source, 0, false).unwrap();
+    let (problem, _) = load_problem(&robot, &source, 0, cached).unwrap();
     let gmm = foliated::data::load_gmm("fetch", None).unwrap();
+    (robot, source, problem, gmm)
+}
+
+#[test]
+fn every_planner_solves_slide_cup_on_fetch_and_the_solution_verifies() {
+    let (robot, source, problem, gmm) = fetch_slide_cup(false);
     let mut world = World::new(&robot).unwrap();
     world
         .set_scene(&source.scene(&source.spec().unwrap()).unwrap())
@@ -525,10 +531,7 @@ fn every_planner_solves_slide_cup_on_fetch_and_the_solution_verifies() {
 
 #[test]
 fn a_tampered_solution_fails_verification() {
-    let robot = Robot::resolve("fetch", None).unwrap();
-    let source = TaskSource::resolve("fetch", "slide_cup").unwrap();
-    let (problem, _) = load_problem(&robot, &source, 0, false).unwrap();
-    let gmm = foliated::data::load_gmm("fetch", None).unwrap();
+    let (robot, source, problem, gmm) = fetch_slide_cup(false);
     let mut world = World::new(&robot).unwrap();
     world
         .set_scene(&source.scene(&source.spec().unwrap()).unwrap())
@@ -599,10 +602,7 @@ fn unknown_planner_is_refused() {
 #[test]
 fn a_goal_search_stopped_at_a_manifolds_nodes_agrees_with_the_full_search_where_it_is_read() {
     use foliated::repmap::leads::{ShortestPaths, Stop};
-    let robot = Robot::resolve("fetch", None).unwrap();
-    let source = TaskSource::resolve("fetch", "slide_cup").unwrap();
-    let (problem, _) = load_problem(&robot, &source, 0, true).unwrap();
-    let gmm = foliated::data::load_gmm("fetch", None).unwrap();
+    let (_, _, problem, gmm) = fetch_slide_cup(true);
     let g = TaskGraph::new(&problem, &gmm);
     let p = RepMapParams::for_robot("fetch");
     let w = NodeWeights::new(g.len(), false);

@@ -26,7 +26,9 @@ pub use runner::{
     oracle_time, run_prepared, run_trial, Prepared, TrialExtras, TrialRecord, DEFAULT_QUERY_TIME,
     ORACLE_TRIES,
 };
-pub use shard::{merge, read_run, Cell, Merged, RunRecord, Shard, MAX_SHARDS, RUN_FORMAT};
+pub use shard::{
+    merge, read_run, Cell, Merged, RunRecord, Shard, MAX_RUN_FILE, MAX_SHARDS, RUN_FORMAT,
+};
 
 use std::fmt::Write as _;
 use std::io::Write as _;
@@ -65,6 +67,9 @@ pub enum BenchError {
     /// A configuration out of its limits ([`BenchConfig::check`]).
     #[error("bench: {0}")]
     Config(String),
+    /// A run file that cannot be read or is beyond [`MAX_RUN_FILE`].
+    #[error(transparent)]
+    Read(crate::limits::ReadError),
 }
 
 /// What to run: the grid of robots × tasks × planners × trials, the limits of each query, and
@@ -113,8 +118,9 @@ impl BenchConfig {
     }
 
     /// Checks the limits before anything runs or is allocated: 1..=[`MAX_GRID_ENTRIES`] robots,
-    /// tasks and planners (known planner names, no repeats), 1..=[`crate::limits::MAX_PAIRS`]
-    /// trials, a valid shard, one robot when `gmm` is given.
+    /// tasks and planners (no repeats; robots `fetch` or `ur5`, known planner names),
+    /// 1..=[`crate::limits::MAX_PAIRS`] trials, at most [`MAX_GRID_CELLS`] cells, a valid shard,
+    /// one robot when `gmm` is given.
     ///
     /// # Errors
     /// A message naming the field and what was expected.
@@ -307,7 +313,7 @@ pub fn run_bench(
         });
     }
     let (started, kept) = if resume && record.exists() {
-        let (run, rows, _cut) = read_run(out)?;
+        let (run, rows) = read_run(out)?;
         if let Some((setting, theirs, ours)) = run.config.differing_setting(cfg) {
             return Err(BenchError::Run {
                 path: record.display().to_string(),
@@ -331,27 +337,12 @@ pub fn run_bench(
     } else {
         (utc_string(SystemTime::now()), Vec::new())
     };
-    let run = RunRecord {
-        format: RUN_FORMAT,
-        version: env!("CARGO_PKG_VERSION").to_owned(),
-        started: started.clone(),
-        config: cfg.clone(),
-    };
     let mut files = Vec::new();
-    write(
-        &record,
-        &serde_json::to_string_pretty(&run).unwrap_or_default(),
-        &mut files,
-    )?;
+    write_run_record(out, &RunRecord::new(&started, cfg), &mut files)?;
     // The kept rows go to a temporary file renamed over results.jsonl, so a run killed now
     // still has them; new rows are appended to it.
-    let mut text = String::new();
-    for row in &kept {
-        text.push_str(&serde_json::to_string(row).unwrap_or_default());
-        text.push('\n');
-    }
     let tmp = out.join("results.jsonl.tmp");
-    std::fs::write(&tmp, &text).map_err(|e| io_err(&tmp, e))?;
+    std::fs::write(&tmp, jsonl_text(&kept)).map_err(|e| io_err(&tmp, e))?;
     std::fs::rename(&tmp, &jsonl).map_err(|e| io_err(&jsonl, e))?;
     let mut file = std::fs::OpenOptions::new()
         .append(true)
@@ -430,6 +421,26 @@ pub fn run_bench(
     })
 }
 
+/// `out/bench.json`: what the run in `out` was asked to do.
+fn write_run_record(
+    out: &Path,
+    run: &RunRecord,
+    files: &mut Vec<PathBuf>,
+) -> Result<(), BenchError> {
+    let text = serde_json::to_string_pretty(run).unwrap_or_default();
+    write(&out.join("bench.json"), &text, files)
+}
+
+/// Rows as `results.jsonl` holds them: one JSON object per line.
+fn jsonl_text(rows: &[TrialRecord]) -> String {
+    let mut text = String::new();
+    for row in rows {
+        text.push_str(&serde_json::to_string(row).unwrap_or_default());
+        text.push('\n');
+    }
+    text
+}
+
 /// A task name as part of a file name: anything but letters, digits, `_` and `.` becomes `-`
 /// (`hard/pour_water` → `hard-pour_water`; a task file's path cannot leave the directory).
 fn file_name_part(task: &str) -> String {
@@ -466,23 +477,16 @@ pub fn run_merge(dirs: &[PathBuf], out: &Path) -> Result<BenchOutcome, BenchErro
     let merged = merge(dirs)?;
     std::fs::create_dir_all(out).map_err(|e| io_err(out, e))?;
     let mut files = Vec::new();
-    let run = RunRecord {
-        format: RUN_FORMAT,
-        version: env!("CARGO_PKG_VERSION").to_owned(),
-        started: merged.started.clone(),
-        config: merged.config.clone(),
-    };
-    write(
-        &out.join("bench.json"),
-        &serde_json::to_string_pretty(&run).unwrap_or_default(),
+    write_run_record(
+        out,
+        &RunRecord::new(&merged.started, &merged.config),
         &mut files,
     )?;
-    let mut lines = String::new();
-    for r in &merged.rows {
-        lines.push_str(&serde_json::to_string(r).unwrap_or_default());
-        lines.push('\n');
-    }
-    write(&out.join("results.jsonl"), &lines, &mut files)?;
+    write(
+        &out.join("results.jsonl"),
+        &jsonl_text(&merged.rows),
+        &mut files,
+    )?;
     files.extend(write_reports(
         &merged.config,
         &merged.rows,
@@ -653,9 +657,10 @@ pub fn write_reports(
 }
 
 /// The equal-budget comparison: the grid of `cfg` run once per motion-time limit in `budgets`
-/// (each into `out/motion-<t>/`, as [`run_bench`], resumed there with `resume`), then per robot one SVG (`budget-<robot>.svg`:
-/// success % and mean planning time of the successful trials against the budget, one bar per
-/// planner, over all of the grid's tasks) and `budget.md` with the same figures.
+/// (each into `out/motion-<t>/`, as [`run_bench`], resumed there with `resume`), then per robot
+/// one SVG (`budget-<robot>.svg`: success % and mean planning time of the successful trials
+/// against the budget, one bar per planner, over all of the grid's tasks) and `budget.md` with
+/// the same figures.
 pub fn run_budget_sweep(
     cfg: &BenchConfig,
     budgets: &[f64],

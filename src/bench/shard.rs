@@ -188,32 +188,33 @@ pub struct RunRecord {
 /// Format of `bench.json` this version writes and reads.
 pub const RUN_FORMAT: u32 = 1;
 
+impl RunRecord {
+    /// The record of a run of `config` by this version, started at `started`.
+    pub fn new(started: &str, config: &BenchConfig) -> RunRecord {
+        RunRecord {
+            format: RUN_FORMAT,
+            version: env!("CARGO_PKG_VERSION").to_owned(),
+            started: started.to_owned(),
+            config: config.clone(),
+        }
+    }
+}
+
 /// Largest `bench.json` or `results.jsonl` read back (bytes); 4,200 paper-scale rows are ~3 MB.
 pub const MAX_RUN_FILE: u64 = 512 << 20;
 
 fn read_capped(path: &Path) -> Result<String, BenchError> {
-    let bad = |message: String| BenchError::Run {
-        path: path.display().to_string(),
-        message,
-    };
-    let len = std::fs::metadata(path)
-        .map_err(|e| bad(format!("cannot read ({e})")))?
-        .len();
-    if len > MAX_RUN_FILE {
-        return Err(bad(format!(
-            "{len} bytes, more than the {MAX_RUN_FILE} a run file may have"
-        )));
-    }
-    std::fs::read_to_string(path).map_err(|e| bad(format!("cannot read ({e})")))
+    crate::limits::read_text_capped(path, MAX_RUN_FILE).map_err(BenchError::Read)
 }
 
 /// Reads a run directory: its `bench.json` and the rows of its `results.jsonl` (a final line cut
-/// short by an interrupted run is dropped and counted; any other unreadable line is an error).
+/// short by an interrupted run is dropped; any other unreadable line is an error).
 /// Rows must belong to the run's shard, once each.
 ///
 /// # Errors
-/// [`BenchError::Run`] naming the file, the line and what was expected.
-pub fn read_run(dir: &Path) -> Result<(RunRecord, Vec<TrialRecord>, usize), BenchError> {
+/// [`BenchError::Run`] naming the file, the line and what was expected; [`BenchError::Read`]
+/// when a file is missing or beyond [`MAX_RUN_FILE`].
+pub fn read_run(dir: &Path) -> Result<(RunRecord, Vec<TrialRecord>), BenchError> {
     let path = dir.join("bench.json");
     let text = read_capped(&path)?;
     let bad = |path: &Path, message: String| BenchError::Run {
@@ -245,7 +246,6 @@ pub fn read_run(dir: &Path) -> Result<(RunRecord, Vec<TrialRecord>, usize), Benc
     };
     let lines: Vec<&str> = text.lines().collect();
     let mut rows = Vec::new();
-    let mut cut = 0;
     let mut seen = BTreeSet::new();
     for (i, line) in lines.iter().enumerate() {
         if line.trim().is_empty() {
@@ -253,10 +253,7 @@ pub fn read_run(dir: &Path) -> Result<(RunRecord, Vec<TrialRecord>, usize), Benc
         }
         let row: TrialRecord = match serde_json::from_str(line) {
             Ok(r) => r,
-            Err(_) if i + 1 == lines.len() && !text.ends_with('\n') => {
-                cut += 1;
-                continue;
-            }
+            Err(_) if i + 1 == lines.len() && !text.ends_with('\n') => continue,
             Err(e) => return Err(bad(&path, format!("line {}: not a trial row ({e})", i + 1))),
         };
         let cell = run.config.cell_of(&row).filter(|c| run.config.holds(*c));
@@ -290,7 +287,7 @@ pub fn read_run(dir: &Path) -> Result<(RunRecord, Vec<TrialRecord>, usize), Benc
         }
         rows.push(row);
     }
-    Ok((run, rows, cut))
+    Ok((run, rows))
 }
 
 /// What [`merge`] combined.
@@ -317,7 +314,7 @@ pub fn merge(dirs: &[PathBuf]) -> Result<Merged, BenchError> {
     };
     let mut shards: Vec<(PathBuf, RunRecord, Vec<TrialRecord>)> = Vec::new();
     for d in dirs {
-        let (run, rows, _) = read_run(d)?;
+        let (run, rows) = read_run(d)?;
         shards.push((d.clone(), run, rows));
     }
     let base = shards[0].1.config.clone();

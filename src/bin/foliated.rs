@@ -170,14 +170,7 @@ fn plan(args: PlanArgs) -> Result<()> {
         None
     };
     if let Some(g) = &gmm {
-        if g.joints != problem.joints {
-            bail!(
-                "--gmm: the GMM is for `{}` with joints {:?}, the problem's joints are {:?}",
-                g.robot,
-                g.joints,
-                problem.joints
-            );
-        }
+        gmm_fits(g, &problem.joints, "the problem's joints are")?;
     }
     let params = repmap_params(&robot.name, args.paper_exact, &args.params)?;
     let built = std::time::Instant::now();
@@ -354,6 +347,19 @@ enum BenchAction {
     },
 }
 
+/// `--gmm`: the GMM's joints must be `joints`, in that order (`whose` names them in the message).
+fn gmm_fits(gmm: &foliated::gmm::Gmm, joints: &[String], whose: &str) -> Result<()> {
+    if gmm.joints != joints {
+        bail!(
+            "--gmm: the GMM is for `{}` with joints {:?}, {whose} {:?}",
+            gmm.robot,
+            gmm.joints,
+            joints
+        );
+    }
+    Ok(())
+}
+
 /// `--param NAME=VALUE`: the name and a number (checked against the tunables by [`repmap_params`]).
 fn parse_param(s: &str) -> std::result::Result<(String, f64), String> {
     let (name, value) = s
@@ -469,15 +475,8 @@ fn bench(args: BenchArgs) -> Result<()> {
         if planners.iter().any(|p| p.starts_with("repmap")) {
             let gmm = foliated::data::load_gmm(&robots[0], Some(g)).context("--gmm")?;
             let robot = foliated::world::Robot::resolve(&robots[0], None)?;
-            if gmm.joints != robot.srdf.group_joints {
-                bail!(
-                    "--gmm: `{g}` is for `{}` with joints {:?}, robot `{}` plans {:?}",
-                    gmm.robot,
-                    gmm.joints,
-                    robots[0],
-                    robot.srdf.group_joints
-                );
-            }
+            let whose = format!("robot `{}` plans", robots[0]);
+            gmm_fits(&gmm, &robot.srdf.group_joints, &whose)?;
         }
     }
     let cfg = BenchConfig {
