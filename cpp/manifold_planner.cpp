@@ -95,7 +95,7 @@ double max_abs(const Eigen::VectorXd &a, const Eigen::VectorXd &b)
 /// instead of range / delta. This override walks the constrained space's own discreteGeodesic (projection or
 /// chart steps) from `from` towards the ambient point at fraction t of the way to `to`, and returns its last
 /// state: on the manifold, about t * d from `from` along the manifold, or `from` itself when no step succeeds
-/// (which RRT-Connect reads as "trapped", as for OMPL's version).
+/// or the walk ends no closer to `to` (which RRT-Connect reads as "trapped", as for OMPL's version).
 template <typename Base>
 class PlanningSpace : public WithStateSampler<Base>
 {
@@ -117,9 +117,27 @@ public:
             (*p)[i] = (*a)[i] + t * ((*b)[i] - (*a)[i]);
         std::vector<ob::State *> geodesic;
         this->discreteGeodesic(from, target, true, &geodesic);
-        this->copyState(state, geodesic.empty() ? from : geodesic.back());
+        const ob::State *reached = geodesic.empty() ? from : geodesic.back();
+        // No closer to `to` than `from` is: no progress, so `from` (trapped). Otherwise RRT-Connect's connect
+        // loop adds the state and extends again from the same nearest state, to the same state, until the
+        // deadline (95 % of the extensions of a failing atlas transport on Fetch pour_water were such).
+        if (reached != from && this->distance(reached, to) >= this->distance(from, to))
+            reached = from;
+        this->copyState(state, reached);
         for (ob::State *s : geodesic) this->freeState(s);
         this->freeState(target);
+    }
+};
+
+/// RRT-Connect that tells how many states its two trees hold.
+class CountingRRTConnect : public og::RRTConnect
+{
+public:
+    using og::RRTConnect::RRTConnect;
+
+    std::size_t states() const
+    {
+        return (tStart_ ? tStart_->size() : 0) + (tGoal_ ? tGoal_->size() : 0);
     }
 };
 
@@ -282,6 +300,7 @@ public:
         reply_.validity = Validity::Valid;
         reply_.violation = 0.0;
         reply_.atlas_charts = 0;
+        reply_.tree_states = 0;
         plan();
         // OMPL objects go before the reply leaves: nothing may record into it afterwards.
         planner_.reset();
@@ -588,7 +607,7 @@ private:
         }
         pdef_->setGoal(goals);
 
-        planner_ = std::make_shared<og::RRTConnect>(si_);
+        planner_ = std::make_shared<CountingRRTConnect>(si_);
         // Exact, and free of random pivots (GNAT's come from the process-wide seed sequence): the trees grow
         // the same way for the same samples whatever else runs in the process.
         planner_->setNearestNeighbors<ompl::NearestNeighborsLinear>();
@@ -623,6 +642,7 @@ private:
                 motion_validator_->setSearch(std::nullopt);
             if (atlas_ != nullptr)
                 reply_.atlas_charts = atlas_->getChartCount();
+            reply_.tree_states = planner_->states();
             if (status == ob::PlannerStatus::TIMEOUT || status == ob::PlannerStatus::APPROXIMATE_SOLUTION)
                 break;
             if (status != ob::PlannerStatus::EXACT_SOLUTION)
@@ -844,7 +864,7 @@ private:
     SamplerAllocatorHook *guided_{nullptr};  // the space, as the owner of the sampler allocator
     ob::SpaceInformationPtr si_;
     ob::ProblemDefinitionPtr pdef_;
-    std::shared_ptr<og::RRTConnect> planner_;
+    std::shared_ptr<CountingRRTConnect> planner_;
     std::shared_ptr<WorldValidityChecker> checker_;
     std::shared_ptr<GuardedMotionValidator> motion_validator_;
     std::vector<TangentChart> charts_;

@@ -332,7 +332,9 @@ extern "C"
        src/repmap/weights.rs: `p_small` and `p_large` (the penalties of Eq. 1), `failure_penalty`,
        `within_cost`, `intersection_cost`, `sample_ratio` (in [0, 1]), `atlas_similarity`, `atlas_per_update`,
        `max_charts`, `dynamic_threshold`, `dynamic_growth`, `dynamic_initial`, `max_goals`, `branch_aware`
-       (0 or 1); whole numbers for the counts, >= 0 for all). The planner is remade with the new value, so its experience is forgotten.
+       (0 or 1), `budget_start` (in (0, 1]: the share of `options.motion_time` a motion task gets in a
+       foliation before its first timeout, doubled by each), `failure_route` (the share of its route's cost a
+       failed motion task adds to the cost of crossing its goal intersection); whole numbers for the counts, >= 0 for all). The planner is remade with the new value, so its experience is forgotten.
        An unknown name is FOLIATED_ERROR_NOT_FOUND, a value out of range FOLIATED_ERROR_INVALID. MTG and ALEF
        accept the keys and ignore them.  Thread safety: one call per planner at a time; a concurrent or
        reentrant call (from another thread, or from a motion callback of this planner's solve) returns
@@ -355,7 +357,8 @@ extern "C"
         /** Keep the planner's experience from earlier queries (1) or reset it first (0, the paper's
          * benchmark); default 0. */
         int32_t keep_experience;
-        /** Time limit of one motion task (s); default 1. */
+        /** Time limit of one motion task (s); default 1. FoliatedRepMap gives a task a share of it
+         * (`budget_start`, see foliated_planner_set_param): the task's own time_limit. */
         double motion_time;
         /** Time limit of the whole query (s); <= 0 for none (default). */
         double query_time;
@@ -430,7 +433,7 @@ extern "C"
         foliated_manifold manifold;
         /** Joints. */
         size_t dof;
-        /** Time limit (s). */
+        /** Time limit (s): at most options.motion_time and what is left of options.query_time. */
         double time_limit;
         /** Seed for the motion planner's random choices. */
         uint64_t seed;

@@ -239,6 +239,8 @@ pub(crate) mod bridge {
         charts_usable: Vec<u8>,
         /// Charts of the atlas at the end (0 for the projected space).
         atlas_charts: usize,
+        /// States in RRT-Connect's two trees at the end of the (last) search.
+        tree_states: usize,
     }
 
     extern "Rust" {

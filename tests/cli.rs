@@ -428,6 +428,11 @@ fn plan_and_bench_limits_are_checked_naming_the_option() {
             "branch_aware=2",
             "`branch_aware` = 2: expected 0 or 1",
         ),
+        (
+            "--param",
+            "budget_start=0",
+            "`budget_start` = 0: expected a share of the motion-time limit in (0, 1]",
+        ),
         ("--param", "p_small", "`p_small`: expected NAME=VALUE"),
     ] {
         let mut args = plan.to_vec();

@@ -235,3 +235,64 @@ fn a_query_returns_within_its_limit() {
     // The limits are far below these planners' planning times: most queries end at the limit.
     assert!(limited >= 12, "only {limited} queries reached the limit");
 }
+
+/// The motion backend of our world, recording each task's share and the limit it was given.
+struct Recording<'a> {
+    inner: foliated::planners::WorldMotion<'a>,
+    seen: Vec<(f64, f64)>,
+}
+
+impl foliated::planners::MotionBackend for Recording<'_> {
+    fn plan(
+        &mut self,
+        problem: &Problem,
+        task: &foliated::planners::MotionTask,
+        opts: &SolveOptions,
+        seed: u64,
+        index: usize,
+    ) -> foliated::motion::MotionResult {
+        self.seen.push((task.budget, opts.motion_time));
+        self.inner.plan(problem, task, opts, seed, index)
+    }
+}
+
+#[test]
+fn each_motion_task_gets_the_share_of_the_motion_limit_its_planner_gave_it() {
+    let (robot, problem, mut world) = setup("fetch", "pour_water");
+    let (start, goal) = problem.start_goal[0].clone();
+    for name in ["repmap", "mtg"] {
+        let mut p = planner(name, &robot, &problem);
+        let opts = SolveOptions {
+            max_attempts: 12,
+            motion_time: 0.4,
+            ..Default::default()
+        };
+        let mut backend = Recording {
+            inner: foliated::planners::WorldMotion(&mut world),
+            seen: Vec::new(),
+        };
+        foliated::planners::solve_with(
+            &mut backend,
+            &problem,
+            p.as_mut(),
+            &start,
+            &goal,
+            &opts,
+            false,
+        );
+        assert!(!backend.seen.is_empty(), "{name}");
+        for &(budget, limit) in &backend.seen {
+            assert!(budget > 0.0 && budget <= 1.0, "{name}: share {budget}");
+            assert!(
+                (limit - 0.4 * budget).abs() < 1e-9,
+                "{name}: {limit} s for share {budget}"
+            );
+        }
+        let short = backend.seen.iter().filter(|s| s.0 < 1.0).count();
+        if name == "repmap" {
+            assert!(short > 0, "repmap gave every task the whole limit");
+        } else {
+            assert_eq!(short, 0, "{name} shortened a task");
+        }
+    }
+}

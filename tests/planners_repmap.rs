@@ -637,3 +637,109 @@ fn a_goal_search_stopped_at_a_manifolds_nodes_agrees_with_the_full_search_where_
     }
     assert!(checked > 1000, "only {checked} nodes compared");
 }
+
+#[test]
+fn a_motion_tasks_budget_starts_short_and_doubles_with_timeouts_in_its_manifold_and_foliation() {
+    use foliated::motion::{MotionResult, Outcome};
+    use foliated::planners::motion_failure;
+    let (problem, gmm) = (toy_problem(), chain_gmm());
+    let at = |c: usize, q: f64| Endpoint {
+        manifold: ManifoldId {
+            foliation: FoliationId(0),
+            co_parameter: c,
+        },
+        q: vec![q],
+    };
+    let (start, goal) = (at(0, 0.0), at(1, 3.0));
+    let timeout = MotionResult {
+        outcome: Outcome::Timeout,
+        ..motion_failure(String::new())
+    };
+    let rejected = motion_failure("a chord grazes an obstacle".into());
+    let params = RepMapParams::default();
+    let mut p = by_name("repmap", &problem, Some(&gmm), &params).unwrap();
+    p.reset(&problem);
+    let first = p.next_task(&start, None, &goal).unwrap();
+    assert_eq!(first.budget, params.budget_start);
+    // A rejected path is no timeout: the share stays.
+    p.update(&first, &rejected);
+    assert_eq!(p.next_task(&start, None, &goal).unwrap().budget, 0.125);
+    // Each timeout in the manifold doubles its share, and every second one in its foliation too.
+    for (k, expected) in [(1, 0.25), (2, 1.0), (3, 1.0)] {
+        p.update(&first, &timeout);
+        let t = p.next_task(&start, None, &goal).unwrap();
+        assert_eq!(t.budget, expected, "after {k} timeout(s)");
+    }
+    // The goal placement, another manifold of that foliation, has had no timeout of its own: its
+    // share is doubled once per two of the foliation's three.
+    assert_eq!(p.next_task(&goal, Some(1), &goal).unwrap().budget, 0.25);
+    // A grasp manifold, of another foliation, still has the first share.
+    let g0 = Endpoint {
+        manifold: ManifoldId {
+            foliation: FoliationId(1),
+            co_parameter: 0,
+        },
+        q: vec![0.0],
+    };
+    assert_eq!(p.next_task(&g0, Some(0), &goal).unwrap().budget, 0.125);
+    // A new query starts over; paper-exact gives every task the whole limit.
+    p.reset(&problem);
+    assert_eq!(p.next_task(&start, None, &goal).unwrap().budget, 0.125);
+    let mut exact = by_name(
+        "repmap",
+        &problem,
+        Some(&gmm),
+        &params.clone().paper_exact(),
+    )
+    .unwrap();
+    exact.reset(&problem);
+    assert_eq!(exact.next_task(&start, None, &goal).unwrap().budget, 1.0);
+    // The baselines always plan with the whole limit.
+    let mut mtg = by_name("mtg", &problem, None, &params).unwrap();
+    mtg.reset(&problem);
+    assert_eq!(mtg.next_task(&start, None, &goal).unwrap().budget, 1.0);
+}
+
+#[test]
+fn a_failed_task_doubles_the_cost_of_its_route_through_the_goal_intersection() {
+    use foliated::motion::{MotionResult, Outcome};
+    use foliated::planners::motion_failure;
+    let (problem, gmm) = (toy_problem(), chain_gmm());
+    let at = |c: usize, q: f64| Endpoint {
+        manifold: ManifoldId {
+            foliation: FoliationId(0),
+            co_parameter: c,
+        },
+        q: vec![q],
+    };
+    let (start, goal) = (at(0, 0.0), at(1, 3.0));
+    let timeout = MotionResult {
+        outcome: Outcome::Timeout,
+        ..motion_failure(String::new())
+    };
+    // The failure penalty off, so that only the route's charge can change the choice.
+    let exits = |failure_route: f64| -> Vec<usize> {
+        let params = RepMapParams {
+            failure_penalty: 0.0,
+            failure_route,
+            ..RepMapParams::default()
+        };
+        let mut p = by_name("repmap", &problem, Some(&gmm), &params).unwrap();
+        p.reset(&problem);
+        let mut chosen = Vec::new();
+        for _ in 0..3 {
+            let t = p.next_task(&start, None, &goal).unwrap();
+            chosen.push(t.goals[0].exit.unwrap());
+            p.update(&t, &timeout);
+        }
+        chosen
+    };
+    // Two equal routes leave the start placement, through grasps 0 (x0) and 2 (x2). Charged, each
+    // failure turns the query to the other one; uncharged (paper-exact), the same one again.
+    let charged = exits(1.0);
+    assert_ne!(charged[0], charged[1], "{charged:?}");
+    assert_ne!(charged[1], charged[2], "{charged:?}");
+    let plain = exits(0.0);
+    assert!(plain.iter().all(|&x| x == plain[0]), "{plain:?}");
+    assert_eq!(RepMapParams::default().paper_exact().failure_route, 0.0);
+}

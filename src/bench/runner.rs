@@ -313,6 +313,7 @@ pub fn oracle_time(
             guidance: Default::default(),
             space: SpaceKind::Projected,
             nodes: Vec::new(),
+            budget: 1.0,
         };
         let solved = (0..ORACLE_TRIES).any(|k| {
             let seed = motion_seed(opts.seed ^ 0x0ac1e, k, i);

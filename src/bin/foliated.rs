@@ -74,7 +74,7 @@ struct PlanArgs {
     gmm: Option<String>,
     #[command(flatten)]
     limits: LimitArgs,
-    /// FoliatedRepMap exactly as the paper: Eq. 1 alone, without the extensions (failure penalty, IK branches, one goal per task).
+    /// FoliatedRepMap exactly as the paper: Eq. 1 alone, without the extensions (failure penalties, IK branches, one goal per task, short first tries).
     #[arg(long)]
     paper_exact: bool,
     /// A FoliatedRepMap tunable NAME=VALUE (repeatable), set after --paper-exact: the fields of
@@ -313,7 +313,7 @@ struct BenchArgs {
     /// re-planned with the same motion planner (table.md's "Oracle" column).
     #[arg(long)]
     oracle: bool,
-    /// FoliatedRepMap exactly as the paper: Eq. 1 alone, without the extensions (failure penalty, IK branches, one goal per task).
+    /// FoliatedRepMap exactly as the paper: Eq. 1 alone, without the extensions (failure penalties, IK branches, one goal per task, short first tries).
     #[arg(long)]
     paper_exact: bool,
     /// A FoliatedRepMap tunable NAME=VALUE (repeatable), set after --paper-exact: the fields of
@@ -1330,6 +1330,8 @@ fn motion(args: MotionArgs) -> Result<()> {
         "space": space.as_str(),
         "object_held": held,
         "atlas_charts": r.atlas_charts,
+        "tree_states": r.tree_states,
+        "draws": r.draws,
     });
     print(args.robot.json, &value, || {
         let mut s = match &r.outcome {
@@ -1343,9 +1345,11 @@ fn motion(args: MotionArgs) -> Result<()> {
             Outcome::PathRejected { reason } => format!("path rejected: {reason}"),
         };
         s += &format!(
-            "\nsamples: {} ({:?})",
+            "\nsamples: {} ({:?})\nsearch: {} draws, {} tree states",
             counts.samples(),
-            SampleCounts::to_map(&counts.last)
+            SampleCounts::to_map(&counts.last),
+            r.draws.uniform + r.draws.gaussian + r.draws.chart,
+            r.tree_states
         );
         s
     });

@@ -413,6 +413,7 @@ impl MotionBackend for Callback {
             draws: Default::default(),
             charts_usable: Vec::new(),
             atlas_charts: 0,
+            tree_states: 0,
         }
     }
 

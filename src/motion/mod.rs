@@ -549,6 +549,10 @@ pub struct MotionResult {
     pub charts_usable: Vec<bool>,
     /// Charts of the atlas at the end of the search (0 for the projected space).
     pub atlas_charts: usize,
+    /// States in RRT-Connect's two trees at the end of the search (0 when nothing was searched,
+    /// or an application's motion planner did not say). Against [`DrawCounts`] it shows how the
+    /// trees grew: at most a few states per draw, unless extensions make no progress.
+    pub tree_states: usize,
 }
 
 impl MotionResult {
@@ -789,6 +793,7 @@ pub fn plan_in_manifold(
         draws: sampler.counts(),
         charts_usable: reply.charts_usable.iter().map(|&u| u == 1).collect(),
         atlas_charts: reply.atlas_charts,
+        tree_states: reply.tree_states,
     })
 }
 

@@ -59,6 +59,10 @@ pub struct MotionTask {
     pub space: SpaceKind,
     /// FoliatedRepMap: the node ids of the task's node sequence (empty for the baselines).
     pub nodes: Vec<usize>,
+    /// The share of the motion-time limit this task may use, in (0, 1]: 1 = the whole limit (the
+    /// paper, and the baselines); FoliatedRepMap gives less to a manifold's first tries
+    /// ([`RepMapParams::budget_start`](crate::repmap::RepMapParams::budget_start)).
+    pub budget: f64,
 }
 
 impl MotionTask {
@@ -206,6 +210,7 @@ pub(crate) fn tasks_from_route(
             guidance: Guidance::default(),
             space: SpaceKind::Projected,
             nodes: Vec::new(),
+            budget: 1.0,
         });
     }
     out

@@ -222,6 +222,7 @@ pub(crate) fn first_task(
         guidance: Guidance::default(),
         space: SpaceKind::Projected,
         nodes: Vec::new(),
+        budget: 1.0,
     }
 }
 

@@ -5,9 +5,9 @@ use std::collections::HashMap;
 use std::time::Instant;
 
 use super::{MotionTask, TaskGoal, TaskPlanner};
-use crate::foliation::{Endpoint, ManifoldId, Problem};
+use crate::foliation::{Endpoint, FoliationId, ManifoldId, Problem};
 use crate::gmm::Gmm;
-use crate::motion::{MotionResult, SampleStatus, SpaceKind, Stage};
+use crate::motion::{MotionResult, Outcome, SampleStatus, SpaceKind, Stage};
 use crate::repmap::dynamic::SubRoadmap;
 use crate::repmap::guidance::{build_guidance, Atlases};
 use crate::repmap::leads::{shortest_lead, ShortestPaths, Stop};
@@ -51,6 +51,12 @@ pub struct RepMap {
     visited: Vec<ManifoldId>,
     /// The query's deadline ([`TaskPlanner::set_deadline`]).
     deadline: Option<Instant>,
+    /// The goal intersections of the last motion task given, with the cost of their routes then
+    /// ([`RepMapParams::failure_route`]).
+    routes: Vec<(usize, f64)>,
+    /// Timed-out motion tasks per manifold and per foliation in this query
+    /// ([`RepMapParams::budget_start`]).
+    timeouts: (HashMap<ManifoldId, u32>, HashMap<FoliationId, u32>),
 }
 
 impl RepMap {
@@ -79,6 +85,8 @@ impl RepMap {
             dead: problem.dead_ends(),
             visited: Vec::new(),
             deadline: None,
+            timeouts: Default::default(),
+            routes: Vec::new(),
         }
     }
 
@@ -259,8 +267,10 @@ impl RepMap {
                 if Some(x) == entry || !dv.is_finite() || du <= dv || (filtered && !joined(x)) {
                     continue;
                 }
-                let edge =
-                    self.weights.get(u) + self.weights.get(v) + self.params.intersection_cost;
+                let edge = self.weights.get(u)
+                    + self.weights.get(v)
+                    + self.params.intersection_cost
+                    + self.weights.crossing(x);
                 candidates.push((within.dist[u] + edge + dv, u, x));
             }
         }
@@ -295,6 +305,7 @@ impl RepMap {
         if candidates.is_empty() {
             return None;
         }
+        self.routes = candidates.iter().map(|c| (c.2, c.0)).collect();
         let mut nodes: Vec<usize> = candidates
             .iter()
             .filter_map(|c| within.steps_to(c.1))
@@ -348,7 +359,17 @@ impl RepMap {
                 SpaceKind::Projected
             },
             nodes,
+            budget: self.budget(m),
         }
+    }
+
+    /// The share of the motion-time limit of the next motion task in `m`: `budget_start`, doubled
+    /// by each timeout in `m` and by every second timeout in its foliation so far, at most 1.
+    fn budget(&self, m: ManifoldId) -> f64 {
+        let here = self.timeouts.0.get(&m).copied().unwrap_or(0);
+        let foliation = self.timeouts.1.get(&m.foliation).copied().unwrap_or(0);
+        let n = (here + foliation / 2).min(64);
+        (self.params.budget_start * 2f64.powi(n as i32)).min(1.0)
     }
 }
 
@@ -363,6 +384,8 @@ impl TaskPlanner for RepMap {
         self.counts.clear();
         self.sub = None;
         self.visited.clear();
+        self.timeouts = Default::default();
+        self.routes.clear();
     }
 
     fn lead(&mut self, start: &Endpoint, goal: &Endpoint) -> Vec<MotionTask> {
@@ -383,9 +406,14 @@ impl TaskPlanner for RepMap {
             found = lead;
             break;
         }
-        let Some((_, steps)) = found else {
+        let Some((cost, steps)) = found else {
             return Vec::new();
         };
+        self.routes = steps
+            .iter()
+            .filter_map(|s| s.via)
+            .map(|x| (x, cost))
+            .collect();
 
         // Cut at intersection edges into motion tasks.
         let mut tasks: Vec<MotionTask> = Vec::new();
@@ -496,6 +524,18 @@ impl TaskPlanner for RepMap {
             &self.params,
             &include,
         );
+        if result.outcome == Outcome::Timeout {
+            *self.timeouts.0.entry(m).or_default() += 1;
+            *self.timeouts.1.entry(m.foliation).or_default() += 1;
+        }
+        if !result.solved() && self.params.failure_route > 0.0 {
+            for &(x, cost) in &self.routes {
+                if task.goals.iter().any(|g| g.exit == Some(x)) && cost.is_finite() {
+                    self.weights
+                        .charge_crossing(x, self.params.failure_route * cost);
+                }
+            }
+        }
         if !result.solved() {
             let goals: Vec<usize> = task
                 .goals

@@ -148,6 +148,7 @@ pub fn motion_failure(reason: String) -> MotionResult {
         draws: Default::default(),
         charts_usable: Vec::new(),
         atlas_charts: 0,
+        tree_states: 0,
     }
 }
 
@@ -316,6 +317,9 @@ impl Run<'_> {
         seed: u64,
         index: usize,
     ) -> MotionResult {
+        // The planner's share of the motion limit (never below the shortest limit worth starting).
+        let share = (self.opts.motion_time * task.budget.clamp(0.0, 1.0)).max(MIN_MOTION_TIME);
+        let limit = limit.min(share);
         let opts = SolveOptions {
             motion_time: limit,
             ..self.opts.clone()

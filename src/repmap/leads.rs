@@ -48,7 +48,8 @@ pub enum Stop<'a> {
 }
 
 /// Weighted shortest paths from `source` (Dijkstra). Edge cost = w(u) + w(v) + the edge's base
-/// cost, the same in both directions, so the distances from a goal are the distances to it.
+/// cost (an intersection's with its [charged](NodeWeights::crossing) extra), the same in both
+/// directions, so the distances from a goal are the distances to it.
 /// Nodes with `allowed(n) == false` are skipped; the search may stop early ([`Stop`]).
 #[derive(Debug, Clone)]
 pub struct ShortestPaths {
@@ -123,7 +124,7 @@ impl ShortestPaths {
                 let (base, via) = match e {
                     Edge::Component { .. } => (p.within_cost, u32::MAX),
                     Edge::Intersection { index } if crossable(index) => {
-                        (p.intersection_cost, index as u32)
+                        (p.intersection_cost + w.crossing(index), index as u32)
                     }
                     Edge::Intersection { .. } => return,
                 };

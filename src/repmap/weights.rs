@@ -63,6 +63,29 @@ pub struct RepMapParams {
     /// Paper-exact (the authors' framework): 100, which keeps every candidate there is here and
     /// bounds the chart anchoring and endpoint checks of one motion task.
     pub max_goals: usize,
+    /// Extension beyond the paper (1 = paper-exact: every motion task gets the whole motion-time
+    /// limit): the share of the limit a motion task gets in a manifold where no task has timed
+    /// out in this query. Each timeout in the manifold doubles its share, and every second
+    /// timeout in its foliation doubles the share of all the foliation's manifolds, up to the
+    /// whole limit. A motion task with no path spends whatever limit it is given, and one with a
+    /// path mostly needs a small part of it, with heavy-tailed run times (on Fetch pour_water one
+    /// transport took 0.03 s in one query and timed out at 1 s in another): a short try that
+    /// fails is better followed by another manifold, or by a fresh, longer try. The foliation's
+    /// count bounds what the short tries cost where motions are slow but possible (its
+    /// manifolds share the constraint): with the default 0.125, at most six short timeouts per
+    /// foliation. Measured on Fetch (20 trials, 1 s limit): pour_water repmap 2.70 → 0.66 s
+    /// (counted per manifold alone, 0.65 s but rearrange_shelf 80–90 %: the short tries used up
+    /// the 50 motion tasks). Default 0.125.
+    pub budget_start: f64,
+    /// Extension beyond the paper (0 = paper-exact): a failed motion task adds this share of the
+    /// cost its route had on the roadmap when it was chosen (from the task's start to the goal
+    /// node through its goal intersection) to the cost of crossing that intersection; with 1 the
+    /// route costs twice as much after each failure. Eq. 1 and the failure penalty add amounts
+    /// that do not scale with the weights: on Fetch navigate_maze, where the samples of one
+    /// motion task raise the weights by thousands, a route through a motion that timed out 12
+    /// times in a row stayed the cheapest, and the query used up its 50 motion tasks on it.
+    /// Default 1.
+    pub failure_route: f64,
 }
 
 impl Default for RepMapParams {
@@ -82,18 +105,23 @@ impl Default for RepMapParams {
             max_goals: 1,
             failure_penalty: 10.0,
             branch_aware: true,
+            budget_start: 0.125,
+            failure_route: 1.0,
         }
     }
 }
 
 impl RepMapParams {
-    /// These parameters without the extensions beyond the paper: no failure penalty, no use of
-    /// IK branches, every candidate a goal (Eq. 1 alone, the authors' candidate rule).
+    /// These parameters without the extensions beyond the paper: no failure penalties, no use of
+    /// IK branches, every candidate a goal (Eq. 1 alone, the authors' candidate rule), every motion
+    /// task the whole motion-time limit.
     pub fn paper_exact(self) -> RepMapParams {
         RepMapParams {
             failure_penalty: 0.0,
             branch_aware: false,
             max_goals: 100,
+            budget_start: 1.0,
+            failure_route: 0.0,
             ..self
         }
     }
@@ -159,7 +187,8 @@ impl RepMapParams {
     }
 
     /// Sets tunable `name` to `value`: finite and ≥ 0, a whole number for the counts, 0 or 1 for
-    /// the flags, at most 1 for `sample_ratio`. Nothing changes on an error.
+    /// the flags, at most 1 for `sample_ratio`, in (0, 1] for `budget_start`. Nothing changes on
+    /// an error.
     pub fn set(&mut self, name: &str, value: f64) -> Result<(), ParamError> {
         let mut m = self.fields();
         let invalid = |expected| ParamError::Invalid {
@@ -191,6 +220,9 @@ impl RepMapParams {
         };
         if name == "sample_ratio" && value > 1.0 {
             return Err(invalid("a probability in [0, 1]"));
+        }
+        if name == "budget_start" && !(value > 0.0 && value <= 1.0) {
+            return Err(invalid("a share of the motion-time limit in (0, 1]"));
         }
         m.insert(name.to_owned(), new);
         *self = serde_json::from_value(serde_json::Value::Object(m))
@@ -250,6 +282,9 @@ pub struct NodeWeights {
     after: Vec<f64>,
     beta: Vec<f32>,
     atlas: bool,
+    /// Extra cost of crossing each intersection ([`RepMapParams::failure_route`]); empty until
+    /// one is charged.
+    crossing: Vec<f64>,
 }
 
 impl NodeWeights {
@@ -260,7 +295,21 @@ impl NodeWeights {
             after: if atlas { vec![0.0; nodes] } else { Vec::new() },
             beta: if atlas { vec![0.0; nodes] } else { Vec::new() },
             atlas,
+            crossing: Vec::new(),
         }
+    }
+
+    /// The extra cost of crossing intersection `x` (0 until charged).
+    pub fn crossing(&self, x: usize) -> f64 {
+        self.crossing.get(x).copied().unwrap_or(0.0)
+    }
+
+    /// Adds `cost` to the cost of crossing intersection `x`.
+    pub fn charge_crossing(&mut self, x: usize, cost: f64) {
+        if x >= self.crossing.len() {
+            self.crossing.resize(x + 1, 0.0);
+        }
+        self.crossing[x] += cost;
     }
 
     /// w(n).
@@ -442,6 +491,8 @@ mod tests {
             ("p_large", f64::INFINITY),
             ("sample_ratio", 1.5),
             ("branch_aware", 0.5),
+            ("budget_start", 0.0),
+            ("budget_start", 1.5),
         ] {
             let e = p.set(name, value).unwrap_err();
             assert!(

@@ -441,6 +441,8 @@ static void planners(foliated_problem *p, foliated_gmm *g)
     REJECTS(foliated_planner_set_param(pl, "max_goals", 1.5), FOLIATED_ERROR_INVALID, NULL);
     REJECTS(foliated_planner_set_param(pl, "sample_ratio", 2.0), FOLIATED_ERROR_INVALID, NULL);
     REJECTS(foliated_planner_set_param(pl, "branch_aware", 3.0), FOLIATED_ERROR_INVALID, NULL);
+    REJECTS(foliated_planner_set_param(pl, "budget_start", 0.0), FOLIATED_ERROR_INVALID, NULL);
+    REJECTS(foliated_planner_set_param(pl, "budget_start", 1.5), FOLIATED_ERROR_INVALID, NULL);
     REJECTS(foliated_planner_get_param(NULL, "max_goals", &value), FOLIATED_ERROR_NULL, NULL);
     REJECTS(foliated_planner_get_param(pl, "max_goals", NULL), FOLIATED_ERROR_NULL, NULL);
     REJECTS(foliated_planner_get_param(pl, "nope", &value), FOLIATED_ERROR_NOT_FOUND, NULL);
