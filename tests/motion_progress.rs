@@ -6,19 +6,8 @@
 use foliated::foliation::{FoliationId, ManifoldId, Problem};
 use foliated::motion::{Guidance, SpaceKind};
 use foliated::planners::{MotionBackend, MotionTask, SolveOptions, TaskGoal, WorldMotion};
-use foliated::tasks::{load_problem, TaskSource};
-use foliated::world::{Robot, World};
 
-fn setup(robot: &str, task: &str) -> (Problem, World) {
-    let robot = Robot::resolve(robot, None).unwrap();
-    let source = TaskSource::resolve(&robot.name, task).unwrap();
-    let (problem, _) = load_problem(&robot, &source, 0, true).unwrap();
-    let mut world = World::new(&robot).unwrap();
-    world
-        .set_scene(&source.scene(&source.spec().unwrap()).unwrap())
-        .unwrap();
-    (problem, world)
-}
+mod common;
 
 fn foliation(problem: &Problem, name: &str) -> FoliationId {
     FoliationId(
@@ -34,7 +23,7 @@ fn foliation(problem: &Problem, name: &str) -> FoliationId {
 /// pour_water most have no path (the wrist roll would pass its limit), and the searches time out.
 #[test]
 fn a_failing_constrained_search_grows_its_trees_by_a_few_states_per_draw() {
-    let (problem, mut world) = setup("fetch", "pour_water");
+    let (_, problem, mut world) = common::task_world("fetch", "pour_water");
     let (pick, transport, pour) = (
         foliation(&problem, "un-grasp"),
         foliation(&problem, "transport"),

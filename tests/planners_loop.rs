@@ -4,23 +4,17 @@
 
 use std::time::Instant;
 
+mod common;
+
 use foliated::foliation::{Endpoint, Problem};
 use foliated::planners::{
     by_name, solve, verify_solution, LoopKind, SolveOptions, VERIFY_STEP, VERIFY_TOLERANCE,
 };
 use foliated::repmap::RepMapParams;
-use foliated::tasks::{load_problem, TaskSource};
 use foliated::world::{Robot, World};
 
 fn setup(robot: &str, task: &str) -> (Robot, Problem, World) {
-    let robot = Robot::resolve(robot, None).unwrap();
-    let source = TaskSource::resolve(&robot.name, task).unwrap();
-    let (problem, _) = load_problem(&robot, &source, 0, true).unwrap();
-    let mut world = World::new(&robot).unwrap();
-    world
-        .set_scene(&source.scene(&source.spec().unwrap()).unwrap())
-        .unwrap();
-    (robot, problem, world)
+    common::task_world(robot, task)
 }
 
 fn planner(
@@ -260,11 +254,12 @@ impl foliated::planners::MotionBackend for Recording<'_> {
 fn each_motion_task_gets_the_share_of_the_motion_limit_its_planner_gave_it() {
     let (robot, problem, mut world) = setup("fetch", "pour_water");
     let (start, goal) = problem.start_goal[0].clone();
-    for name in ["repmap", "mtg"] {
+    let floor = foliated::planners::MIN_TASK_SHARE;
+    for (name, motion_time) in [("repmap", 0.4), ("repmap", 0.2), ("mtg", 0.4)] {
         let mut p = planner(name, &robot, &problem);
         let opts = SolveOptions {
             max_attempts: 12,
-            motion_time: 0.4,
+            motion_time,
             ..Default::default()
         };
         let mut backend = Recording {
@@ -283,9 +278,11 @@ fn each_motion_task_gets_the_share_of_the_motion_limit_its_planner_gave_it() {
         assert!(!backend.seen.is_empty(), "{name}");
         for &(budget, limit) in &backend.seen {
             assert!(budget > 0.0 && budget <= 1.0, "{name}: share {budget}");
+            // The share, never below the floor (0.2 s * 0.125 = 25 ms is raised to 50 ms).
+            let expected = (motion_time * budget).max(floor);
             assert!(
-                (limit - 0.4 * budget).abs() < 1e-9,
-                "{name}: {limit} s for share {budget}"
+                (limit - expected).abs() < 1e-9,
+                "{name}: {limit} s for share {budget} of {motion_time} s"
             );
         }
         let short = backend.seen.iter().filter(|s| s.0 < 1.0).count();

@@ -638,11 +638,9 @@ fn a_goal_search_stopped_at_a_manifolds_nodes_agrees_with_the_full_search_where_
     assert!(checked > 1000, "only {checked} nodes compared");
 }
 
-#[test]
-fn a_motion_tasks_budget_starts_short_and_doubles_with_timeouts_in_its_manifold_and_foliation() {
-    use foliated::motion::{MotionResult, Outcome};
-    use foliated::planners::motion_failure;
-    let (problem, gmm) = (toy_problem(), chain_gmm());
+/// The toy problem's query (placement 0 at q = 0 to placement 1 at q = 3), and a timed-out motion
+/// result.
+fn toy_query() -> (Endpoint, Endpoint, foliated::motion::MotionResult) {
     let at = |c: usize, q: f64| Endpoint {
         manifold: ManifoldId {
             foliation: FoliationId(0),
@@ -650,12 +648,18 @@ fn a_motion_tasks_budget_starts_short_and_doubles_with_timeouts_in_its_manifold_
         },
         q: vec![q],
     };
-    let (start, goal) = (at(0, 0.0), at(1, 3.0));
-    let timeout = MotionResult {
-        outcome: Outcome::Timeout,
-        ..motion_failure(String::new())
+    let timeout = foliated::motion::MotionResult {
+        outcome: foliated::motion::Outcome::Timeout,
+        ..foliated::planners::motion_failure(String::new())
     };
-    let rejected = motion_failure("a chord grazes an obstacle".into());
+    (at(0, 0.0), at(1, 3.0), timeout)
+}
+
+#[test]
+fn a_motion_tasks_budget_starts_short_and_doubles_with_timeouts_in_its_manifold_and_foliation() {
+    let (problem, gmm) = (toy_problem(), chain_gmm());
+    let (start, goal, timeout) = toy_query();
+    let rejected = foliated::planners::motion_failure("a chord grazes an obstacle".into());
     let params = RepMapParams::default();
     let mut p = by_name("repmap", &problem, Some(&gmm), &params).unwrap();
     p.reset(&problem);
@@ -702,21 +706,8 @@ fn a_motion_tasks_budget_starts_short_and_doubles_with_timeouts_in_its_manifold_
 
 #[test]
 fn a_failed_task_doubles_the_cost_of_its_route_through_the_goal_intersection() {
-    use foliated::motion::{MotionResult, Outcome};
-    use foliated::planners::motion_failure;
     let (problem, gmm) = (toy_problem(), chain_gmm());
-    let at = |c: usize, q: f64| Endpoint {
-        manifold: ManifoldId {
-            foliation: FoliationId(0),
-            co_parameter: c,
-        },
-        q: vec![q],
-    };
-    let (start, goal) = (at(0, 0.0), at(1, 3.0));
-    let timeout = MotionResult {
-        outcome: Outcome::Timeout,
-        ..motion_failure(String::new())
-    };
+    let (start, goal, timeout) = toy_query();
     // The failure penalty off, so that only the route's charge can change the choice.
     let exits = |failure_route: f64| -> Vec<usize> {
         let params = RepMapParams {

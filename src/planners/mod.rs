@@ -13,7 +13,7 @@ pub use solve::close;
 pub use solve::{
     motion_failure, motion_seed, path_length, solve, solve_with, verification_error,
     verify_solution, LoopKind, MotionBackend, Segment, SolveOptions, TimeSplit, TrialResult,
-    WorldMotion, VERIFY_STEP, VERIFY_TOLERANCE,
+    WorldMotion, MIN_TASK_SHARE, VERIFY_STEP, VERIFY_TOLERANCE,
 };
 
 use crate::foliation::{Endpoint, ManifoldId, Problem};

@@ -278,6 +278,13 @@ pub fn solve_with(
 /// Shortest motion time limit worth starting (s): below it the query's limit is treated as spent.
 const MIN_MOTION_TIME: f64 = 1e-3;
 
+/// Shortest time (s) a planner's share of the motion-time limit ([`MotionTask::budget`]) gives a
+/// motion task, unless the limit itself is shorter. Below it even a motion task with a path
+/// rarely ends: Fetch's feasible transports take up to 70 ms. Measured on the Fetch hard set
+/// with a 0.05 s motion limit, without this floor (first tries of 6 ms): FoliatedRepMap 67–77 %
+/// against 80–97 % with the whole limit.
+pub const MIN_TASK_SHARE: f64 = 0.05;
+
 /// The state of one query's attempt loop.
 struct Run<'a> {
     backend: &'a mut dyn MotionBackend,
@@ -317,9 +324,10 @@ impl Run<'_> {
         seed: u64,
         index: usize,
     ) -> MotionResult {
-        // The planner's share of the motion limit (never below the shortest limit worth starting).
-        let share = (self.opts.motion_time * task.budget.clamp(0.0, 1.0)).max(MIN_MOTION_TIME);
-        let limit = limit.min(share);
+        // The planner's share of the motion limit, never below MIN_TASK_SHARE (or the whole limit).
+        let floor = MIN_TASK_SHARE.min(self.opts.motion_time);
+        let share = (self.opts.motion_time * task.budget.clamp(0.0, 1.0)).max(floor);
+        let limit = limit.min(share.max(MIN_MOTION_TIME));
         let opts = SolveOptions {
             motion_time: limit,
             ..self.opts.clone()

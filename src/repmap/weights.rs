@@ -73,7 +73,8 @@ pub struct RepMapParams {
     /// fails is better followed by another manifold, or by a fresh, longer try. The foliation's
     /// count bounds what the short tries cost where motions are slow but possible (its
     /// manifolds share the constraint): with the default 0.125, at most six short timeouts per
-    /// foliation. Measured on Fetch (20 trials, 1 s limit): pour_water repmap 2.70 → 0.66 s
+    /// foliation. A share is never below [`MIN_TASK_SHARE`](crate::planners::MIN_TASK_SHARE)
+    /// (50 ms). Measured on Fetch (20 trials, 1 s limit): pour_water repmap 2.70 → 0.66 s
     /// (counted per manifold alone, 0.65 s but rearrange_shelf 80–90 %: the short tries used up
     /// the 50 motion tasks). Default 0.125.
     pub budget_start: f64,

@@ -181,3 +181,23 @@ pub fn rejects(args: &[&str], needle: &str) {
         "{args:?}: expected one line, got `{err}`"
     );
 }
+
+/// A shipped task's problem (seed 0, cached) on `robot`, and a world holding its scene.
+pub fn task_world(
+    robot: &str,
+    task: &str,
+) -> (
+    foliated::world::Robot,
+    foliated::foliation::Problem,
+    foliated::world::World,
+) {
+    use foliated::tasks::{load_problem, TaskSource};
+    let robot = foliated::world::Robot::resolve(robot, None).unwrap();
+    let source = TaskSource::resolve(&robot.name, task).unwrap();
+    let (problem, _) = load_problem(&robot, &source, 0, true).unwrap();
+    let mut world = foliated::world::World::new(&robot).unwrap();
+    world
+        .set_scene(&source.scene(&source.spec().unwrap()).unwrap())
+        .unwrap();
+    (robot, problem, world)
+}
