@@ -333,8 +333,10 @@ extern "C"
        `within_cost`, `intersection_cost`, `sample_ratio` (in [0, 1]), `atlas_similarity`, `atlas_per_update`,
        `max_charts`, `dynamic_threshold`, `dynamic_growth`, `dynamic_initial`, `max_goals`, `branch_aware`
        (0 or 1), `budget_start` (in (0, 1]: the share of `options.motion_time` a motion task gets in a
-       foliation before its first timeout, doubled by each), `failure_route` (the share of its route's cost a
-       failed motion task adds to the cost of crossing its goal intersection); whole numbers for the counts, >= 0 for all). The planner is remade with the new value, so its experience is forgotten.
+       manifold before any timeout, doubled by each timeout there and by every second one in its foliation,
+       never under 50 ms), `failure_route` (the share of its route's cost a failed motion task adds to the
+       cost of crossing its goal intersection); whole numbers for the counts, >= 0 for all). The planner is
+       remade with the new value, so its experience is forgotten.
        An unknown name is FOLIATED_ERROR_NOT_FOUND, a value out of range FOLIATED_ERROR_INVALID. MTG and ALEF
        accept the keys and ignore them.  Thread safety: one call per planner at a time; a concurrent or
        reentrant call (from another thread, or from a motion callback of this planner's solve) returns

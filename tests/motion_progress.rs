@@ -57,34 +57,33 @@ fn a_failing_constrained_search_grows_its_trees_by_a_few_states_per_draw() {
     let mut failed = 0;
     // The atlas, where the fix shows most (projection walks in steps of delta and may add a few
     // states per connect step legitimately: 5 per draw measured, 12 before).
-    for space in [SpaceKind::Atlas] {
-        for &(m, i, j) in tasks.iter().take(4) {
-            let task = MotionTask {
-                manifold: m,
-                start: xs[i].q.clone(),
-                entry: Some(i),
-                goals: vec![TaskGoal {
-                    q: xs[j].q.clone(),
-                    exit: Some(j),
-                }],
-                guidance: Guidance::default(),
-                space,
-                nodes: Vec::new(),
-                budget: 1.0,
-            };
-            let r = WorldMotion(&mut world).plan(&problem, &task, &opts, 7, 0);
-            if r.solved() {
-                continue;
-            }
-            failed += 1;
-            let draws = r.draws.uniform + r.draws.gaussian + r.draws.chart;
-            assert!(draws > 0, "{space:?} {m:?}: no draws");
-            assert!(
-                r.tree_states <= 4 * draws + 4,
-                "{space:?} {m:?}: {} tree states from {draws} draws",
-                r.tree_states
-            );
+    let space = SpaceKind::Atlas;
+    for &(m, i, j) in tasks.iter().take(4) {
+        let task = MotionTask {
+            manifold: m,
+            start: xs[i].q.clone(),
+            entry: Some(i),
+            goals: vec![TaskGoal {
+                q: xs[j].q.clone(),
+                exit: Some(j),
+            }],
+            guidance: Guidance::default(),
+            space,
+            nodes: Vec::new(),
+            budget: 1.0,
+        };
+        let r = WorldMotion(&mut world).plan(&problem, &task, &opts, 7, 0);
+        if r.solved() {
+            continue;
         }
+        failed += 1;
+        let draws = r.draws.uniform + r.draws.gaussian + r.draws.chart;
+        assert!(draws > 0, "{space:?} {m:?}: no draws");
+        assert!(
+            r.tree_states <= 4 * draws + 4,
+            "{space:?} {m:?}: {} tree states from {draws} draws",
+            r.tree_states
+        );
     }
     assert!(failed >= 2, "only {failed} of the searches failed");
 }

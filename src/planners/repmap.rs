@@ -54,9 +54,10 @@ pub struct RepMap {
     /// The goal intersections of the last motion task given, with the cost of their routes then
     /// ([`RepMapParams::failure_route`]).
     routes: Vec<(usize, f64)>,
-    /// Timed-out motion tasks per manifold and per foliation in this query
-    /// ([`RepMapParams::budget_start`]).
-    timeouts: (HashMap<ManifoldId, u32>, HashMap<FoliationId, u32>),
+    /// Timed-out motion tasks per manifold in this query ([`RepMapParams::budget_start`]).
+    timeouts_in: HashMap<ManifoldId, u32>,
+    /// Timed-out motion tasks per foliation in this query.
+    timeouts_of: HashMap<FoliationId, u32>,
 }
 
 impl RepMap {
@@ -85,7 +86,8 @@ impl RepMap {
             dead: problem.dead_ends(),
             visited: Vec::new(),
             deadline: None,
-            timeouts: Default::default(),
+            timeouts_in: HashMap::new(),
+            timeouts_of: HashMap::new(),
             routes: Vec::new(),
         }
     }
@@ -366,8 +368,8 @@ impl RepMap {
     /// The share of the motion-time limit of the next motion task in `m`: `budget_start`, doubled
     /// by each timeout in `m` and by every second timeout in its foliation so far, at most 1.
     fn budget(&self, m: ManifoldId) -> f64 {
-        let here = self.timeouts.0.get(&m).copied().unwrap_or(0);
-        let foliation = self.timeouts.1.get(&m.foliation).copied().unwrap_or(0);
+        let here = self.timeouts_in.get(&m).copied().unwrap_or(0);
+        let foliation = self.timeouts_of.get(&m.foliation).copied().unwrap_or(0);
         let n = (here + foliation / 2).min(64);
         (self.params.budget_start * 2f64.powi(n as i32)).min(1.0)
     }
@@ -384,7 +386,8 @@ impl TaskPlanner for RepMap {
         self.counts.clear();
         self.sub = None;
         self.visited.clear();
-        self.timeouts = Default::default();
+        self.timeouts_in.clear();
+        self.timeouts_of.clear();
         self.routes.clear();
     }
 
@@ -525,8 +528,8 @@ impl TaskPlanner for RepMap {
             &include,
         );
         if result.outcome == Outcome::Timeout {
-            *self.timeouts.0.entry(m).or_default() += 1;
-            *self.timeouts.1.entry(m.foliation).or_default() += 1;
+            *self.timeouts_in.entry(m).or_default() += 1;
+            *self.timeouts_of.entry(m.foliation).or_default() += 1;
         }
         if !result.solved() && self.params.failure_route > 0.0 {
             for &(x, cost) in &self.routes {
