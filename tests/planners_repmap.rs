@@ -264,6 +264,28 @@ fn branches_decide_which_intersections_a_grasp_manifold_joins() {
     let mut q = p.clone();
     q.intersections.pop();
     assert_eq!(q.dead_ends(), vec![false, true, false, false, false]);
+    // Start and goal placements a way leaves: none stranded, with or without x5.
+    let pair = |a: usize, b: usize| {
+        let end = |c| Endpoint {
+            manifold: ManifoldId {
+                foliation: FoliationId(0),
+                co_parameter: c,
+            },
+            q: vec![0.0],
+        };
+        (end(a), end(b))
+    };
+    q.start_goal = vec![pair(0, 1), pair(2, 1), pair(0, 2)];
+    assert_eq!(q.stranded_endpoints(), vec![]);
+    // Without x4 (grasp 1 into placement 1), the goal placement's only intersection is x1, a dead
+    // end: both pairs with that goal are stranded, not the third.
+    q.intersections.remove(4);
+    assert_eq!(q.dead_ends(), vec![false, true, false, true]);
+    let goal = ManifoldId {
+        foliation: FoliationId(0),
+        co_parameter: 1,
+    };
+    assert_eq!(q.stranded_endpoints(), vec![(goal, 2)]);
     // Unknown branches join everything.
     let u = branched_problem(false);
     assert!(u.joined_in(g0, 0, 1));

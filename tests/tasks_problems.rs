@@ -195,6 +195,14 @@ fn check_all(robot_name: &str) {
             reach > 0,
             "{robot_name} {task}: no start/goal pair is connected through intersections"
         );
+        // Every query can leave its start and reach its goal on an IK branch its grasps share:
+        // with 600 of its 900 (placement, grasp) pairs tried, UR5 rearrange_shelf's goal
+        // placement 11 had one intersection, on a branch of its own.
+        assert_eq!(
+            p.stranded_endpoints(),
+            vec![],
+            "{robot_name} {task}: start or goal manifolds no way leaves"
+        );
         for f in &p.foliations {
             let s = &f.similarity;
             for i in 0..f.len() {

@@ -164,6 +164,9 @@ fn plan(args: PlanArgs) -> Result<()> {
             )
         })?
         .clone();
+    for line in stranded_warnings(&problem) {
+        eprintln!("{line}");
+    }
     let gmm = if args.planner.starts_with("repmap") {
         Some(foliated::data::load_gmm(&robot.name, args.gmm.as_deref())?)
     } else {
@@ -1097,6 +1100,11 @@ fn task_command(cmd: TaskCommand) -> Result<()> {
         "intersections_by_pair": pairs,
         "generation": problem.stats,
         "start_goal_pairs": problem.start_goal.len(),
+        "stranded": problem.stranded_endpoints().iter().map(|(m, pairs)| json!({
+            "foliation": problem.foliation(m.foliation).name,
+            "co_parameter": m.co_parameter,
+            "pairs": pairs,
+        })).collect::<Vec<_>>(),
         "start_goal": problem.start_goal.iter().map(|(s, g)| [s.manifold.co_parameter, g.manifold.co_parameter]).collect::<Vec<_>>(),
         "out": out.map(|p| p.display().to_string()),
     });
@@ -1129,9 +1137,38 @@ fn task_command(cmd: TaskCommand) -> Result<()> {
             problem.stats.time_s,
             problem.stats.placements_dropped
         );
+        for line in stranded_warnings(&problem) {
+            s += &format!("\n  {line}");
+        }
         s
     });
     Ok(())
+}
+
+/// One warning line per start or goal manifold no way leaves (`Problem::stranded_endpoints`).
+fn stranded_warnings(problem: &foliated::foliation::Problem) -> Vec<String> {
+    problem
+        .stranded_endpoints()
+        .into_iter()
+        .map(|(m, pairs)| {
+            let count = problem.intersections_of(m).count();
+            format!(
+                "warning: {} #{} (a start or goal of {pairs} of the {} start/goal pairs) cannot be \
+                 left: {}; those queries most likely have no solution",
+                problem.foliation(m.foliation).name,
+                m.co_parameter,
+                problem.start_goal.len(),
+                if count == 0 {
+                    "no intersection touches it".to_owned()
+                } else {
+                    format!(
+                        "each of its {count} intersection(s) leads into a grasp manifold where no \
+                         other intersection is on its IK branch"
+                    )
+                }
+            )
+        })
+        .collect()
 }
 
 fn demo(args: DemoArgs) -> Result<()> {

@@ -175,6 +175,29 @@ impl Problem {
         dead
     }
 
+    /// The start and goal manifolds of [`start_goal`](Problem::start_goal) that no way leaves:
+    /// every intersection touching one is a [dead end](Problem::dead_ends) on its other side (or it
+    /// has none), so a query that starts or ends there most likely has no solution (branches the
+    /// generator could not join are, in a thin grasp manifold, usually separate pieces of it). A
+    /// generation matter (too few grasps or attempts reach the placement on a branch its grasps
+    /// share), reported by `task show` and `plan`. Each manifold once, with the number of pairs it
+    /// is in, sorted.
+    pub fn stranded_endpoints(&self) -> Vec<(ManifoldId, usize)> {
+        let dead = self.dead_ends();
+        let mut stranded: std::collections::BTreeMap<ManifoldId, usize> = Default::default();
+        for (s, g) in &self.start_goal {
+            if s.manifold == g.manifold {
+                continue;
+            }
+            for m in [s.manifold, g.manifold] {
+                if self.intersections_of(m).all(|(x, _)| dead[x]) {
+                    *stranded.entry(m).or_default() += 1;
+                }
+            }
+        }
+        stranded.into_iter().collect()
+    }
+
     /// Writes the problem as JSON.
     pub fn to_json(&self) -> String {
         serde_json::to_string(self).unwrap_or_default()
