@@ -634,7 +634,23 @@ fn a_goal_search_stopped_at_a_manifolds_nodes_agrees_with_the_full_search_where_
     let mut checked = 0;
     for here in (0..manifolds).step_by(5) {
         let list: Vec<usize> = (here * k..(here + 1) * k).collect();
-        let part = ShortestPaths::crossing(&g, &w, &p, t, &|_| true, &|_| true, Stop::AllOf(&list));
+        // Stopped once every node of the manifold is settled.
+        let mut left: std::collections::HashSet<usize> = list.iter().copied().collect();
+        let mut all_settled = |u: usize, key: f64, dist: &[f64], settled: &[bool]| {
+            assert_eq!(key, dist[u]);
+            assert!(settled[u] && dist[u].is_finite());
+            left.remove(&u);
+            left.is_empty()
+        };
+        let part = ShortestPaths::crossing(
+            &g,
+            &w,
+            &p,
+            t,
+            &|_| true,
+            &|_| true,
+            Stop::When(&mut all_settled),
+        );
         let far = list
             .iter()
             .map(|&u| full.dist[u])

@@ -1,7 +1,7 @@
 //! FoliatedRepMap and its Atlas and Dynamic-roadmap variants (paper Sec. V-A to V-C), composed
 //! from the plain data and free functions of [`crate::repmap`].
 
-use std::collections::HashMap;
+use std::collections::{BinaryHeap, HashMap};
 use std::time::Instant;
 
 use super::{MotionTask, TaskGoal, TaskPlanner};
@@ -10,7 +10,7 @@ use crate::gmm::Gmm;
 use crate::motion::{MotionResult, Outcome, SampleStatus, SpaceKind, Stage};
 use crate::repmap::dynamic::SubRoadmap;
 use crate::repmap::guidance::{build_guidance, Atlases};
-use crate::repmap::leads::{shortest_lead, ShortestPaths, Stop};
+use crate::repmap::leads::{shortest_lead, Item, ShortestPaths, Stop};
 use crate::repmap::weights::{apply_failure, apply_update, beta_of, count_samples};
 use crate::repmap::{NodeWeights, RepMapParams, TaskGraph};
 
@@ -29,6 +29,101 @@ fn thin(problem: &Problem, m: crate::foliation::ManifoldId) -> bool {
                 .iter()
                 .all(|a| !matches!(a, AxisKind::Band(t) if *t > ATLAS_MAX_BAND))
     })
+}
+
+/// Which exits of a motion task's manifold count towards ending its goal search ([`ExitWatch`]).
+struct ExitRule<'a> {
+    /// Candidates the task keeps at most ([`RepMapParams::max_goals`]).
+    need: usize,
+    /// Whether the exit through intersection `x` may be a candidate (not the entry; joined to it;
+    /// not back into a manifold of this attempt).
+    counts: Box<dyn Fn(usize) -> bool + 'a>,
+}
+
+/// Ends a motion task's goal search once its cheapest candidates are known. An exit u → v of the
+/// task's manifold (u reachable from the task's node s inside it) costs within(u) + edge(u, v) +
+/// d(v); the search from the goal settles nodes in the order of their key, d plus the heuristic
+/// toward the task's manifold ([`RepMap::hops_toward`], at most the edge's cost at v), so an exit
+/// whose v is settled later costs at least the key settled then. Once [`ExitRule::need`] exits
+/// that count and cost less than that key are downhill (d(u) > d(v): exact for a settled u, and an
+/// unsettled u is at least that far), they are the task's candidates, with exact costs, as a full
+/// search would give them: the search need not settle the rest of the roadmap.
+struct ExitWatch<'a> {
+    /// Per far node v: (near node u, intersection, within(u) + edge(u, v)).
+    exits: HashMap<usize, Vec<(usize, usize, f64)>>,
+    /// Exits whose v is settled, by cost: (cost, index into `found`).
+    pending: BinaryHeap<Item>,
+    /// (u, v, intersection) of the exits found.
+    found: Vec<(usize, usize, usize)>,
+    rule: &'a ExitRule<'a>,
+    /// Exits known to be downhill candidates.
+    known: usize,
+    /// The cheapest exit found: d(s) once the search has stopped.
+    best: f64,
+}
+
+impl<'a> ExitWatch<'a> {
+    fn new(
+        p: &RepMap,
+        s: usize,
+        here: usize,
+        crossable: &dyn Fn(usize) -> bool,
+        rule: &'a ExitRule<'a>,
+    ) -> ExitWatch<'a> {
+        let k = p.graph.k;
+        let in_m = move |n: usize| n / k == here;
+        let within = ShortestPaths::new(&p.graph, &p.weights, &p.params, s, &in_m, None);
+        let mut exits: HashMap<usize, Vec<(usize, usize, f64)>> = HashMap::new();
+        for u in here * k..(here + 1) * k {
+            let (Some(list), true) = (p.graph.crossings.get(&u), within.dist[u].is_finite()) else {
+                continue;
+            };
+            for &(v, x) in list.iter().filter(|(_, x)| crossable(*x)) {
+                let edge = p.weights.get(u)
+                    + p.weights.get(v)
+                    + p.params.intersection_cost
+                    + p.weights.crossing(x);
+                exits
+                    .entry(v)
+                    .or_default()
+                    .push((u, x, within.dist[u] + edge));
+            }
+        }
+        ExitWatch {
+            exits,
+            pending: BinaryHeap::new(),
+            found: Vec::new(),
+            rule,
+            known: 0,
+            best: f64::INFINITY,
+        }
+    }
+
+    /// Told that the goal search settled node `v` at `key` (its distance plus the heuristic,
+    /// which at v, next to the task's manifold, is at most the cost of the exit's edge); whether
+    /// it may stop.
+    fn visit(&mut self, key: f64, dist: &[f64], settled: &[bool], v: usize) -> bool {
+        let d = dist[v];
+        while let Some(&Item(cost, i)) = self.pending.peek() {
+            if cost >= key {
+                break;
+            }
+            self.pending.pop();
+            let (u, w, x) = self.found[i];
+            if (self.rule.counts)(x) && (!settled[u] || dist[u] > dist[w]) {
+                self.known += 1;
+            }
+        }
+        if self.known >= self.rule.need {
+            return true;
+        }
+        for &(u, x, c) in self.exits.get(&v).into_iter().flatten() {
+            self.best = self.best.min(c + d);
+            self.pending.push(Item(c + d, self.found.len()));
+            self.found.push((u, v, x));
+        }
+        false
+    }
 }
 
 /// A FoliatedRepMap planner (`atlas`: Sec. V-B; `dynamic`: Sec. V-C).
@@ -58,6 +153,11 @@ pub struct RepMap {
     timeouts_in: HashMap<ManifoldId, u32>,
     /// Timed-out motion tasks per foliation in this query.
     timeouts_of: HashMap<FoliationId, u32>,
+    /// Settle every node in a motion task's goal search instead of stopping at its candidates
+    /// ([`ExitWatch`]), without a heuristic; only the tests set it, to compare the two.
+    full_search: bool,
+    /// Per manifold index: the manifolds an intersection joins it to.
+    neighbours: Vec<Vec<u32>>,
 }
 
 impl RepMap {
@@ -71,6 +171,16 @@ impl RepMap {
         dynamic: bool,
     ) -> RepMap {
         let graph = TaskGraph::new(problem, gmm);
+        let mut neighbours = vec![Vec::new(); graph.len() / graph.k.max(1)];
+        for x in &problem.intersections {
+            let (a, b) = (graph.manifold_index(x.a), graph.manifold_index(x.b));
+            neighbours[a].push(b as u32);
+            neighbours[b].push(a as u32);
+        }
+        for list in &mut neighbours {
+            list.sort_unstable();
+            list.dedup();
+        }
         RepMap {
             name,
             weights: NodeWeights::new(graph.len(), atlas),
@@ -89,7 +199,37 @@ impl RepMap {
             timeouts_in: HashMap::new(),
             timeouts_of: HashMap::new(),
             routes: Vec::new(),
+            full_search: false,
+            neighbours,
         }
+    }
+
+    /// The goal search's heuristic toward manifold `here` (A*, [`ShortestPaths::toward`]): per
+    /// manifold, the fewest intersections between it and `here` times the cost of crossing one
+    /// (∞ where none leads). Every crossing costs at least that and a move inside a manifold
+    /// changes nothing, so it is consistent: the distances stay exact.
+    fn hops_toward(&self, here: usize) -> Vec<f64> {
+        let mut hops = vec![u32::MAX; self.neighbours.len()];
+        let mut queue = std::collections::VecDeque::from([here]);
+        hops[here] = 0;
+        while let Some(a) = queue.pop_front() {
+            for &b in &self.neighbours[a] {
+                if hops[b as usize] == u32::MAX {
+                    hops[b as usize] = hops[a] + 1;
+                    queue.push_back(b as usize);
+                }
+            }
+        }
+        let c = self.params.intersection_cost.max(0.0);
+        hops.iter()
+            .map(|&n| {
+                if n == u32::MAX {
+                    f64::INFINITY
+                } else {
+                    c * f64::from(n)
+                }
+            })
+            .collect()
     }
 
     /// Whether the query's deadline has passed (checked between roadmap searches).
@@ -128,16 +268,17 @@ impl RepMap {
 
     /// Distances to goal node `t` over the (dynamic) roadmap, every node of manifold `here` allowed,
     /// crossing only the intersections `crossable` admits; grows the dynamic sub-roadmap while
-    /// the current node `s` cannot reach `t`. `None` when it still cannot. The search ends once
-    /// the nodes `settle` (with `s`) are settled ([`Stop::AllOf`]): exact for them and for every
-    /// node nearer the goal than one of them, which is all a motion task's candidates need.
+    /// the current node `s` cannot reach `t`. `None` when it still cannot. With `exits`, the
+    /// search ends once they are settled ([`ExitWatch`]): exact for the motion task's cheapest
+    /// candidates and every node nearer the goal, which is all the task needs; without, once `s`
+    /// is settled.
     fn goal_distances(
         &mut self,
         s: usize,
         t: usize,
         here: usize,
         crossable: &dyn Fn(usize) -> bool,
-        settle: &[usize],
+        exits: Option<&ExitRule<'_>>,
     ) -> Option<ShortestPaths> {
         let k = self.graph.k;
         for round in 0..64 {
@@ -146,32 +287,60 @@ impl RepMap {
             }
             let sub = self.sub.as_ref().map(|x| &x.2);
             let allowed = |n: usize| n / k == here || sub.is_none_or(|r| r.contains(n));
+            let h = if self.full_search {
+                Vec::new()
+            } else {
+                self.hops_toward(here)
+            };
+            // The goal search, and the cost of the cheapest path from `s` it found.
             let search = |allowed: &dyn Fn(usize) -> bool| {
-                ShortestPaths::crossing(
+                let Some(rule) = exits.filter(|_| !self.full_search) else {
+                    let paths = ShortestPaths::toward(
+                        &self.graph,
+                        &self.weights,
+                        &self.params,
+                        t,
+                        allowed,
+                        crossable,
+                        &h,
+                        if self.full_search {
+                            Stop::Never
+                        } else {
+                            Stop::At(s)
+                        },
+                    );
+                    let d = paths.dist[s];
+                    return (paths, d);
+                };
+                let mut watch = ExitWatch::new(self, s, here, crossable, rule);
+                let mut visit = |v: usize, key: f64, dist: &[f64], settled: &[bool]| {
+                    watch.visit(key, dist, settled, v)
+                };
+                let paths = ShortestPaths::toward(
                     &self.graph,
                     &self.weights,
                     &self.params,
                     t,
                     allowed,
                     crossable,
-                    Stop::AllOf(settle),
-                )
+                    &h,
+                    Stop::When(&mut visit),
+                );
+                let d = watch.best.min(paths.dist[s]);
+                (paths, d)
             };
-            let paths = search(&allowed);
+            let (paths, cost) = search(&allowed);
             // Growing the sub-roadmap cannot join what the whole roadmap does not: asked once, on
             // the first miss, so an unreachable goal costs one more search, not a growth to the
             // whole roadmap.
-            if round == 0
-                && sub.is_some()
-                && !paths.dist[s].is_finite()
-                && !search(&|_| true).dist[s].is_finite()
+            if round == 0 && sub.is_some() && !cost.is_finite() && !search(&|_| true).1.is_finite()
             {
                 return None;
             }
             // Sec. V-C: a costly (or missing) path grows the sub-roadmap; only a missing one is
             // searched again.
-            let grew = self.grow_for(paths.dist[s]);
-            if paths.dist[s].is_finite() {
+            let grew = self.grow_for(cost);
+            if cost.is_finite() {
                 return Some(paths);
             }
             if !grew {
@@ -218,25 +387,39 @@ impl RepMap {
             })
             .collect();
         let joined = |x: usize| crossable[x];
-        // The candidates below read the goal distances of the nodes of this manifold that `s`
-        // reaches, and of nodes nearer the goal than those: the goal search may stop once those
-        // are settled. Which nodes `s` reaches does not depend on the weights (only their
-        // distances do), so a first search finds them before `goal_distances` may grow the
-        // sub-roadmap (which clears the weights of the nodes it adds).
-        let settle: Vec<usize> = if m == goal.manifold {
-            vec![s]
+        // Not back into a manifold this attempt has passed through: the distances assume a thin
+        // manifold connected across its pieces, so following them can go round in a cycle of
+        // short motions (unless every candidate goes back).
+        let back: Vec<bool> = self
+            .problem
+            .intersections
+            .iter()
+            .map(|i| {
+                (i.a == m || i.b == m) && self.visited.contains(if i.a == m { &i.b } else { &i.a })
+            })
+            .collect();
+        let back = |x: usize| back[x];
+        let to_goal = if m == goal.manifold {
+            self.goal_distances(s, t, here, &joined, None)
+                .map(|p| (p, aware))
         } else {
-            let reach =
-                ShortestPaths::new(&self.graph, &self.weights, &self.params, s, &in_m, None);
-            (here * k..(here + 1) * k)
-                .filter(|&u| u == s || reach.dist[u].is_finite())
-                .collect()
+            let need = self.params.max_goals.max(1);
+            let rule = |filtered: bool| ExitRule {
+                need,
+                counts: Box::new(move |x: usize| {
+                    Some(x) != entry && (!filtered || joined(x)) && (!aware || !back(x))
+                }),
+            };
+            let (strict, loose) = (rule(aware), rule(false));
+            match self.goal_distances(s, t, here, &joined, Some(&strict)) {
+                Some(p) => Some((p, aware)),
+                None if aware => self
+                    .goal_distances(s, t, here, &|_| true, Some(&loose))
+                    .map(|p| (p, false)),
+                None => None,
+            }
         };
-        let (to_goal, filtered) = match self.goal_distances(s, t, here, &joined, &settle) {
-            Some(p) => (p, aware),
-            None if aware => (self.goal_distances(s, t, here, &|_| true, &settle)?, false),
-            None => return None,
-        };
+        let (to_goal, filtered) = to_goal?;
         let within = ShortestPaths::new(
             &self.graph,
             &self.weights,
@@ -276,15 +459,8 @@ impl RepMap {
                 candidates.push((within.dist[u] + edge + dv, u, x));
             }
         }
-        // Not back into a manifold this attempt has passed through: the distances assume a thin
-        // manifold connected across its pieces, so following them can go round in a cycle of
-        // short motions (unless every candidate goes back).
-        let back = |c: &(f64, usize, usize)| {
-            let i = &self.problem.intersections[c.2];
-            self.visited.contains(&if i.a == m { i.b } else { i.a })
-        };
-        if aware && candidates.iter().any(|c| !back(c)) {
-            candidates.retain(|c| !back(c));
+        if aware && candidates.iter().any(|c| !back(c.2)) {
+            candidates.retain(|c| !back(c.2));
         }
         candidates.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.2.cmp(&b.2)));
         if std::env::var_os("FOLIATED_TRACE").is_some() {
@@ -567,5 +743,105 @@ impl TaskPlanner for RepMap {
     fn roadmap_size(&self) -> (usize, usize) {
         let total = self.graph.len();
         (self.sub.as_ref().map_or(total, |x| x.2.size()), total)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::repmap::weights::StageCounts;
+    use rand::{Rng, SeedableRng};
+
+    /// The goal search stopped by [`ExitWatch`] gives every motion task the goals and route costs
+    /// of the full search: on Fetch slide_cup, from the start manifolds and from the grasp
+    /// manifolds behind their intersections, under uneven weights (random Eq. 1 updates and
+    /// charged crossings), with one, three and every candidate kept, branch-aware or not.
+    #[test]
+    fn a_goal_search_stopped_at_the_candidates_gives_the_tasks_of_the_full_search() {
+        let robot = crate::world::Robot::resolve("fetch", None).unwrap();
+        let source = crate::tasks::TaskSource::resolve("fetch", "slide_cup").unwrap();
+        let (problem, _) = crate::tasks::load_problem(&robot, &source, 0, true).unwrap();
+        let gmm = crate::data::load_gmm("fetch", None).unwrap();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let mut compared = 0;
+        for (max_goals, aware) in [(1, true), (3, true), (100, false)] {
+            let params = RepMapParams {
+                max_goals,
+                branch_aware: aware,
+                ..RepMapParams::for_robot("fetch")
+            };
+            let mut fast = RepMap::new("repmap", &problem, &gmm, &params, false, false);
+            let mut full = RepMap::new("repmap", &problem, &gmm, &params, false, false);
+            full.full_search = true;
+            for _ in 0..200 {
+                // Either side of a random intersection: placement and grasp manifolds.
+                let x = &problem.intersections[rng.gen_range(0..problem.intersections.len())];
+                let m = if rng.gen_bool(0.5) { x.a } else { x.b };
+                let counts = StageCounts {
+                    by_component: (0..5)
+                        .map(|_| {
+                            let n = [
+                                rng.gen_range(0..50),
+                                rng.gen_range(0..5),
+                                0,
+                                rng.gen_range(0..20),
+                                0,
+                            ];
+                            (rng.gen_range(0..fast.graph.k), n)
+                        })
+                        .collect(),
+                };
+                for p in [&mut fast, &mut full] {
+                    apply_update(
+                        &mut p.weights,
+                        &p.graph,
+                        &problem,
+                        m,
+                        &counts,
+                        &StageCounts::default(),
+                        &params,
+                        &|_| true,
+                    );
+                }
+                let x = rng.gen_range(0..problem.intersections.len());
+                let c = rng.gen_range(0.0..3.0);
+                fast.weights.charge_crossing(x, c);
+                full.weights.charge_crossing(x, c);
+            }
+            for (start, goal) in problem.start_goal.iter().take(8) {
+                let goals = |t: &Option<MotionTask>| {
+                    t.as_ref()
+                        .map(|t| t.goals.iter().map(|g| g.exit).collect::<Vec<_>>())
+                };
+                let (a, b) = (
+                    fast.next_task(start, None, goal),
+                    full.next_task(start, None, goal),
+                );
+                assert_eq!(goals(&a), goals(&b), "from the start {:?}", start.manifold);
+                assert_eq!(fast.routes, full.routes);
+                compared += 1;
+                // Behind each intersection of the start manifold, in the grasp manifold.
+                for (x, m) in problem
+                    .intersections_of(start.manifold)
+                    .take(6)
+                    .collect::<Vec<_>>()
+                {
+                    let here = Endpoint {
+                        manifold: m,
+                        q: problem.intersections[x].q.clone(),
+                    };
+                    let (a, b) = (
+                        fast.next_task(&here, Some(x), goal),
+                        full.next_task(&here, Some(x), goal),
+                    );
+                    assert_eq!(goals(&a), goals(&b), "in {m:?} behind x{x}");
+                    assert_eq!(fast.routes, full.routes, "in {m:?} behind x{x}");
+                    compared += usize::from(a.is_some());
+                    fast.visited.pop();
+                    full.visited.pop();
+                }
+            }
+        }
+        assert!(compared > 60, "only {compared} tasks compared");
     }
 }

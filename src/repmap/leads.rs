@@ -32,19 +32,22 @@ pub struct LeadStep {
     pub via: Option<usize>,
 }
 
+/// Told of each node a search settles: (node, key, distances, settled); `true` ends the search
+/// ([`Stop::When`]).
+pub type OnSettle<'a> = dyn FnMut(usize, f64, &[f64], &[bool]) -> bool + 'a;
+
 /// When a shortest-path search may end before it has settled every node it can reach.
-#[derive(Debug, Clone, Copy)]
 pub enum Stop<'a> {
     /// Settle every reachable node.
     Never,
     /// Once this node is settled.
     At(usize),
-    /// Once every node of the list is settled (one that cannot be reached keeps the search going
-    /// to the end). Every node strictly nearer the source than the farthest of the list is then
-    /// settled too, with its exact distance; any other node holds an upper bound of its distance
-    /// or ∞. Enough to compare a listed node u with any node v by `d(u) > d(v)`: when it holds,
-    /// v is settled.
-    AllOf(&'a [usize]),
+    /// Asked at every node the search settles, before it is expanded: `f(node, key, dist,
+    /// settled)`, with `key` the node's distance plus its heuristic (the distance without one:
+    /// no later node has a smaller key), `dist` the distances so far (exact for the settled
+    /// nodes, upper bounds or ∞ for the others) and `settled` which nodes are; `true` ends the
+    /// search.
+    When(&'a mut OnSettle<'a>),
 }
 
 /// Weighted shortest paths from `source` (Dijkstra). Edge cost = w(u) + w(v) + the edge's base
@@ -87,35 +90,49 @@ impl ShortestPaths {
         crossable: &dyn Fn(usize) -> bool,
         stop: Stop<'_>,
     ) -> ShortestPaths {
+        ShortestPaths::toward(g, w, p, source, allowed, crossable, &[], stop)
+    }
+
+    /// [`ShortestPaths::crossing`] settling nodes in the order of distance + `h` (A*), `h` given
+    /// per manifold index (node / k; empty = 0 everywhere; ∞ = never entered). With `h`
+    /// consistent (|h(a) − h(b)| ≤ the cost of every edge a–b), every settled node's distance is
+    /// exact, as without it; a node is settled earlier the nearer its manifold to where `h`
+    /// points, so a search for one target settles fewer nodes.
+    #[allow(clippy::too_many_arguments)]
+    pub fn toward(
+        g: &TaskGraph,
+        w: &NodeWeights,
+        p: &RepMapParams,
+        source: usize,
+        allowed: &dyn Fn(usize) -> bool,
+        crossable: &dyn Fn(usize) -> bool,
+        h: &[f64],
+        stop: Stop<'_>,
+    ) -> ShortestPaths {
         let n = g.len();
+        let k = g.k.max(1);
+        let h = |v: usize| h.get(v / k).copied().unwrap_or(0.0);
         let mut dist = vec![f64::INFINITY; n];
         let mut prev: Vec<(u32, u32)> = vec![(u32::MAX, u32::MAX); n];
+        let mut settled = vec![false; n];
         let mut heap = BinaryHeap::new();
-        // Stop::AllOf: the listed nodes not settled yet.
-        let mut wanted = vec![false; if matches!(stop, Stop::AllOf(_)) { n } else { 0 }];
-        let mut remaining = 0usize;
-        if let Stop::AllOf(list) = stop {
-            for &x in list.iter().filter(|&&x| x < n) {
-                remaining += usize::from(!wanted[x]);
-                wanted[x] = true;
-            }
-        }
+        let mut stop = stop;
         dist[source] = 0.0;
-        heap.push(Item(0.0, source));
-        while let Some(Item(d, u)) = heap.pop() {
-            if matches!(stop, Stop::At(x) if x == u) {
-                break;
-            }
-            if d > dist[u] {
+        heap.push(Item(h(source), source));
+        while let Some(Item(key, u)) = heap.pop() {
+            if settled[u] {
                 continue;
             }
-            if remaining > 0 && wanted[u] {
-                wanted[u] = false;
-                remaining -= 1;
-                if remaining == 0 {
-                    break;
-                }
+            settled[u] = true;
+            let done = match &mut stop {
+                Stop::Never => false,
+                Stop::At(x) => *x == u,
+                Stop::When(f) => f(u, key, &dist, &settled),
+            };
+            if done {
+                break;
             }
+            let d = dist[u];
             let wu = w.get(u);
             g.for_each_neighbour(u, |v, e| {
                 if !allowed(v) {
@@ -129,10 +146,11 @@ impl ShortestPaths {
                     Edge::Intersection { .. } => return,
                 };
                 let nd = d + wu + w.get(v) + base;
-                if nd < dist[v] {
+                let hv = h(v);
+                if nd < dist[v] && hv.is_finite() {
                     dist[v] = nd;
                     prev[v] = (u as u32, via);
-                    heap.push(Item(nd, v));
+                    heap.push(Item(nd + hv, v));
                 }
             });
         }
