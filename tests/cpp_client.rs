@@ -1,12 +1,14 @@
-//! The C++ clients of `tests/cpp/`, built with CMake as an outside project builds them: the source-tree
-//! package (`-DFoliated_DIR=<repo>/cmake`), the same under AddressSanitizer and LeakSanitizer (and the C
+//! The C++ clients of `tests/cpp/` and the examples of `examples/` (which `tests/cpp/CMakeLists.txt`
+//! adds), built with CMake as an outside project builds them: the source-tree package
+//! (`-DFoliated_DIR=<repo>/cmake`), the same under AddressSanitizer and LeakSanitizer (and the C
 //! misuse program `capi_misuse.c` under UndefinedBehaviorSanitizer too), the
 //! installed package (`cmake -DPREFIX=... -P cmake/install.cmake`), and OMPL's benchmark database
-//! holding both `foliated bench`'s and `atlas_guided`'s experiments.
+//! holding both `foliated bench`'s and `atlas_guided`'s experiments, and the examples' benchmark.
 //!
 //! They link `target/release/libfoliated.{so,a}`, which `cargo test` does not build: run
 //! `cargo build --release --lib` first (`./run test` does). Work directories live under
-//! `target/cpp-client/`, one per configuration, recreated by each run.
+//! `target/cpp-client/`, one per configuration, recreated by each run. CMake builds with 2 jobs,
+//! or with `CMAKE_BUILD_PARALLEL_LEVEL` jobs when that is set.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -67,6 +69,27 @@ fn check(cmd: &mut Command) -> Ran {
     run(cmd).unwrap_or_else(|e| panic!("{e}"))
 }
 
+/// `cmake --build` options: 2 jobs, unless `CMAKE_BUILD_PARALLEL_LEVEL` (which cmake reads when no
+/// `--parallel` is given) says how many.
+fn parallel() -> Vec<&'static str> {
+    if std::env::var_os("CMAKE_BUILD_PARALLEL_LEVEL").is_some() {
+        Vec::new()
+    } else {
+        vec!["--parallel", "2"]
+    }
+}
+
+/// Builds `target` of the configured CMake project in `build`.
+fn build_target(build: &Path, target: &str) {
+    check(
+        Command::new("cmake")
+            .arg("--build")
+            .arg(build)
+            .args(["--target", target])
+            .args(parallel()),
+    );
+}
+
 /// Configures `tests/cpp` into `build` with `options`, then builds every example.
 fn configure_and_build(build: &Path, options: &[String]) -> Result<String, String> {
     let configured = run(Command::new("cmake")
@@ -78,7 +101,7 @@ fn configure_and_build(build: &Path, options: &[String]) -> Result<String, Strin
     let built = run(Command::new("cmake")
         .arg("--build")
         .arg(build)
-        .args(["--parallel", "2"]))?;
+        .args(parallel()))?;
     Ok(configured.log + &built.log)
 }
 
@@ -114,6 +137,18 @@ fn ctest(build: &Path, env: &[(&str, &str)]) -> String {
 /// Runs `sqlite3 db sql`, returning what it printed.
 fn sqlite(db: &Path, sql: &str) -> String {
     check(Command::new("sqlite3").arg(db).arg(sql)).stdout
+}
+
+/// The numbers after the name in the row of `table` (sqlite3's `name|n|n|...` lines) for OMPL's
+/// planner `geometric_<planner>`; panics, showing `table`, when there is no such row.
+fn planner_row(table: &str, planner: &str) -> Vec<u64> {
+    table
+        .lines()
+        .find_map(|l| l.strip_prefix(&format!("geometric_{planner}|")))
+        .unwrap_or_else(|| panic!("no runs of {planner}:\n{table}"))
+        .split('|')
+        .map(|v| v.trim().parse().unwrap_or_else(|_| panic!("{table}")))
+        .collect()
 }
 
 #[test]
@@ -243,6 +278,59 @@ fn source_tree_package_builds_and_runs() {
     }
 }
 
+#[test]
+fn examples_benchmark_loads_into_the_ompl_database() {
+    let build = normal_build();
+    // ctest ran examples/planner_benchmark (source_tree_package_builds_and_runs); run it again here so
+    // that this test does not depend on another's order.
+    let dir = fresh("examples-benchmark");
+    let log = dir.join("foliated_benchmark.log");
+    let out = check(
+        Command::new(build.join("examples/example_planner_benchmark"))
+            .args(["--runs", "4", "--time", "5", "--output"])
+            .arg(&log),
+    );
+    let db = dir.join("results.db");
+    check(
+        Command::new("ompl_benchmark_statistics")
+            .arg(&log)
+            .arg("-d")
+            .arg(&db),
+    );
+    let runs = sqlite(
+        &db,
+        "SELECT p.name, COUNT(r.id), SUM(r.solved), SUM(r.correct_segments), MIN(r.guided_samples) \
+         FROM runs r JOIN plannerConfigs p ON p.id = r.plannerid GROUP BY p.name ORDER BY p.name;",
+    );
+    let experiment = sqlite(&db, "SELECT name FROM experiments;");
+    assert_eq!(
+        experiment.trim(),
+        "foliated_two_spheres_planners",
+        "{}",
+        out.log
+    );
+    for planner in [
+        "FoliatedRepMap",
+        "FoliatedRepMapDynamic",
+        "FoliatedRepMapAtlas",
+        "FoliatedRepMapAtlasDynamic",
+        "MTG",
+        "ALEF",
+    ] {
+        // planner|runs|solved|correct|guided
+        let [count, solved, correct, guided] = planner_row(&runs, planner)[..] else {
+            panic!("{runs}")
+        };
+        assert_eq!(count, 4, "{planner}: runs\n{runs}");
+        assert!(solved >= 3, "{planner}: solved {solved} of 4\n{runs}");
+        assert_eq!(
+            correct, solved,
+            "{planner}: a solved run's segments failed the check\n{runs}"
+        );
+        assert!(guided > 0, "{planner}: a run without guided draws\n{runs}");
+    }
+}
+
 /// The dynamic symbols an ELF file defines (`nm -D --defined-only`), one name a line.
 fn dynamic_symbols(file: &Path) -> Vec<String> {
     check(Command::new("nm").args(["-D", "--defined-only"]).arg(file))
@@ -277,12 +365,7 @@ fn static_library_links_without_replacing_libompl_code() {
             .arg(source_tree_package())
             .arg("-DFOLIATED_USE_STATIC=ON"),
     );
-    check(Command::new("cmake").arg("--build").arg(&build).args([
-        "--target",
-        "static_projection",
-        "--parallel",
-        "2",
-    ]));
+    build_target(&build, "static_projection");
     let exe = build.join("static_projection");
     let eigen: Vec<String> = dynamic_symbols(&exe)
         .into_iter()
@@ -399,12 +482,7 @@ fn installed_package_builds_and_runs() {
         cache.contains(&found),
         "the package should be found in the prefix ({found})"
     );
-    check(Command::new("cmake").arg("--build").arg(&build).args([
-        "--target",
-        "atlas_guided",
-        "--parallel",
-        "2",
-    ]));
+    build_target(&build, "atlas_guided");
     let link = std::fs::read_to_string(build.join("CMakeFiles/atlas_guided.dir/link.txt"))
         .unwrap_or_default();
     assert!(
@@ -469,13 +547,7 @@ fn benchmark_database_holds_both_experiments() {
          GROUP BY p.name ORDER BY p.name;",
     );
     let row = |planner: &str| -> (u64, u64) {
-        let fields: Vec<u64> = guided
-            .lines()
-            .find_map(|l| l.strip_prefix(&format!("geometric_{planner}|")))
-            .unwrap_or_else(|| panic!("no runs of {planner}:\n{guided}"))
-            .split('|')
-            .map(|v| v.trim().parse().unwrap_or_else(|_| panic!("{guided}")))
-            .collect();
+        let fields = planner_row(&guided, planner);
         (fields[0], fields[1])
     };
     assert_eq!(

@@ -164,6 +164,16 @@ public:
         motion_.setPlannerAllocator(std::move(allocator));
     }
 
+    /** \brief The state space of every constrained motion task: the variant's choice (default; see
+        ManifoldMotion::Space::Variant: a problem built in C++ gets a ProjectedStateSpace from every variant),
+        or Projected or Atlas for every task of every variant. */
+    void setMotionSpace(ManifoldMotion::Space space) { motion_.setSpace(space); }
+    ManifoldMotion::Space getMotionSpace() const { return motion_.getSpace(); }
+
+    /** \brief Guided draws of every motion task since construction, by sampler call (sampleUniform,
+        sampleUniformNear, sampleGaussian): the guidance reaches whichever of them the motion planner uses. */
+    ManifoldMotion::GuidedSamples guidedSamples() const { return motion_.guidedSamples(); }
+
     void setMotionTime(double t)
     {
         if (!(t > 0.0) || !std::isfinite(t))

@@ -3,8 +3,10 @@
 #ifndef FOLIATED_GUIDED_STATE_SAMPLER_
 #define FOLIATED_GUIDED_STATE_SAMPLER_
 
+#include <ompl/base/SpaceInformation.h>
 #include <ompl/base/StateSampler.h>
 #include <ompl/base/StateSpace.h>
+#include <ompl/base/ValidStateSampler.h>
 #include <ompl/base/spaces/RealVectorStateSpace.h>
 #include <ompl/base/spaces/constraint/AtlasChart.h>
 #include <ompl/base/spaces/constraint/AtlasStateSpace.h>
@@ -14,6 +16,7 @@
 
 #include <Eigen/Core>
 #include <algorithm>
+#include <cmath>
 #include <cstddef>
 #include <functional>
 #include <memory>
@@ -99,8 +102,11 @@ public:
     projected) and reports the result. In an AtlasStateSpace the sampled state's owning chart is set as
     OMPL's AtlasStateSampler does.
 
-    sampleUniformNear() and sampleGaussian() are not guided: they delegate to the space's own sampler
-    (ambient sampler + projection, or the atlas sampler).
+    sampleUniformNear() and sampleGaussian() are guided too (KPIECE1, for one, calls only sampleUniformNear):
+    they draw from the source as sampleUniform() does and steer from the given state towards that draw, at
+    most the given distance (see each), then clamp to the ambient bounds and project as above. A steered
+    point that does not project onto the manifold gives the given state itself, as OMPL's AtlasStateSampler
+    does.
 
     Install it on a RealVectorStateSpace with \c setStateSamplerAllocator. A ConstrainedStateSpace wraps
     the ambient sampler (Projected) or ignores the allocator (Atlas), so use WithStateSampler for them.
@@ -123,30 +129,133 @@ public:
     /** \brief One guided sample (see the class description). Throws ompl::Exception when the source fails. */
     void sampleUniform(ompl::base::State *state) override;
 
-    /** \brief Not guided: the space's own sampler. */
+    /** \brief A guided sample within \a distance of \a near per coordinate (the box OMPL's
+        RealVectorStateSampler samples): a draw g of the source, mapped through its chart; the sample is g
+        when g lies in the box around \a near, otherwise the point where the segment from \a near to g
+        leaves the box. Then clamped to the ambient bounds and projected (a chart point is projected by the
+        constraint here: the steered point is no longer the drawn chart point). */
     void sampleUniformNear(ompl::base::State *state, const ompl::base::State *near, double distance) override;
 
-    /** \brief Not guided: the space's own sampler. */
+    /** \brief A guided sample around \a mean: as sampleUniformNear(), steering from \a mean towards a draw
+        of the source, by at most the length of an isotropic Gaussian step of standard deviation \a stdDev
+        per coordinate (drawn from this sampler's own generator, so the source's stream of draws is the same
+        whichever sampling call a planner makes). The direction comes from the guidance, the step's length
+        distribution from OMPL's contract. */
     void sampleGaussian(ompl::base::State *state, const ompl::base::State *mean, double stdDev) override;
 
     /** \brief Number of sampleUniform() calls so far. */
     std::size_t getSampleCount() const { return samples_; }
 
+    /** \brief Number of sampleUniformNear() calls so far (each one guided draw). */
+    std::size_t getNearSampleCount() const { return nearSamples_; }
+
+    /** \brief Number of sampleGaussian() calls so far (each one guided draw). */
+    std::size_t getGaussianSampleCount() const { return gaussianSamples_; }
+
 private:
     /** \brief The joint values (ambient coordinates) of \a state. */
     double *values(ompl::base::State *state) const;
+    const double *values(const ompl::base::State *state) const;
+
+    /** \brief One draw of the source into \a x (ambient coordinates), a chart point mapped through its
+        chart; that chart, or nullptr for a configuration. Throws ompl::Exception when the source fails. */
+    const TangentChart *drawInto(double *x);
+
+    /** \brief Reports the raw sample in \a state to the observer and, in a constrained space, projects it
+        unless it is on the manifold (through \a chart's psi when it has an atlas chart, otherwise the
+        constraint), reporting the result; sets an atlas state's chart. False when the projection failed. */
+    bool settle(ompl::base::State *state, const TangentChart *chart);
+
+    /** \brief The guided sample of sampleUniformNear() and sampleGaussian(): a draw steered from \a from by
+        at most \a reach, in the infinity norm (\a box) or the Euclidean one. */
+    void steered(ompl::base::State *state, const ompl::base::State *from, double reach, bool box);
 
     std::shared_ptr<GuidanceSource> source_;
     std::vector<TangentChart> charts_;
     std::shared_ptr<SampleObserver> observer_;
     const ompl::base::ConstrainedStateSpace *constrained_{nullptr};
     const ompl::base::AtlasStateSpace *atlas_{nullptr};
-    ompl::base::StateSamplerPtr fallback_;
     std::size_t n_{0};
     std::size_t k_{0};
+    /** \brief The ambient bounds (empty when the ambient space is not a RealVectorStateSpace). */
+    std::vector<double> low_, high_;
     Eigen::VectorXd u_;
     Eigen::VectorXd ru_;
     std::size_t samples_{0};
+    std::size_t nearSamples_{0};
+    std::size_t gaussianSamples_{0};
+};
+
+/** \brief A ValidStateSampler over a GuidedStateSampler, for planners that ask the space information for
+    valid samples (PRM, for one).
+
+    sample() and sampleNear() draw through the guided sampler's sampleUniform() and sampleUniformNear() until
+    a state is valid, within the bounds and, in a constrained space, on the manifold, at most getNrAttempts()
+    times (OMPL's default, 100). Not thread-safe, like the sampler. */
+class GuidedValidStateSampler : public ompl::base::ValidStateSampler
+{
+public:
+    /** \brief Draws through \a sampler, a sampler of \a si's space. Throws ompl::Exception when it is
+        null. */
+    GuidedValidStateSampler(const ompl::base::SpaceInformation *si,
+                            std::shared_ptr<GuidedStateSampler> sampler)
+        : ompl::base::ValidStateSampler(si), sampler_(std::move(sampler))
+    {
+        name_ = "guided";
+        if (!sampler_)
+            throw ompl::Exception("GuidedValidStateSampler: no guided sampler");
+        constrained_ = dynamic_cast<const ompl::base::ConstrainedStateSpace *>(si->getStateSpace().get());
+    }
+
+    /** \brief Draws through the state sampler of \a si (si->allocStateSampler()), which must be a
+        GuidedStateSampler (a WithStateSampler space whose allocator makes one); throws ompl::Exception
+        otherwise. As an allocator: \code
+        si->setValidStateSamplerAllocator([](const ompl::base::SpaceInformation *s)
+                                          { return std::make_shared<foliated::GuidedValidStateSampler>(s); });
+        \endcode */
+    explicit GuidedValidStateSampler(const ompl::base::SpaceInformation *si)
+        : GuidedValidStateSampler(si, std::dynamic_pointer_cast<GuidedStateSampler>(si->allocStateSampler()))
+    {
+    }
+
+    /** \brief A valid guided sample (GuidedStateSampler::sampleUniform); false after getNrAttempts() invalid
+        ones (\a state then holds the last). */
+    bool sample(ompl::base::State *state) override
+    {
+        for (unsigned int i = 0; i < attempts_; ++i)
+        {
+            sampler_->sampleUniform(state);
+            if (valid(state))
+                return true;
+        }
+        return false;
+    }
+
+    /** \brief A valid guided sample near \a near (GuidedStateSampler::sampleUniformNear); false after
+        getNrAttempts() invalid ones. */
+    bool sampleNear(ompl::base::State *state, const ompl::base::State *near, double distance) override
+    {
+        for (unsigned int i = 0; i < attempts_; ++i)
+        {
+            sampler_->sampleUniformNear(state, near, distance);
+            if (valid(state))
+                return true;
+        }
+        return false;
+    }
+
+    /** \brief The guided sampler it draws through (its counts include this sampler's draws). */
+    const GuidedStateSampler &getStateSampler() const { return *sampler_; }
+
+private:
+    bool valid(const ompl::base::State *state) const
+    {
+        return si_->satisfiesBounds(state) && si_->isValid(state) &&
+               (constrained_ == nullptr || constrained_->getConstraint()->isSatisfied(state));
+    }
+
+    std::shared_ptr<GuidedStateSampler> sampler_;
+    const ompl::base::ConstrainedStateSpace *constrained_{nullptr};
 };
 
 /** \brief The sampler hook of a WithStateSampler space, independent of its base class. */
@@ -222,15 +331,16 @@ inline GuidedStateSampler::GuidedStateSampler(const ompl::base::StateSpace *spac
     {
         n_ = constrained_->getAmbientDimension();
         k_ = constrained_->getManifoldDimension();
-        if (atlas_ != nullptr)
-            fallback_ = std::make_shared<ompl::base::AtlasStateSampler>(atlas_);
-        else if (const auto *projected = dynamic_cast<const ompl::base::ProjectedStateSpace *>(space))
-            fallback_ = std::make_shared<ompl::base::ProjectedStateSampler>(
-                projected, constrained_->getSpace()->allocDefaultStateSampler());
-        else
+        if (atlas_ == nullptr && dynamic_cast<const ompl::base::ProjectedStateSpace *>(space) == nullptr)
             throw ompl::Exception(
                 "GuidedStateSampler: constrained spaces other than Projected and Atlas are not "
                 "supported");
+        if (const auto *ambient =
+                dynamic_cast<const ompl::base::RealVectorStateSpace *>(constrained_->getSpace().get()))
+        {
+            low_ = ambient->getBounds().low;
+            high_ = ambient->getBounds().high;
+        }
     }
     else
     {
@@ -241,8 +351,8 @@ inline GuidedStateSampler::GuidedStateSampler(const ompl::base::StateSpace *spac
                 "ConstrainedStateSpace over one");
         n_ = rv->getDimension();
         k_ = n_;
-        // Not rv->allocDefaultStateSampler(): on a WithStateSampler space that would be this sampler again.
-        fallback_ = std::make_shared<ompl::base::RealVectorStateSampler>(rv);
+        low_ = rv->getBounds().low;
+        high_ = rv->getBounds().high;
     }
     for (const auto &c : charts_)
         if (static_cast<std::size_t>(c.origin.size()) != n_ ||
@@ -260,47 +370,59 @@ inline double *GuidedStateSampler::values(ompl::base::State *state) const
     return state->as<ompl::base::RealVectorStateSpace::StateType>()->values;
 }
 
-inline void GuidedStateSampler::sampleUniform(ompl::base::State *state)
+inline const double *GuidedStateSampler::values(const ompl::base::State *state) const
 {
-    ++samples_;
-    double *x = values(state);
+    if (constrained_ != nullptr)
+        return state->as<ompl::base::ConstrainedStateSpace::StateType>()->data();
+    return state->as<ompl::base::RealVectorStateSpace::StateType>()->values;
+}
+
+inline const TangentChart *GuidedStateSampler::drawInto(double *x)
+{
     const GuidedDraw d = source_->draw(x, n_, u_.data(), k_);
-    const TangentChart *chart = nullptr;
-    Eigen::Map<Eigen::VectorXd> xm(x, static_cast<Eigen::Index>(n_));
-    const auto u = u_.head(static_cast<Eigen::Index>(k_));
     switch (d.kind)
     {
         case GuidedDraw::Kind::Configuration:
-            break;
+            return nullptr;
         case GuidedDraw::Kind::ChartPoint:
+        {
             if (d.chart >= charts_.size())
                 throw ompl::Exception(
                     "GuidedStateSampler: the guidance drew from a chart that does not exist");
-            chart = &charts_[d.chart];
-            if (!chart->origin.allFinite())
+            const TangentChart &chart = charts_[d.chart];
+            if (!chart.origin.allFinite())
                 throw ompl::Exception(
                     "GuidedStateSampler: the guidance drew from a chart that could not be made");
-            xm.noalias() = chart->basis * u;  // q_t = q + Phi_q t (paper Sec. III-A)
-            xm += chart->origin;
-            break;
+            Eigen::Map<Eigen::VectorXd> xm(x, static_cast<Eigen::Index>(n_));
+            xm.noalias() = chart.basis * u_.head(static_cast<Eigen::Index>(k_));  // q_t = q + Phi_q t
+            xm += chart.origin;                                                   // (paper Sec. III-A)
+            return &chart;
+        }
         case GuidedDraw::Kind::Failed:
-            throw ompl::Exception("GuidedStateSampler: the guidance source could not draw (buffer sizes)");
+            break;
     }
+    throw ompl::Exception("GuidedStateSampler: the guidance source could not draw (buffer sizes)");
+}
+
+inline bool GuidedStateSampler::settle(ompl::base::State *state, const TangentChart *chart)
+{
+    double *x = values(state);
     if (constrained_ == nullptr)
     {
         if (observer_)
             observer_->raw(x, true);
-        return;
+        return true;
     }
+    Eigen::Map<Eigen::VectorXd> xm(x, static_cast<Eigen::Index>(n_));
     const auto &constraint = constrained_->getConstraint();
     const bool on_manifold = constraint->isSatisfied(xm);
     if (observer_)
         observer_->raw(x, on_manifold);
+    bool converged = true;
     if (!on_manifold)
     {
-        bool converged;
-        if (chart != nullptr && chart->atlas != nullptr)
-            converged = chart->atlas->psi(u, xm);  // projection orthogonal to the chart
+        if (chart != nullptr && chart->atlas != nullptr)  // projection orthogonal to the chart
+            converged = chart->atlas->psi(u_.head(static_cast<Eigen::Index>(k_)), xm);
         else
             converged = constraint->project(xm);
         if (observer_)
@@ -318,18 +440,51 @@ inline void GuidedStateSampler::sampleUniform(ompl::base::State *state)
         auto *astate = state->as<ompl::base::AtlasStateSpace::StateType>();
         astate->setChart(atlas_->owningChart(astate));
     }
+    return converged;
+}
+
+inline void GuidedStateSampler::sampleUniform(ompl::base::State *state)
+{
+    ++samples_;
+    settle(state, drawInto(values(state)));
+}
+
+inline void GuidedStateSampler::steered(ompl::base::State *state, const ompl::base::State *from, double reach,
+                                        bool box)
+{
+    double *x = values(state);
+    drawInto(x);
+    const auto N = static_cast<Eigen::Index>(n_);
+    Eigen::Map<Eigen::VectorXd> xm(x, N);
+    const Eigen::Map<const Eigen::VectorXd> f(values(from), N);
+    const double length = box ? (xm - f).lpNorm<Eigen::Infinity>() : (xm - f).norm();
+    if (length > reach)
+        xm = f + (reach / length) * (xm - f);
+    for (std::size_t j = 0; j < low_.size() && j < n_; ++j)
+        x[j] = std::min(std::max(x[j], low_[j]), high_[j]);
+    // A steered chart point is no longer the drawn point of its chart: the constraint projects it.
+    if (!settle(state, nullptr))
+        space_->copyState(state, from);
 }
 
 inline void GuidedStateSampler::sampleUniformNear(ompl::base::State *state, const ompl::base::State *near,
                                                   double distance)
 {
-    fallback_->sampleUniformNear(state, near, distance);
+    ++nearSamples_;
+    steered(state, near, distance, true);
 }
 
 inline void GuidedStateSampler::sampleGaussian(ompl::base::State *state, const ompl::base::State *mean,
                                                double stdDev)
 {
-    fallback_->sampleGaussian(state, mean, stdDev);
+    ++gaussianSamples_;
+    double squared = 0.0;
+    for (std::size_t j = 0; j < n_; ++j)
+    {
+        const double z = rng_.gaussian(0.0, stdDev);
+        squared += z * z;
+    }
+    steered(state, mean, std::sqrt(squared), false);
 }
 
 #if defined(__GNUC__) && !defined(__clang__)

@@ -252,11 +252,13 @@ inline std::string manifoldName(const foliated_manifold &m)
     FoliatedRepMap.
 
     Each task is planned in a ProjectedStateSpace, or an AtlasStateSpace when the task planner asks for an
-   atlas (the `repmap-atlas*` variants), over the joint bounds; or in the joint space itself for a manifold
-    declared free. The motion planner is RRT-Connect unless setPlannerAllocator() gives another OMPL planner
-    (KPIECE1, BiTRRT, PRM, ...). It samples through GuidedStateSampler from the task's guidance
-    (TaskGuidance), and every sample is reported with its status (TaskRecorder). Paths are interpolated and
-    every state re-checked (validity and constraint) before they are reported.
+    atlas (setSpace() overrides the choice), over the joint bounds; or in the joint space itself for a
+    manifold declared free. The motion planner is RRT-Connect unless setPlannerAllocator() gives another OMPL
+    planner (KPIECE1, BiTRRT, PRM, ...). It samples through GuidedStateSampler from the task's guidance
+    (TaskGuidance), whichever of sampleUniform, sampleUniformNear and sampleGaussian it calls, and through a
+    GuidedValidStateSampler when it asks for valid samples; every sample is reported with its status
+    (TaskRecorder). Paths are interpolated and every state re-checked (validity and constraint) before they
+    are reported.
 
     Misuse (a constraint of the wrong ambient dimension, a missing factory result, bounds of the wrong length)
     throws ompl::Exception out of solve(); a failed search is a failed motion task, not an error. */
@@ -268,6 +270,31 @@ public:
     /** \brief A manifold's validity checker for the space information of its motion task. */
     using ValidityFactory = std::function<ompl::base::StateValidityCheckerPtr(
         const ompl::base::SpaceInformationPtr &, const foliated_manifold &)>;
+
+    /** \brief The state space of a constrained motion task. */
+    enum class Space
+    {
+        /** \brief The task planner's choice per task (default). The `repmap-atlas*` variants ask for an
+            AtlasStateSpace in a manifold whose constraint the problem describes as thin (every constrained
+            axis an equality or a band of at most 0.05; the shipped tasks); a problem built through the C ABI
+            describes no constraint, so its tasks get a ProjectedStateSpace; the other variants always ask for
+            one. */
+        Variant,
+        /** \brief A ProjectedStateSpace for every task. */
+        Projected,
+        /** \brief An AtlasStateSpace for every task, anchored at the task's endpoints (and at the chart
+            seeds of an atlas variant's guidance). */
+        Atlas
+    };
+
+    /** \brief Guided draws of the motion tasks planned so far, by the sampler call that made them (the
+        GuidedStateSampler counts, summed at the end of each task). */
+    struct GuidedSamples
+    {
+        std::size_t uniform{0};
+        std::size_t near{0};
+        std::size_t gaussian{0};
+    };
 
     ManifoldMotion(ConstraintFactory constraints, ValidityFactory validity, std::vector<double> lower,
                    std::vector<double> upper)
@@ -309,8 +336,15 @@ public:
     }
     double getChartRadius() const { return rho_; }
 
+    /** \brief The state space of the constrained motion tasks (Space::Variant by default). */
+    void setSpace(Space space) { space_ = space; }
+    Space getSpace() const { return space_; }
+
     /** \brief Motion tasks planned so far. */
     std::size_t motionTasks() const { return tasks_; }
+
+    /** \brief Guided draws of every motion task planned so far. */
+    GuidedSamples guidedSamples() const { return {uniform_.load(), near_.load(), gaussian_.load()}; }
 
     /** \brief Runs \a call (a foliated_planner_solve*_with call given the callback and its user data) with
         this object planning every motion task, until \a stop holds: a motion task in progress then ends
@@ -387,7 +421,7 @@ public:
         ob::AtlasStateSpace *atlas = nullptr;
         if (constraint)
         {
-            if (info.use_atlas != 0)
+            if (space_ == Space::Atlas || (space_ == Space::Variant && info.use_atlas != 0))
             {
                 auto s = std::make_shared<WithStateSampler<ob::AtlasStateSpace>>(ambient, constraint);
                 atlas = s.get();
@@ -490,15 +524,34 @@ public:
         if (info.charts > 0)
             source->setCharts(usable, atlas != nullptr ? atlas->getRho_s() : rho_);
         auto recorder = std::make_shared<TaskRecorder>(result, si.get(), n, guard->inner());
+        auto samplers = std::make_shared<std::vector<std::shared_ptr<GuidedStateSampler>>>();
         hook->setSamplerAllocator(
-            [source, charts, recorder](const ob::StateSpace *s)
-            { return std::make_shared<GuidedStateSampler>(s, source, charts, recorder); });
-        // Whatever happens below, the space forgets the allocator (and with it the recorder) on the way out.
+            [source, charts, recorder, samplers](const ob::StateSpace *s)
+            {
+                auto sampler = std::make_shared<GuidedStateSampler>(s, source, charts, recorder);
+                samplers->push_back(sampler);
+                return sampler;
+            });
+        si->setValidStateSamplerAllocator([](const ob::SpaceInformation *s)
+                                          { return std::make_shared<GuidedValidStateSampler>(s); });
+        // Whatever happens below, the space forgets the allocator (and with it the recorder) on the way out,
+        // and the draws of its samplers are counted.
         struct Unhook
         {
             SamplerAllocatorHook *hook;
-            ~Unhook() { hook->setSamplerAllocator({}); }
-        } unhook{hook};
+            const std::vector<std::shared_ptr<GuidedStateSampler>> &samplers;
+            ManifoldMotion &self;
+            ~Unhook()
+            {
+                for (const auto &s : samplers)
+                {
+                    self.uniform_ += s->getSampleCount();
+                    self.near_ += s->getNearSampleCount();
+                    self.gaussian_ += s->getGaussianSampleCount();
+                }
+                hook->setSamplerAllocator({});
+            }
+        } unhook{hook, *samplers, *this};
 
         auto pdef = std::make_shared<ob::ProblemDefinition>(si);
         pdef->addStartState(*make_state(start));
@@ -633,7 +686,9 @@ private:
     ompl::base::PlannerAllocator allocator_;
     double range_{0.0};
     double rho_{0.4};
+    Space space_{Space::Variant};
     std::atomic<std::size_t> tasks_{0};
+    std::atomic<std::size_t> uniform_{0}, near_{0}, gaussian_{0};
     const ompl::base::PlannerTerminationCondition *stop_{nullptr};
     std::exception_ptr error_;
 };

@@ -34,6 +34,8 @@ find_package(Foliated 0.1 REQUIRED)
 #   atlas_guided     a stock OMPL planner sampling through foliated::GuidedStateSampler (C++ headers only)
 #   foliated_repmap  FoliatedRepMap on its own problem through include/foliated.h and FoliatedPlanner.h
 #   gmm_roundtrip    fit a GMM with options, read it, save and reload it (foliated.h and foliated.hpp)
+#   guided_sampling  GuidedStateSampler's sampleUniformNear/sampleGaussian steer towards the guidance;
+#                    GuidedValidStateSampler over it
 #   ompl_planner     FoliatedRepMap as an ompl::base::Planner: SimpleSetup, Benchmark, termination, misuse, leaks
 #   static_projection  a projection in libompl from an application that links the library (static: no
 #                    exported Eigen instantiations of ours may replace libompl's)
@@ -41,13 +43,17 @@ set(FOLIATED_EXAMPLES
     atlas_guided
     foliated_repmap
     gmm_roundtrip
+    guided_sampling
     ompl_planner
     static_projection
 )
 
+# The examples' problem (examples/two_spheres.h) is the clients' two-sphere problem too (spheres.h).
+set(FOLIATED_EXAMPLES_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../../examples")
 foreach(example IN LISTS FOLIATED_EXAMPLES)
     add_executable(${example} ${example}.cpp)
     target_link_libraries(${example} PRIVATE Foliated::foliated)
+    target_include_directories(${example} PRIVATE "${FOLIATED_EXAMPLES_DIR}")
     if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
         target_compile_options(${example} PRIVATE -Wall -Wextra)
     endif()
@@ -82,3 +88,6 @@ endif()
 if(TARGET atlas_guided)
     add_test(NAME atlas_guided_benchmark COMMAND atlas_guided ${CMAKE_CURRENT_BINARY_DIR}/atlas_guided.log)
 endif()
+
+# The user-facing examples of examples/ (their own CMakeLists.txt), built and run with the clients.
+add_subdirectory("${FOLIATED_EXAMPLES_DIR}" examples)

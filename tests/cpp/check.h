@@ -6,6 +6,7 @@
 #include <foliated.h>
 
 #include <cstdio>
+#include <exception>
 #include <string>
 
 namespace check
@@ -28,6 +29,24 @@ inline void rejects(foliated_status got, foliated_status want, const char *what)
     expect(got == want,
            std::string(what) + ": status " + std::to_string(got) + ", expected " + std::to_string(want));
     expect(!message.empty(), std::string(what) + ": no message");
+}
+// Runs a client program's checks (`body`), an exception counting as a failed check; the program's exit
+// status (0 when no check failed).
+template <typename F>
+int run(F &&body)
+{
+    try
+    {
+        body();
+    }
+    catch (const std::exception &e)
+    {
+        std::fprintf(stderr, "FAILED: exception: %s\n", e.what());
+        ++failures;
+    }
+    if (failures > 0)
+        std::fprintf(stderr, "%d check(s) failed\n", failures);
+    return failures == 0 ? 0 : 1;
 }
 }  // namespace check
 

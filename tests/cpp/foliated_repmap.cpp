@@ -28,7 +28,6 @@
 namespace
 {
 using check::expect;
-using check::failures;
 using check::rejects;
 
 void null_handles_and_wrong_sizes_are_rejected()
@@ -205,17 +204,10 @@ int main()
     expect(foliated_abi_version() == FOLIATED_ABI_VERSION, "ABI version");
     std::printf("foliated %s, ABI %u\n", foliated_version(), foliated_abi_version());
     null_handles_and_wrong_sizes_are_rejected();
-    try
-    {
-        own_problem_is_solved();
-        shipped_task_is_solved();
-    }
-    catch (const std::exception &e)
-    {
-        std::fprintf(stderr, "FAILED: exception: %s\n", e.what());
-        ++failures;
-    }
-    if (failures > 0)
-        std::fprintf(stderr, "%d check(s) failed\n", failures);
-    return failures == 0 ? 0 : 1;
+    return check::run(
+        []
+        {
+            own_problem_is_solved();
+            shipped_task_is_solved();
+        });
 }

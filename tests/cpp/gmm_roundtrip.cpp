@@ -24,7 +24,6 @@
 namespace
 {
 using check::expect;
-using check::failures;
 using check::rejects;
 
 // 40 paths of 25 waypoints scattered around one of 4 centres in R^3, then around the next one.
@@ -164,18 +163,4 @@ void fit_inspect_save_load(const std::vector<std::vector<std::vector<double>>> &
 }
 }  // namespace
 
-int main()
-{
-    try
-    {
-        fit_inspect_save_load(clustered_paths());
-    }
-    catch (const std::exception &e)
-    {
-        std::fprintf(stderr, "FAILED: exception: %s\n", e.what());
-        ++failures;
-    }
-    if (failures > 0)
-        std::fprintf(stderr, "%d check(s) failed\n", failures);
-    return failures == 0 ? 0 : 1;
-}
+int main() { return check::run([] { fit_inspect_save_load(clustered_paths()); }); }

@@ -8,7 +8,8 @@
 //      dimension or bounds, a missing constraint for a manifold not declared free, no start manifold;
 //   4. no growth over many solves: OMPL's list of live state spaces is the same after 40 solves as after one
 //      (the per-solve cycle Recorder -> SpaceInformation -> sampler allocator -> Recorder of issue 13);
-//   5. another motion planner (KPIECE1) through setMotionPlannerAllocator;
+//   5. another motion planner (KPIECE1) through setMotionPlannerAllocator, guided through sampleUniformNear
+//      (the only sampling call KPIECE1 makes);
 //   6. ompl::tools::Benchmark::addPlanner with two variants, writing the log named by argv[1] (if any) that
 //      ompl_benchmark_statistics reads (tests/cpp_client.rs loads it).
 //
@@ -39,39 +40,6 @@ namespace og = ompl::geometric;
 using check::expect;
 using namespace spheres;
 
-// The joint space of the problem, with the obstacles as its validity checker.
-og::SimpleSetupPtr joint_space()
-{
-    auto space = std::make_shared<ob::RealVectorStateSpace>(3);
-    space->setBounds(-2, 2);
-    auto ss = std::make_shared<og::SimpleSetup>(space);
-    ss->setStateValidityChecker(
-        [](const ob::State *s)
-        { return free_of_obstacle(s->as<ob::RealVectorStateSpace::StateType>()->values); });
-    ob::ScopedState<> a(space), b(space);
-    for (int j = 0; j < 3; ++j)
-    {
-        a[j] = kStart[j];
-        b[j] = kGoal[j];
-    }
-    ss->setStartAndGoalStates(a, b);
-    return ss;
-}
-
-foliated::FoliatedRepMapPtr make(const og::SimpleSetupPtr &ss, const Spheres &p, const std::string &variant,
-                                 foliated::ManifoldMotion::ValidityFactory valid = validity())
-{
-    auto planner = std::make_shared<foliated::FoliatedRepMap>(
-        ss->getSpaceInformation(), p.problem, variant.rfind("repmap", 0) == 0 ? &p.gmm : nullptr,
-        constraints(), std::move(valid), variant);
-    planner->setStartManifold({0, 0});
-    planner->setGoalManifold({1, 0});
-    planner->setRange(0.3);
-    planner->setMaxAttempts(20);
-    planner->setSeed(3);
-    return planner;
-}
-
 template <typename F>
 bool throws_ompl(F &&f, const std::string &what)
 {
@@ -96,8 +64,8 @@ void simple_setup_solves(const Spheres &p)
 {
     for (const std::string variant : {"repmap", "repmap-atlas", "mtg"})
     {
-        auto ss = joint_space();
-        auto planner = make(ss, p, variant);
+        auto ss = simple_setup();
+        auto planner = make_planner(ss, p, variant);
         ss->setPlanner(planner);
         const ob::PlannerStatus status = ss->solve(20.0);
         std::printf("SimpleSetup, %s: %s, %zu segment(s), %zu path states\n", planner->getName().c_str(),
@@ -143,15 +111,13 @@ void simple_setup_solves(const Spheres &p)
 
 void termination_condition_is_honoured_inside_a_motion_task(const Spheres &p)
 {
-    auto ss = joint_space();
+    auto ss = simple_setup();
     // The goal sphere walled off beyond x = 0.3, the goal itself excepted: the motion task into it runs until
     // its limit, or the termination condition.
-    auto planner =
-        make(ss, p, "repmap",
-             validity(
-                 [](const double *q) {
-                     return free_of_obstacle(q) && (q[0] < 0.3 || distance({q, q + 3}, kGoal) < 1e-9);
-                 }));
+    auto planner = make_planner(
+        ss, p, "repmap",
+        validity([](const double *q)
+                 { return free_of_obstacle(q) && (q[0] < 0.3 || distance({q, q + 3}, kGoal) < 1e-9); }));
     planner->setMotionTime(30.0);
     ss->setPlanner(planner);
     const double limit = 0.3;
@@ -182,7 +148,7 @@ void misuse_throws(const Spheres &p)
     expect(throws_ompl(
                [&]
                {
-                   auto ss = joint_space();
+                   auto ss = simple_setup();
                    auto planner = std::make_shared<foliated::FoliatedRepMap>(
                        ss->getSpaceInformation(), p.problem, &p.gmm,
                        [](const foliated_manifold &) -> ob::ConstraintPtr
@@ -218,7 +184,7 @@ void misuse_throws(const Spheres &p)
     expect(throws_ompl(
                [&]
                {
-                   auto ss = joint_space();
+                   auto ss = simple_setup();
                    auto planner = std::make_shared<foliated::FoliatedRepMap>(
                        ss->getSpaceInformation(), p.problem, &p.gmm,
                        [](const foliated_manifold &) -> ob::ConstraintPtr { return nullptr; }, validity());
@@ -232,7 +198,7 @@ void misuse_throws(const Spheres &p)
     expect(throws_ompl(
                [&]
                {
-                   auto ss = joint_space();
+                   auto ss = simple_setup();
                    auto planner = std::make_shared<foliated::FoliatedRepMap>(
                        ss->getSpaceInformation(), p.problem, &p.gmm, constraints(), validity());
                    ss->setPlanner(planner);
@@ -243,8 +209,8 @@ void misuse_throws(const Spheres &p)
     expect(throws_ompl(
                [&]
                {
-                   auto ss = joint_space();
-                   auto planner = make(ss, p, "repmap");
+                   auto ss = simple_setup();
+                   auto planner = make_planner(ss, p, "repmap");
                    planner->setGoalManifold({1, 7});
                },
                "manifold <1, 7>"),
@@ -272,8 +238,8 @@ long rss_kb()
 
 void no_growth_over_many_solves(const Spheres &p)
 {
-    auto ss = joint_space();
-    auto planner = make(ss, p, "mtg");
+    auto ss = simple_setup();
+    auto planner = make_planner(ss, p, "mtg");
     ss->setPlanner(planner);
     ss->solve(10.0);
     const std::size_t spaces = live_state_spaces();
@@ -297,14 +263,18 @@ void no_growth_over_many_solves(const Spheres &p)
 
 void another_motion_planner(const Spheres &p)
 {
-    auto ss = joint_space();
-    auto planner = make(ss, p, "repmap");
+    auto ss = simple_setup();
+    auto planner = make_planner(ss, p, "repmap");
     planner->setMotionPlannerAllocator([](const ob::SpaceInformationPtr &si)
                                        { return std::make_shared<og::KPIECE1>(si); });
     ss->setPlanner(planner);
     const ob::PlannerStatus status = ss->solve(20.0);
-    std::printf("repmap with KPIECE1 motions: %s\n", status.asString().c_str());
+    const auto guided = planner->guidedSamples();
+    std::printf("repmap with KPIECE1 motions: %s; guided draws: %zu uniform, %zu near, %zu Gaussian\n",
+                status.asString().c_str(), guided.uniform, guided.near, guided.gaussian);
     expect(status == ob::PlannerStatus::EXACT_SOLUTION, "repmap with KPIECE1 motions: no solution");
+    // KPIECE1 samples only through sampleUniformNear (issue 13: 0 guided draws while only sampleUniform was).
+    expect(guided.near > 0, "KPIECE1 made no guided draw through sampleUniformNear");
     if (status == ob::PlannerStatus::EXACT_SOLUTION)
     {
         std::vector<foliated::Segment> segments;
@@ -315,10 +285,10 @@ void another_motion_planner(const Spheres &p)
 
 void benchmark(const Spheres &p, const char *log)
 {
-    auto ss = joint_space();
+    auto ss = simple_setup();
     ompl::tools::Benchmark b(*ss, "foliated_two_spheres");
-    b.addPlanner(make(ss, p, "repmap"));
-    b.addPlanner(make(ss, p, "mtg"));
+    b.addPlanner(make_planner(ss, p, "repmap"));
+    b.addPlanner(make_planner(ss, p, "mtg"));
     // A multi-manifold path must not be shortcut in the joint space (it would leave the manifolds).
     ompl::tools::Benchmark::Request request(10.0, 4096.0, 3, 0.05, false, false, false);
     b.benchmark(request);
@@ -344,22 +314,15 @@ void benchmark(const Spheres &p, const char *log)
 int main(int argc, char **argv)
 {
     ompl::msg::setLogLevel(ompl::msg::LOG_WARN);
-    try
-    {
-        const Spheres p = make_spheres();
-        simple_setup_solves(p);
-        termination_condition_is_honoured_inside_a_motion_task(p);
-        misuse_throws(p);
-        no_growth_over_many_solves(p);
-        another_motion_planner(p);
-        benchmark(p, argc > 1 ? argv[1] : nullptr);
-    }
-    catch (const std::exception &e)
-    {
-        std::fprintf(stderr, "FAILED: exception: %s\n", e.what());
-        ++check::failures;
-    }
-    if (check::failures > 0)
-        std::fprintf(stderr, "%d check(s) failed\n", check::failures);
-    return check::failures == 0 ? 0 : 1;
+    return check::run(
+        [&]
+        {
+            const Spheres p = make_spheres();
+            simple_setup_solves(p);
+            termination_condition_is_honoured_inside_a_motion_task(p);
+            misuse_throws(p);
+            no_growth_over_many_solves(p);
+            another_motion_planner(p);
+            benchmark(p, argc > 1 ? argv[1] : nullptr);
+        });
 }
