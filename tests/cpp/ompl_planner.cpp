@@ -8,6 +8,7 @@
 //      dimension or bounds, a missing constraint for a manifold not declared free, no start manifold;
 //   4. no growth over many solves: OMPL's list of live state spaces is the same after 40 solves as after one
 //      (the per-solve cycle Recorder -> SpaceInformation -> sampler allocator -> Recorder of issue 13);
+//      and RSS grows by less than 5 MB over 1,000 FoliatedRepMap solves after 100 to warm up;
 //   5. another motion planner (KPIECE1) through setMotionPlannerAllocator, guided through sampleUniformNear
 //      (the only sampling call KPIECE1 makes);
 //   6. ompl::tools::Benchmark::addPlanner with two variants, writing the log named by argv[1] (if any) that
@@ -261,6 +262,51 @@ void no_growth_over_many_solves(const Spheres &p)
                                        std::to_string(spaces_after));
 }
 
+// AddressSanitizer keeps freed memory in quarantine, so RSS grows under it without a leak.
+#if defined(__SANITIZE_ADDRESS__)
+constexpr bool kSanitized = true;
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+constexpr bool kSanitized = true;
+#else
+constexpr bool kSanitized = false;
+#endif
+#else
+constexpr bool kSanitized = false;
+#endif
+
+// 1,000 FoliatedRepMap solves after 100 to warm up (OMPL's and the allocator's caches): RSS grows by less
+// than 5 MB (issue 13's leak: 14.5 MB per 1,000 solves), and no state space outlives its solve.
+void bounded_memory_over_1000_solves(const Spheres &p)
+{
+    auto ss = simple_setup();
+    auto planner = make_planner(ss, p, "repmap");
+    ss->setPlanner(planner);
+    const auto solve = [&]
+    {
+        ss->clear();
+        return ss->solve(10.0) == ob::PlannerStatus::EXACT_SOLUTION ? 1 : 0;
+    };
+    for (int i = 0; i < 100; ++i) solve();
+    const std::size_t spaces = live_state_spaces();
+    const long rss = rss_kb();
+    const auto t0 = std::chrono::steady_clock::now();
+    const int solves = 1000;
+    int solved = 0;
+    for (int i = 0; i < solves; ++i) solved += solve();
+    const double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const long growth = rss_kb() - rss;
+    const std::size_t spaces_after = live_state_spaces();
+    std::printf("%d repmap solves (%d solved) in %.2f s: RSS %ld kB %+ld kB, state spaces %zu -> %zu%s\n",
+                solves, solved, took, rss, growth, spaces, spaces_after,
+                kSanitized ? " (AddressSanitizer: RSS not bounded)" : "");
+    expect(solved > solves * 9 / 10, "most of the 1,000 solves solve");
+    expect(spaces_after <= spaces, "state spaces outlive their solves: " + std::to_string(spaces) + " -> " +
+                                       std::to_string(spaces_after));
+    expect(kSanitized || growth < 5 * 1024,
+           "RSS grew by " + std::to_string(growth) + " kB over 1,000 solves (bound: 5,120 kB)");
+}
+
 void another_motion_planner(const Spheres &p)
 {
     auto ss = simple_setup();
@@ -322,6 +368,7 @@ int main(int argc, char **argv)
             termination_condition_is_honoured_inside_a_motion_task(p);
             misuse_throws(p);
             no_growth_over_many_solves(p);
+            bounded_memory_over_1000_solves(p);
             another_motion_planner(p);
             benchmark(p, argc > 1 ? argv[1] : nullptr);
         });
