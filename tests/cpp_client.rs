@@ -1,9 +1,10 @@
-//! The C++ clients of `tests/cpp/` and the examples of `examples/` (which `tests/cpp/CMakeLists.txt`
-//! adds), built with CMake as an outside project builds them: the source-tree package
-//! (`-DFoliated_DIR=<repo>/cmake`), the same under AddressSanitizer and LeakSanitizer (and the C
-//! misuse program `capi_misuse.c` under UndefinedBehaviorSanitizer too), the
-//! installed package (`cmake -DPREFIX=... -P cmake/install.cmake`), and OMPL's benchmark database
-//! holding both `foliated bench`'s and `atlas_guided`'s experiments, and the examples' benchmark.
+//! The C++ clients of `tests/cpp/` and the examples of `examples/` (added by
+//! `tests/cpp/CMakeLists.txt`), built with CMake as an outside project builds them: the
+//! source-tree package (`-DFoliated_DIR=<repo>/cmake`), the same under AddressSanitizer and
+//! LeakSanitizer (and the C misuse program `capi_misuse.c` under UndefinedBehaviorSanitizer too),
+//! the installed package (`cmake -DPREFIX=... -P cmake/install.cmake`), and OMPL's benchmark
+//! database holding both `foliated bench`'s and `atlas_guided`'s experiments, and the examples'
+//! benchmark. Also the dynamic symbols of `libfoliated.so`: the C ABI and nothing else.
 //!
 //! They link `target/release/libfoliated.{so,a}`, which `cargo test` does not build: run
 //! `cargo build --release --lib` first (`./run test` does). Work directories live under
@@ -281,8 +282,8 @@ fn source_tree_package_builds_and_runs() {
 #[test]
 fn examples_benchmark_loads_into_the_ompl_database() {
     let build = normal_build();
-    // ctest ran examples/planner_benchmark (source_tree_package_builds_and_runs); run it again here so
-    // that this test does not depend on another's order.
+    // ctest ran examples/planner_benchmark (source_tree_package_builds_and_runs); run it again
+    // here so that this test does not depend on another's order.
     let dir = fresh("examples-benchmark");
     let log = dir.join("foliated_benchmark.log");
     let out = check(
@@ -329,6 +330,27 @@ fn examples_benchmark_loads_into_the_ompl_database() {
         );
         assert!(guided > 0, "{planner}: a run without guided draws\n{runs}");
     }
+}
+
+#[test]
+fn shared_library_exports_only_the_c_abi() {
+    require_libraries();
+    let so = dynamic_symbols(&repo().join("target/release/libfoliated.so"));
+    let c_abi = so.iter().filter(|s| s.starts_with("foliated_")).count();
+    // The C ABI is there (build.rs's header check ties each export to include/foliated.h).
+    assert!(
+        c_abi >= 50,
+        "libfoliated.so exports {c_abi} foliated_* symbols: {so:?}"
+    );
+    // Nothing else: no cxx bridge helper (`cxxbridge1$...`, which build.rs hides), no C++ or
+    // Rust symbol. The toolchain needs no exception: glibc's and the unwinder's symbols are
+    // imported, not defined here.
+    let other: Vec<&String> = so.iter().filter(|s| !s.starts_with("foliated_")).collect();
+    assert!(
+        other.is_empty(),
+        "libfoliated.so exports {} symbols outside the C ABI (foliated_*): {other:?}",
+        other.len()
+    );
 }
 
 /// The dynamic symbols an ELF file defines (`nm -D --defined-only`), one name a line.
