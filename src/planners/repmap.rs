@@ -294,27 +294,19 @@ impl RepMap {
             };
             // The goal search, and the cost of the cheapest path from `s` it found.
             let search = |allowed: &dyn Fn(usize) -> bool| {
-                let Some(rule) = exits.filter(|_| !self.full_search) else {
-                    let paths = ShortestPaths::toward(
-                        &self.graph,
-                        &self.weights,
-                        &self.params,
-                        t,
-                        allowed,
-                        crossable,
-                        &h,
-                        if self.full_search {
-                            Stop::Never
-                        } else {
-                            Stop::At(s)
-                        },
-                    );
-                    let d = paths.dist[s];
-                    return (paths, d);
-                };
-                let mut watch = ExitWatch::new(self, s, here, crossable, rule);
+                let mut watch = exits
+                    .filter(|_| !self.full_search)
+                    .map(|rule| ExitWatch::new(self, s, here, crossable, rule));
+                let watching = watch.is_some();
                 let mut visit = |v: usize, key: f64, dist: &[f64], settled: &[bool]| {
-                    watch.visit(key, dist, settled, v)
+                    watch
+                        .as_mut()
+                        .is_some_and(|w| w.visit(key, dist, settled, v))
+                };
+                let stop = match (watching, self.full_search) {
+                    (true, _) => Stop::When(&mut visit),
+                    (false, true) => Stop::Never,
+                    (false, false) => Stop::At(s),
                 };
                 let paths = ShortestPaths::toward(
                     &self.graph,
@@ -324,9 +316,10 @@ impl RepMap {
                     allowed,
                     crossable,
                     &h,
-                    Stop::When(&mut visit),
+                    stop,
                 );
-                let d = watch.best.min(paths.dist[s]);
+                let best = watch.map_or(f64::INFINITY, |w| w.best);
+                let d = best.min(paths.dist[s]);
                 (paths, d)
             };
             let (paths, cost) = search(&allowed);
