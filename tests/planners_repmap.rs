@@ -409,11 +409,11 @@ fn dynamic_roadmap_grows_by_its_factor_and_clears_new_nodes() {
     assert!(sub.contains(start) && sub.contains(goal));
     let mut w = NodeWeights::new(g.len(), false);
     let r0 = sub.radius;
-    sub.grow(&g, 1.25, &mut w);
+    sub.grow(1.25, &mut w);
     assert!((sub.radius - 1.25 * r0).abs() < 1e-12);
     assert!(sub.size() >= before);
     // Everything is reachable: a large radius contains all reachable nodes.
-    sub.grow(&g, 100.0, &mut w);
+    sub.grow(100.0, &mut w);
     assert!(sub.size() > before);
 }
 

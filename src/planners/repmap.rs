@@ -259,7 +259,7 @@ impl RepMap {
         let whole = self.graph.len();
         match self.sub.as_mut() {
             Some((_, _, r)) if r.size() < whole && cost > self.params.dynamic_threshold => {
-                r.grow(&self.graph, self.params.dynamic_growth, &mut self.weights);
+                r.grow(self.params.dynamic_growth, &mut self.weights);
                 true
             }
             _ => false,

@@ -9,7 +9,7 @@ use super::weights::{NodeWeights, RepMapParams};
 
 /// A (cost, node) entry of a Dijkstra heap, ordered so that `BinaryHeap` pops the cheapest
 /// first (ties by node, so the search is deterministic).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(PartialEq)]
 pub struct Item(pub f64, pub usize);
 impl Eq for Item {}
 impl PartialOrd for Item {
@@ -196,4 +196,29 @@ pub fn shortest_lead(
     let paths = ShortestPaths::new(g, w, p, start, allowed, Some(goal));
     let steps = paths.steps_to(goal)?;
     Some((paths.dist[goal], steps))
+}
+
+/// Shortest distances from `source` over the graph with edge length ‖μ_i − μ_j‖ (0 across
+/// intersections): the Distance() of the dynamic roadmap's heuristic (Sec. V-C).
+pub fn distances(g: &TaskGraph, source: usize) -> Vec<f64> {
+    let mut dist = vec![f64::INFINITY; g.len()];
+    let mut heap = BinaryHeap::new();
+    dist[source] = 0.0;
+    heap.push(Item(0.0, source));
+    while let Some(Item(d, u)) = heap.pop() {
+        if d > dist[u] {
+            continue;
+        }
+        g.for_each_neighbour(u, |v, e| {
+            let len = match e {
+                Edge::Component { distance } => distance,
+                Edge::Intersection { .. } => 0.0,
+            };
+            if d + len < dist[v] {
+                dist[v] = d + len;
+                heap.push(Item(d + len, v));
+            }
+        });
+    }
+    dist
 }
