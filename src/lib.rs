@@ -33,8 +33,10 @@ pub mod gmm;
 pub mod limits;
 pub mod motion;
 pub mod planners;
+pub mod query;
 pub mod repmap;
 pub mod tasks;
+pub mod verify;
 pub mod viz;
 pub mod world;
 

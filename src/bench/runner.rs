@@ -11,9 +11,10 @@ use crate::foliation::Problem;
 use crate::gmm::Gmm;
 use crate::motion::SpaceKind;
 use crate::planners::{
-    by_name, close, motion_seed, solve, verification_error, MotionBackend, MotionTask, Segment,
-    SolveOptions, TaskGoal, WorldMotion,
+    close, motion_seed, MotionBackend, MotionTask, PlannerKind, Segment, SolveOptions, TaskGoal,
+    WorldMotion,
 };
+use crate::query::{run_query, Query};
 use crate::repmap::RepMapParams;
 use crate::tasks::{load_problem, TaskSource};
 use crate::world::{Robot, Scene, World};
@@ -78,6 +79,10 @@ pub struct TrialRecord {
     /// and the oracle. The OMPL log's experiment time is their sum. 0 outside the bench.
     #[serde(default)]
     pub wall_s: f64,
+    /// States of the claimed solution where FCL and the verifier's parry disagree by more than
+    /// [`crate::verify::DISAGREEMENT_M`] (0 when nothing was claimed).
+    #[serde(default)]
+    pub disagreements: usize,
 }
 
 impl TrialRecord {
@@ -113,6 +118,7 @@ impl TrialRecord {
             failure: Some(format!("error: {message}")),
             oracle_s: None,
             wall_s: 0.0,
+            disagreements: 0,
         }
     }
 
@@ -155,8 +161,8 @@ impl Prepared {
     }
 }
 
-/// Runs one trial on a prepared problem: `by_name` (timed), a fresh world with the task's scene,
-/// `solve` and `verify_solution`, exactly as `foliated plan`. `gmm` is the robot's GMM (or why it
+/// Runs one trial on a prepared problem: a fresh world with the task's scene and
+/// [`run_query`] (build, solve, verify), exactly as `foliated plan`. `gmm` is the robot's GMM (or why it
 /// could not be loaded); only the FoliatedRepMap planners need it. Never panics on bad input:
 /// anything that stops the trial becomes an error row.
 pub fn run_prepared(
@@ -174,13 +180,11 @@ pub fn run_prepared(
     );
     let err = |m: &str| TrialRecord::error(robot, task, planner, trial, seed, m);
     let problem = &prep.problem;
-    let Some((start, goal)) = problem.start_goal.get(trial).cloned() else {
-        return err(&format!(
-            "trial {trial} is out of range (the problem has {} start/goal pairs)",
-            problem.start_goal.len()
-        ));
+    let kind = match PlannerKind::parse(planner) {
+        Ok(k) => k,
+        Err(e) => return err(&e.to_string()),
     };
-    let gmm = if planner.starts_with("repmap") {
+    let gmm = if kind.needs_gmm() {
         match gmm {
             Ok(g) => Some(g),
             Err(e) => return err(&format!("no GMM for `{robot}`: {e}")),
@@ -197,31 +201,34 @@ pub fn run_prepared(
             return err(&e.to_string());
         }
     }
-    let built = Instant::now();
-    let mut p = match by_name(planner, problem, gmm, &params) {
-        Ok(p) => p,
-        Err(e) => return err(&e.to_string()),
-    };
-    let build_s = built.elapsed().as_secs_f64();
     let mut world =
         match World::new(&prep.robot).and_then(|mut w| w.set_scene(&prep.scene).map(|()| w)) {
             Ok(w) => w,
             Err(e) => return err(&e.to_string()),
         };
+    let query = Query {
+        robot: &prep.robot,
+        scene: &prep.scene,
+        problem,
+        planner: kind,
+        gmm,
+        params: &params,
+        trial,
+        opts,
+    };
+    let record = match run_query(&query, &mut world) {
+        Ok(r) => r,
+        Err(e) => return err(&e.to_string()),
+    };
+    let verified = record.verified;
     let opts = SolveOptions {
         seed: seed ^ (trial as u64),
         ..opts.clone()
     };
-    let result = solve(&mut world, problem, p.as_mut(), &start, &goal, &opts, false);
-    let check = verification_error(&mut world, problem, &start, &goal, &result);
-    let verified = result.success && check.is_none();
-    let failure = match check {
-        Some(e) => Some(format!("the solution failed the independent check: {e}")),
-        None => result.failure.clone(),
-    };
     let oracle_s = (extras.oracle && verified)
-        .then(|| oracle_time(&mut world, problem, &result.segments, &opts))
+        .then(|| oracle_time(&mut world, problem, &record.result.segments, &opts))
         .flatten();
+    let result = &record.result;
     TrialRecord {
         robot: robot.to_owned(),
         task: task.to_owned(),
@@ -229,10 +236,10 @@ pub fn run_prepared(
         trial,
         seed,
         success: verified,
-        claimed: result.success,
+        claimed: record.claimed,
         verified,
-        planning_time_s: result.planning_time_s + build_s,
-        roadmap_build_s: build_s,
+        planning_time_s: record.time_s,
+        roadmap_build_s: record.build_s,
         solution_length: if verified {
             result.solution_length
         } else {
@@ -246,8 +253,12 @@ pub fn run_prepared(
         roadmap_used: result.roadmap_used,
         roadmap_total: result.roadmap_total,
         samples: result.samples,
-        failure: if verified { None } else { failure },
+        failure: record.failure.clone(),
         oracle_s,
+        disagreements: record
+            .report
+            .as_ref()
+            .map_or(0, |r| r.disagreements.len()),
         wall_s: 0.0,
     }
 }
@@ -345,7 +356,7 @@ pub fn run_trial(
         Ok(p) => p,
         Err(e) => return TrialRecord::error(&r.name, task, planner, trial, seed, &e.to_string()),
     };
-    let gmm = if planner.starts_with("repmap") {
+    let gmm = if PlannerKind::parse(planner).is_ok_and(PlannerKind::needs_gmm) {
         crate::data::load_gmm(&r.name, None).map_err(|e| e.to_string())
     } else {
         Err("not needed".to_owned())

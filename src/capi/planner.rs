@@ -14,9 +14,11 @@ use super::{
 use crate::foliation::{Endpoint, Problem};
 use crate::motion::{MotionResult, Outcome};
 use crate::planners::{
-    by_name, close, motion_failure, path_length, solve, solve_with, verification_error,
-    MotionBackend, MotionTask, PlannerError, SolveOptions, TaskPlanner, TrialResult,
+    by_name, close, motion_failure, path_length, solve_with, MotionBackend, MotionTask,
+    PlannerError, SolveOptions, TaskPlanner, TrialResult,
 };
+use crate::query::solve_verified;
+use crate::verify::Verifier;
 use crate::repmap::{ParamError, RepMapParams};
 use crate::world::World;
 
@@ -292,19 +294,22 @@ pub unsafe extern "C" fn foliated_planner_solve(
         let world = p.world.as_mut().ok_or_else(|| Fail::invalid("no world"))?;
         let problem = &p.problem.problem;
         let (start, goal) = problem.start_goal[query_index].clone();
-        let mut result = solve(
+        let mut verifier = Verifier::new(&source.robot, &source.scene)
+            .map_err(|e| Fail::invalid(e.to_string()))?;
+        let record = solve_verified(
             world,
+            &mut verifier,
             problem,
             p.planner.as_mut(),
-            &start,
-            &goal,
+            (&start, &goal),
             &opts,
             keep,
-        );
-        if let Some(e) = verification_error(world, problem, &start, &goal, &result) {
-            result.success = false;
-            result.failure = Some(format!("the solution failed the independent check: {e}"));
-        }
+        )
+        .map_err(|e| Fail::invalid(e.to_string()))?;
+        let mut result = record.result;
+        // A solution counts only when the check accepts it.
+        result.success = record.verified;
+        result.failure = record.failure;
         // SAFETY: `out` checked above.
         unsafe { put_handle(out, foliated_solution::new(result, dof)) };
         Ok(())

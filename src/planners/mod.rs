@@ -11,15 +11,95 @@ mod solve;
 pub use solve::close;
 
 pub use solve::{
-    motion_failure, motion_seed, path_length, solve, solve_with, verification_error,
-    verify_solution, LoopKind, MotionBackend, Segment, SolveOptions, TimeSplit, TrialResult,
-    WorldMotion, MIN_TASK_SHARE, VERIFY_STEP, VERIFY_TOLERANCE,
+    motion_failure, motion_seed, path_length, solve, solve_with, LoopKind, MotionBackend,
+    Segment, SolveOptions, TimeSplit, TrialResult, WorldMotion, MIN_TASK_SHARE,
 };
+
+use serde::{Deserialize, Serialize};
 
 use crate::foliation::{Endpoint, ManifoldId, Problem};
 use crate::gmm::Gmm;
 use crate::motion::{Guidance, MotionResult, SpaceKind};
 use crate::repmap::RepMapParams;
+
+/// The six planners, in the order of the paper's Table I.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum PlannerKind {
+    /// Multi-modal task graph (baseline, paper Sec. VI).
+    Mtg,
+    /// ALEF (baseline).
+    Alef,
+    /// FoliatedRepMap.
+    RepMap,
+    /// FoliatedRepMap with the dynamic roadmap (sub-roadmap around start and goal).
+    RepMapDynamic,
+    /// FoliatedRepMap planning on AtlasStateSpace.
+    RepMapAtlas,
+    /// FoliatedRepMap with both.
+    RepMapAtlasDynamic,
+}
+
+impl PlannerKind {
+    /// All six, in Table I's order.
+    pub const ALL: [PlannerKind; 6] = [
+        PlannerKind::Mtg,
+        PlannerKind::Alef,
+        PlannerKind::RepMap,
+        PlannerKind::RepMapDynamic,
+        PlannerKind::RepMapAtlas,
+        PlannerKind::RepMapAtlasDynamic,
+    ];
+
+    /// The name used by the CLI and in benchmark logs.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            PlannerKind::Mtg => "mtg",
+            PlannerKind::Alef => "alef",
+            PlannerKind::RepMap => "repmap",
+            PlannerKind::RepMapDynamic => "repmap-dynamic",
+            PlannerKind::RepMapAtlas => "repmap-atlas",
+            PlannerKind::RepMapAtlasDynamic => "repmap-atlas-dynamic",
+        }
+    }
+
+    /// The planner of a name.
+    ///
+    /// # Errors
+    /// [`PlannerError::Unknown`] for a name that is none of [`PLANNERS`].
+    pub fn parse(name: &str) -> Result<PlannerKind, PlannerError> {
+        PlannerKind::ALL
+            .into_iter()
+            .find(|k| k.as_str() == name)
+            .ok_or_else(|| PlannerError::Unknown(name.to_owned()))
+    }
+
+    /// Whether it is a FoliatedRepMap variant (and needs the robot's GMM).
+    pub fn needs_gmm(self) -> bool {
+        !matches!(self, PlannerKind::Mtg | PlannerKind::Alef)
+    }
+
+    /// Whether it plans on AtlasStateSpace.
+    pub fn atlas(self) -> bool {
+        matches!(
+            self,
+            PlannerKind::RepMapAtlas | PlannerKind::RepMapAtlasDynamic
+        )
+    }
+
+    /// Whether it uses the dynamic roadmap.
+    pub fn dynamic(self) -> bool {
+        matches!(
+            self,
+            PlannerKind::RepMapDynamic | PlannerKind::RepMapAtlasDynamic
+        )
+    }
+}
+
+impl std::fmt::Display for PlannerKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
 
 /// The six planner names, in the order of the paper's Table I.
 pub const PLANNERS: [&str; 6] = [
@@ -128,65 +208,42 @@ pub enum PlannerError {
     },
 }
 
-/// Builds a planner by name for `problem`. FoliatedRepMap variants need `gmm`.
+/// Builds a planner by name for `problem` ([`PlannerKind::parse`], then [`build`]).
 pub fn by_name(
     name: &str,
     problem: &Problem,
     gmm: Option<&Gmm>,
     params: &RepMapParams,
 ) -> Result<Box<dyn TaskPlanner>, PlannerError> {
-    let need_gmm = || -> Result<&Gmm, PlannerError> {
-        let g = gmm.ok_or_else(|| PlannerError::Gmm {
-            planner: name.into(),
-            robot: problem.robot.clone(),
-            message: "none given".into(),
-        })?;
-        if g.joints != problem.joints {
-            return Err(PlannerError::Gmm {
-                planner: name.into(),
-                robot: problem.robot.clone(),
-                message: format!("the GMM is for `{}` with joints {:?}", g.robot, g.joints),
-            });
-        }
-        Ok(g)
+    build(PlannerKind::parse(name)?, problem, gmm, params)
+}
+
+/// Builds a planner for `problem`. FoliatedRepMap variants need `gmm`, of the problem's joints.
+pub fn build(
+    kind: PlannerKind,
+    problem: &Problem,
+    gmm: Option<&Gmm>,
+    params: &RepMapParams,
+) -> Result<Box<dyn TaskPlanner>, PlannerError> {
+    if !kind.needs_gmm() {
+        return Ok(match kind {
+            PlannerKind::Alef => Box::new(alef::Alef::new(problem)),
+            _ => Box::new(mtg::Mtg::new(problem)),
+        });
+    }
+    let gmm_error = |message: String| PlannerError::Gmm {
+        planner: kind.as_str().into(),
+        robot: problem.robot.clone(),
+        message,
     };
-    Ok(match name {
-        "mtg" => Box::new(mtg::Mtg::new(problem)),
-        "alef" => Box::new(alef::Alef::new(problem)),
-        "repmap" => Box::new(repmap::RepMap::new(
-            "repmap",
-            problem,
-            need_gmm()?,
-            params,
-            false,
-            false,
-        )),
-        "repmap-dynamic" => Box::new(repmap::RepMap::new(
-            "repmap-dynamic",
-            problem,
-            need_gmm()?,
-            params,
-            false,
-            true,
-        )),
-        "repmap-atlas" => Box::new(repmap::RepMap::new(
-            "repmap-atlas",
-            problem,
-            need_gmm()?,
-            params,
-            true,
-            false,
-        )),
-        "repmap-atlas-dynamic" => Box::new(repmap::RepMap::new(
-            "repmap-atlas-dynamic",
-            problem,
-            need_gmm()?,
-            params,
-            true,
-            true,
-        )),
-        other => return Err(PlannerError::Unknown(other.into())),
-    })
+    let g = gmm.ok_or_else(|| gmm_error("none given".into()))?;
+    if g.joints != problem.joints {
+        return Err(gmm_error(format!(
+            "the GMM is for `{}` with joints {:?}",
+            g.robot, g.joints
+        )));
+    }
+    Ok(Box::new(repmap::RepMap::new(kind, problem, g, params)))
 }
 
 /// Cuts a sequence of manifolds joined by intersections into motion tasks.

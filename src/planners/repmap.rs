@@ -4,7 +4,7 @@
 use std::collections::{BinaryHeap, HashMap};
 use std::time::Instant;
 
-use super::{MotionTask, TaskGoal, TaskPlanner};
+use super::{MotionTask, PlannerKind, TaskGoal, TaskPlanner};
 use crate::foliation::{Endpoint, FoliationId, ManifoldId, Problem};
 use crate::gmm::Gmm;
 use crate::motion::{MotionResult, Outcome, SampleStatus, SpaceKind, Stage};
@@ -162,14 +162,8 @@ pub struct RepMap {
 
 impl RepMap {
     /// Builds the graph (no per-manifold copy of the roadmap) with all weights 0.
-    pub fn new(
-        name: &'static str,
-        problem: &Problem,
-        gmm: &Gmm,
-        params: &RepMapParams,
-        atlas: bool,
-        dynamic: bool,
-    ) -> RepMap {
+    pub fn new(kind: PlannerKind, problem: &Problem, gmm: &Gmm, params: &RepMapParams) -> RepMap {
+        let (name, atlas, dynamic) = (kind.as_str(), kind.atlas(), kind.dynamic());
         let graph = TaskGraph::new(problem, gmm);
         let mut neighbours = vec![Vec::new(); graph.len() / graph.k.max(1)];
         for x in &problem.intersections {
@@ -763,8 +757,8 @@ mod tests {
                 branch_aware: aware,
                 ..RepMapParams::for_robot("fetch")
             };
-            let mut fast = RepMap::new("repmap", &problem, &gmm, &params, false, false);
-            let mut full = RepMap::new("repmap", &problem, &gmm, &params, false, false);
+            let mut fast = RepMap::new(PlannerKind::RepMap, &problem, &gmm, &params);
+            let mut full = RepMap::new(PlannerKind::RepMap, &problem, &gmm, &params);
             full.full_search = true;
             for _ in 0..200 {
                 // Either side of a random intersection: placement and grasp manifolds.
