@@ -8,7 +8,9 @@ use std::time::Instant;
 
 use crate::foliation::{Endpoint, Problem};
 use crate::gmm::Gmm;
-use crate::planners::{build, solve, PlannerError, PlannerKind, SolveOptions, TaskPlanner, TrialResult};
+use crate::planners::{
+    build, solve, PlannerError, PlannerKind, SolveOptions, TaskPlanner, TrialResult,
+};
 use crate::repmap::RepMapParams;
 use crate::verify::{Report, Verifier, VerifyError, VerifyOptions};
 use crate::world::{Robot, Scene, World, WorldError};

@@ -7,9 +7,7 @@ use std::time::Instant;
 mod common;
 
 use foliated::foliation::{Endpoint, Problem};
-use foliated::planners::{
-    by_name, solve, verify_solution, LoopKind, SolveOptions, VERIFY_STEP, VERIFY_TOLERANCE,
-};
+use foliated::planners::{by_name, solve, LoopKind, SolveOptions};
 use foliated::repmap::RepMapParams;
 use foliated::world::{Robot, World};
 
@@ -142,14 +140,13 @@ fn both_loops_solve_and_the_authors_budget_counts_motion_tasks() {
                 false,
             );
             assert!(r.success, "{name} {loop_kind:?}: {:?}", r.failure);
-            verify_solution(
-                &mut world,
+            common::verify_segments(
+                &robot,
+                "slide_cup",
                 &problem,
-                &start,
-                &goal,
+                (&start, &goal),
                 &r.segments,
-                VERIFY_TOLERANCE,
-                VERIFY_STEP,
+                &mut world,
             )
             .unwrap_or_else(|e| panic!("{name} {loop_kind:?}: {e}"));
             assert!(r.attempts <= opts.max_attempts);

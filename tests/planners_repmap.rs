@@ -2,14 +2,14 @@
 //! penalty spreading), and every planner end to end on the slide-cup task with independent
 //! verification of the solutions.
 
+mod common;
+
 use foliated::foliation::{
     Action, Endpoint, Foliation, FoliationId, FoliationKind, GenerationStats, Intersection,
     ManifoldId, PoseTolerance, Problem,
 };
 use foliated::gmm::{Component, ComponentId, Edge, FitMeta, Gmm};
-use foliated::planners::{
-    by_name, solve, verify_solution, SolveOptions, PLANNERS, VERIFY_STEP, VERIFY_TOLERANCE,
-};
+use foliated::planners::{by_name, solve, SolveOptions, PLANNERS};
 use foliated::repmap::dynamic::SubRoadmap;
 use foliated::repmap::guidance::build_guidance;
 use foliated::repmap::leads::shortest_lead;
@@ -537,14 +537,13 @@ fn every_planner_solves_slide_cup_on_fetch_and_the_solution_verifies() {
             }
         }
         assert!(r.success, "{name}: {:?}", r.failure);
-        verify_solution(
-            &mut world,
+        common::verify_segments(
+            &robot,
+            "slide_cup",
             &problem,
-            &start,
-            &goal,
+            (&start, &goal),
             &r.segments,
-            VERIFY_TOLERANCE,
-            VERIFY_STEP,
+            &mut world,
         )
         .unwrap_or_else(|e| panic!("{name}: {e}"));
         assert!(r.solution_length > 0.0 && r.segments.len() >= 3);
@@ -582,26 +581,24 @@ fn a_tampered_solution_fails_verification() {
     let mut bad = r.segments.clone();
     let k = bad[1].waypoints.len() / 2;
     bad[1].waypoints[k][1] += 0.3; // lifts the cup off the table
-    assert!(verify_solution(
-        &mut world,
+    assert!(common::verify_segments(
+        &robot,
+        "slide_cup",
         &problem,
-        &start,
-        &goal,
+        (&start, &goal),
         &bad,
-        VERIFY_TOLERANCE,
-        VERIFY_STEP
+        &mut world
     )
     .is_err());
     let mut bad = r.segments.clone();
     bad.swap(0, 2);
-    assert!(verify_solution(
-        &mut world,
+    assert!(common::verify_segments(
+        &robot,
+        "slide_cup",
         &problem,
-        &start,
-        &goal,
+        (&start, &goal),
         &bad,
-        VERIFY_TOLERANCE,
-        VERIFY_STEP
+        &mut world
     )
     .is_err());
 }

@@ -255,10 +255,7 @@ pub fn run_prepared(
         samples: result.samples,
         failure: record.failure.clone(),
         oracle_s,
-        disagreements: record
-            .report
-            .as_ref()
-            .map_or(0, |r| r.disagreements.len()),
+        disagreements: record.report.as_ref().map_or(0, |r| r.disagreements.len()),
         wall_s: 0.0,
     }
 }

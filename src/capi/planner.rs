@@ -18,8 +18,8 @@ use crate::planners::{
     PlannerError, SolveOptions, TaskPlanner, TrialResult,
 };
 use crate::query::solve_verified;
-use crate::verify::Verifier;
 use crate::repmap::{ParamError, RepMapParams};
+use crate::verify::Verifier;
 use crate::world::World;
 
 /// `foliated_options`.

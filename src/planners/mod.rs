@@ -11,8 +11,8 @@ mod solve;
 pub use solve::close;
 
 pub use solve::{
-    motion_failure, motion_seed, path_length, solve, solve_with, LoopKind, MotionBackend,
-    Segment, SolveOptions, TimeSplit, TrialResult, WorldMotion, MIN_TASK_SHARE,
+    motion_failure, motion_seed, path_length, solve, solve_with, LoopKind, MotionBackend, Segment,
+    SolveOptions, TimeSplit, TrialResult, WorldMotion, MIN_TASK_SHARE,
 };
 
 use serde::{Deserialize, Serialize};

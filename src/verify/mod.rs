@@ -373,14 +373,18 @@ impl Verifier {
                 .collect();
         }
         let rb = &self.robot.bodies;
-        let pairs_self = self.robot.self_pairs.iter().map(|&(i, j)| {
-            (
-                (&rb[i], &self.robot_at[i]),
-                (&rb[j], &self.robot_at[j]),
-            )
-        });
+        let pairs_self = self
+            .robot
+            .self_pairs
+            .iter()
+            .map(|&(i, j)| ((&rb[i], &self.robot_at[i]), (&rb[j], &self.robot_at[j])));
         let mut min = self.min_clearance;
-        let mut check = |pairs: &mut dyn Iterator<Item = ((&Body, &(Isometry3<f64>, Aabb)), (&Body, &(Isometry3<f64>, Aabb)))>,
+        let mut check = |pairs: &mut dyn Iterator<
+            Item = (
+                (&Body, &(Isometry3<f64>, Aabb)),
+                (&Body, &(Isometry3<f64>, Aabb)),
+            ),
+        >,
                          status: Validity|
          -> Option<Verdict> {
             let mut hit: Option<Verdict> = None;
@@ -780,8 +784,7 @@ fn chain_violation(
             "does not begin at the start (its manifold and configuration)".into(),
         );
     }
-    if last.manifold != goal.manifold || !last.waypoints.last().is_some_and(|q| close(q, &goal.q))
-    {
+    if last.manifold != goal.manifold || !last.waypoints.last().is_some_and(|q| close(q, &goal.q)) {
         return v(
             Place::Solution,
             Failure::Goal,
@@ -789,7 +792,10 @@ fn chain_violation(
         );
     }
     for (i, w) in segments.windows(2).enumerate() {
-        let (a, b) = (&w[0].waypoints[w[0].waypoints.len() - 1], &w[1].waypoints[0]);
+        let (a, b) = (
+            &w[0].waypoints[w[0].waypoints.len() - 1],
+            &w[1].waypoints[0],
+        );
         if !close(a, b) {
             return v(
                 Place::Junction { segment: i },

@@ -84,7 +84,10 @@ fn numbers<const N: usize>(
         .map_err(|_| {
             model_err(
                 file,
-                format!("<{}> `{key}`: `{raw}` is not numbers", node.tag_name().name()),
+                format!(
+                    "<{}> `{key}`: `{raw}` is not numbers",
+                    node.tag_name().name()
+                ),
             )
         })?;
     if values.len() != N || values.iter().any(|v| !v.is_finite()) {
@@ -247,7 +250,10 @@ fn collision_shape(
     if invalid {
         return Err(model_err(
             file,
-            format!("link `{link}`: <{}> needs positive finite sizes", s.tag_name().name()),
+            format!(
+                "link `{link}`: <{}> needs positive finite sizes",
+                s.tag_name().name()
+            ),
         ));
     }
     Ok(Some(shape))
@@ -262,7 +268,10 @@ impl RobotModel {
             .map_err(|e| model_err(file, format!("not XML: {e}")))?;
         let root = doc.root_element();
         let link_nodes: Vec<_> = root.children().filter(|n| n.has_tag_name("link")).collect();
-        let joint_nodes: Vec<_> = root.children().filter(|n| n.has_tag_name("joint")).collect();
+        let joint_nodes: Vec<_> = root
+            .children()
+            .filter(|n| n.has_tag_name("joint"))
+            .collect();
         let name_of = |n: roxmltree::Node, what: &str| {
             n.attribute("name")
                 .map(str::to_owned)
@@ -287,7 +296,10 @@ impl RobotModel {
                 .position(|n| *n == child)
                 .ok_or_else(|| model_err(file, format!("joint child `{child}` is not a link")))?;
             if parent_joint[c].replace(*j).is_some() {
-                return Err(model_err(file, format!("link `{child}` has two parent joints")));
+                return Err(model_err(
+                    file,
+                    format!("link `{child}` has two parent joints"),
+                ));
             }
         }
         let roots: Vec<usize> = (0..link_names.len())
@@ -449,7 +461,8 @@ impl RobotModel {
                 let off = disabled
                     .iter()
                     .any(|(x, y)| (x == na && y == nb) || (x == nb && y == na));
-                let relative = (0..self.joints.len()).any(|q| self.moved_by(a, q) != self.moved_by(b, q));
+                let relative =
+                    (0..self.joints.len()).any(|q| self.moved_by(a, q) != self.moved_by(b, q));
                 if a != b && !adjacent && !off && relative {
                     pairs.push((i, j));
                 }
@@ -470,14 +483,10 @@ impl RobotModel {
             let value = l.q_index.map_or(l.frozen, |i| q[i]);
             let motion = match l.motion {
                 Motion::Fixed => Isometry3::identity(),
-                Motion::Revolute(axis) => {
-                    Isometry3::rotation(axis * value)
+                Motion::Revolute(axis) => Isometry3::rotation(axis * value),
+                Motion::Prismatic(axis) => {
+                    Isometry3::translation(axis.x * value, axis.y * value, axis.z * value)
                 }
-                Motion::Prismatic(axis) => Isometry3::translation(
-                    axis.x * value,
-                    axis.y * value,
-                    axis.z * value,
-                ),
             };
             let parent = l.parent.map_or(Isometry3::identity(), |p| out[p]);
             out.push(parent * l.origin * motion);

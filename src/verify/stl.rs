@@ -67,7 +67,10 @@ pub(crate) fn load(path: &Path, scale: [f64; 3]) -> Result<Vec<[f64; 3]>, Verify
                 .and_then(|s| s.parse::<f64>().ok())
                 .filter(|v| v.is_finite())
                 .ok_or_else(|| {
-                    fail(path, "ASCII STL `vertex` not followed by three finite numbers")
+                    fail(
+                        path,
+                        "ASCII STL `vertex` not followed by three finite numbers",
+                    )
                 })?;
         }
         if out.len() as u64 >= 3 * MAX_MESH_TRIANGLES {

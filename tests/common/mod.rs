@@ -201,3 +201,36 @@ pub fn task_world(
         .unwrap();
     (robot, problem, world)
 }
+
+/// The independent check of a solution of `task` (its scene rebuilt in the verifier), with FCL
+/// compared in `world`: `Err` with the first violation when it does not hold.
+pub fn verify_segments(
+    robot: &foliated::world::Robot,
+    task: &str,
+    problem: &foliated::foliation::Problem,
+    (start, goal): (
+        &foliated::foliation::Endpoint,
+        &foliated::foliation::Endpoint,
+    ),
+    segments: &[foliated::planners::Segment],
+    world: &mut foliated::world::World,
+) -> Result<foliated::verify::Report, String> {
+    use foliated::tasks::TaskSource;
+    let source = TaskSource::resolve(&robot.name, task).unwrap();
+    let scene = source.scene(&source.spec().unwrap()).unwrap();
+    let mut verifier = foliated::verify::Verifier::new(robot, &scene).unwrap();
+    let report = verifier
+        .verify(
+            problem,
+            start,
+            goal,
+            segments,
+            &foliated::verify::VerifyOptions::default(),
+            Some(world),
+        )
+        .unwrap();
+    match report.error() {
+        Some(e) => Err(e),
+        None => Ok(report),
+    }
+}

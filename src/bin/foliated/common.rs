@@ -1,0 +1,230 @@
+//! Shared arguments and helpers of the subcommands.
+
+use std::path::PathBuf;
+
+use anyhow::{bail, Context, Result};
+use clap::Args;
+use nalgebra::Isometry3;
+use serde_json::{json, Value};
+
+use foliated::world::{Robot, World};
+
+/// The limits of a query and its attempt loop, shared by `plan` and `bench`.
+#[derive(Args, Debug, Clone)]
+pub(crate) struct LimitArgs {
+    /// Attempts per query: motion tasks with `--loop authors`, leads with `--loop lead`.
+    #[arg(long, default_value_t = 50)]
+    pub(crate) attempts: usize,
+    /// Time limit of one motion task (s), > 0.
+    #[arg(long, allow_hyphen_values = true, default_value_t = 1.0)]
+    pub(crate) motion_time: f64,
+    /// Time limit of one query (s); it also bounds each motion task, so a query returns within it
+    /// plus about 50 ms. The paper had none; 30 s keeps MTG/ALEF failures (50+ s otherwise) from
+    /// dominating a run. 0 = none.
+    #[arg(long, allow_hyphen_values = true, default_value_t = foliated::bench::DEFAULT_QUERY_TIME)]
+    pub(crate) query_time: f64,
+    /// The attempt loop: `authors` (one multi-goal motion task per attempt, the lead regenerated
+    /// from the manifold reached) or `lead` (one whole lead of single-goal motion tasks per attempt).
+    #[arg(long = "loop", default_value = "authors")]
+    pub(crate) loop_kind: String,
+}
+
+impl LimitArgs {
+    /// The checked options (seed 0).
+    pub(crate) fn options(&self) -> Result<foliated::planners::SolveOptions> {
+        use foliated::planners::{LoopKind, SolveOptions};
+        if self.attempts == 0 {
+            bail!("--attempts: 0, expected at least 1");
+        }
+        if self.attempts > foliated::limits::MAX_ATTEMPTS {
+            bail!(
+                "--attempts: {} is beyond the limit (at most {})",
+                self.attempts,
+                foliated::limits::MAX_ATTEMPTS
+            );
+        }
+        if !(self.motion_time.is_finite() && self.motion_time > 0.0) {
+            bail!(
+                "--motion-time: {}, expected a finite number of seconds > 0",
+                self.motion_time
+            );
+        }
+        if !(self.query_time.is_finite() && self.query_time >= 0.0) {
+            bail!(
+                "--query-time: {}, expected a finite number of seconds > 0, or 0 for none",
+                self.query_time
+            );
+        }
+        let Some(loop_kind) = LoopKind::parse(&self.loop_kind) else {
+            bail!("--loop: `{}`, expected authors or lead", self.loop_kind);
+        };
+        Ok(SolveOptions {
+            max_attempts: self.attempts,
+            motion_time: self.motion_time,
+            query_time: (self.query_time > 0.0).then_some(self.query_time),
+            loop_kind,
+            ..SolveOptions::default()
+        })
+    }
+}
+
+/// `--gmm`: the GMM's joints must be `joints`, in that order (`whose` names them in the message).
+pub(crate) fn gmm_fits(gmm: &foliated::gmm::Gmm, joints: &[String], whose: &str) -> Result<()> {
+    if gmm.joints != joints {
+        bail!(
+            "--gmm: the GMM is for `{}` with joints {:?}, {whose} {:?}",
+            gmm.robot,
+            gmm.joints,
+            joints
+        );
+    }
+    Ok(())
+}
+
+/// `--param NAME=VALUE`: the name and a number (checked against the tunables by [`repmap_params`]).
+pub(crate) fn parse_param(s: &str) -> std::result::Result<(String, f64), String> {
+    let (name, value) = s
+        .split_once('=')
+        .ok_or_else(|| format!("`{s}`: expected NAME=VALUE"))?;
+    let v: f64 = value
+        .trim()
+        .parse()
+        .map_err(|_| format!("`{s}`: the value `{value}` is not a number"))?;
+    Ok((name.trim().to_owned(), v))
+}
+
+/// The robot's FoliatedRepMap tunables, paper-exact if asked, with the `--param` settings.
+pub(crate) fn repmap_params(
+    robot: &str,
+    paper_exact: bool,
+    set: &[(String, f64)],
+) -> Result<foliated::repmap::RepMapParams> {
+    let mut params = foliated::repmap::RepMapParams::for_robot(robot);
+    if paper_exact {
+        params = params.paper_exact();
+    }
+    for (name, value) in set {
+        params.set(name, *value).context("--param")?;
+    }
+    Ok(params)
+}
+
+#[derive(Args, Clone)]
+pub(crate) struct RobotArg {
+    /// `fetch`, `ur5`, or a path to a URDF file (SRDF beside it or via --srdf).
+    #[arg(long)]
+    pub(crate) robot: String,
+    /// SRDF file for a URDF given by path.
+    #[arg(long)]
+    pub(crate) srdf: Option<PathBuf>,
+    /// Print JSON.
+    #[arg(long)]
+    pub(crate) json: bool,
+}
+
+pub(crate) fn parse_numbers(what: &str, text: &str) -> Result<Vec<f64>> {
+    text.split(',')
+        .map(|s| {
+            let s = s.trim();
+            s.parse::<f64>()
+                .ok()
+                .filter(|x| x.is_finite())
+                .with_context(|| {
+                    format!(
+                        "--{what}: `{s}` is not a finite number (expected comma-separated numbers)"
+                    )
+                })
+        })
+        .collect()
+}
+
+pub(crate) fn pose_json(p: &Isometry3<f64>) -> Value {
+    let r = p.rotation.to_rotation_matrix();
+    let m = r.matrix();
+    json!({
+        "translation": [p.translation.x, p.translation.y, p.translation.z],
+        "rotation": (0..3).map(|i| (0..3).map(|j| m[(i, j)]).collect::<Vec<_>>()).collect::<Vec<_>>(),
+    })
+}
+
+pub(crate) fn load(robot: &RobotArg) -> Result<(Robot, World)> {
+    let r = Robot::resolve(&robot.robot, robot.srdf.as_deref())?;
+    let w = World::new(&r)?;
+    Ok((r, w))
+}
+
+pub(crate) fn print(json_out: bool, value: &Value, text: impl FnOnce() -> String) {
+    use std::io::Write;
+    // A closed pipe (`foliated ... | head`) is not an error of ours.
+    let out = if json_out {
+        serde_json::to_string_pretty(value).unwrap_or_default()
+    } else {
+        text()
+    };
+    let _ = writeln!(std::io::stdout(), "{out}");
+}
+
+/// One warning line per start or goal manifold no way leaves (`Problem::stranded_endpoints`).
+pub(crate) fn stranded_warnings(problem: &foliated::foliation::Problem) -> Vec<String> {
+    problem
+        .stranded_endpoints()
+        .into_iter()
+        .map(|(m, pairs)| {
+            let count = problem.intersections_of(m).count();
+            format!(
+                "warning: {} #{} (a start or goal of {pairs} of the {} start/goal pairs) cannot be \
+                 left: {}; those queries most likely have no solution",
+                problem.foliation(m.foliation).name,
+                m.co_parameter,
+                problem.start_goal.len(),
+                if count == 0 {
+                    "no intersection touches it".to_owned()
+                } else {
+                    format!(
+                        "each of its {count} intersection(s) leads into a grasp manifold where no \
+                         other intersection is on its IK branch"
+                    )
+                }
+            )
+        })
+        .collect()
+}
+
+/// The segments of a solution in the `plan --json` shape (what `verify --solution` reads).
+pub(crate) fn segments_json(
+    problem: &foliated::foliation::Problem,
+    segments: &[foliated::planners::Segment],
+) -> Vec<Value> {
+    segments
+        .iter()
+        .map(|s| {
+            json!({
+                "manifold": {
+                    "foliation": problem.foliation(s.manifold.foliation).name,
+                    "co_parameter": s.manifold.co_parameter,
+                },
+                "constraint": s.constraint,
+                "waypoints": s.waypoints,
+            })
+        })
+        .collect()
+}
+
+/// One line on what the independent check found.
+pub(crate) fn verification_line(r: &foliated::verify::Report) -> String {
+    let clearance = r
+        .min_clearance
+        .map_or("none".to_owned(), |c| format!("{c:.4} m"));
+    let mut s = format!(
+        "check ({}): {}, {} states (every {} rad along the chords), worst constraint excess {:.2e}, min clearance {clearance}",
+        r.collision_engine,
+        if r.valid { "valid" } else { "INVALID" },
+        r.states_checked,
+        r.step,
+        r.worst_constraint_excess,
+    );
+    if r.fcl_compared {
+        s += &format!("; FCL disagrees at {} state(s)", r.disagreements.len());
+    }
+    s
+}

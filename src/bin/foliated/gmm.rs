@@ -1,0 +1,219 @@
+//! `foliated gmm`: fit and inspect GMMs.
+
+use std::path::PathBuf;
+
+use anyhow::{bail, Result};
+use clap::Subcommand;
+use serde_json::{json, Value};
+
+use foliated::world::Robot;
+
+use crate::common::*;
+
+#[derive(Subcommand)]
+pub(crate) enum GmmCommand {
+    /// Plans training paths in an empty world and fits a Dirichlet-process GMM to their waypoints.
+    Fit {
+        /// `fetch`, `ur5`, or a path to a URDF file.
+        #[arg(long)]
+        robot: String,
+        /// Number of training paths (the paper used 10,000); every 10th is held out.
+        #[arg(long, default_value_t = 10_000)]
+        paths: usize,
+        /// Components K (the truncation level of the Dirichlet process).
+        #[arg(long, default_value_t = 91)]
+        components: usize,
+        /// Seed of the endpoints and of the fit.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Output file.
+        #[arg(long)]
+        out: PathBuf,
+        /// `dp` (variational Dirichlet process) or `em` (maximum likelihood, fixed K).
+        #[arg(long, default_value = "dp")]
+        method: String,
+        /// Joint-space spacing of the waypoints (rad).
+        #[arg(long, default_value_t = 0.1)]
+        resolution: f64,
+        /// Restarts of the fit (the best lower bound is kept).
+        #[arg(long, default_value_t = 4)]
+        restarts: usize,
+        /// Worker threads for the paths (0 = one per core; 1 makes the paths repeatable).
+        #[arg(long, default_value_t = 0)]
+        threads: usize,
+        /// Time limit of one training query (s); a query that times out is skipped.
+        #[arg(long, default_value_t = 1.0)]
+        time: f64,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Components, effective components, edges and held-out log-likelihood of a GMM file.
+    Info {
+        /// The GMM file.
+        file: PathBuf,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+pub(crate) fn gmm_json(g: &foliated::gmm::Gmm) -> Value {
+    json!({
+        "robot": g.robot,
+        "joints": g.joints,
+        "components": g.components.len(),
+        "effective_components": g.effective_components(1e-3),
+        "edges": g.edges.len(),
+        "connected_components": foliated::gmm::connected_component_count(g, 1e-3),
+        "heldout_loglik": g.meta.heldout_loglik,
+        "meta": g.meta,
+    })
+}
+
+pub(crate) fn gmm_command(cmd: GmmCommand) -> Result<()> {
+    use foliated::gmm::{self, FitMethod, FitOptions, PathOptions};
+    match cmd {
+        GmmCommand::Info {
+            file,
+            json: as_json,
+        } => {
+            let g = gmm::load(&file)?;
+            let v = gmm_json(&g);
+            print(as_json, &v, || {
+                format!(
+                    "{}: {} ({} joints), K = {}, {} effective (weight > 1e-3), {} edges, {} connected part(s), held-out log-likelihood {}",
+                    file.display(),
+                    g.robot,
+                    g.joints.len(),
+                    g.components.len(),
+                    v["effective_components"],
+                    g.edges.len(),
+                    v["connected_components"],
+                    g.meta.heldout_loglik.map_or("not measured".to_owned(), |x| format!("{x:.3}"))
+                )
+            });
+        }
+        GmmCommand::Fit {
+            robot,
+            paths,
+            components,
+            seed,
+            out,
+            method,
+            resolution,
+            restarts,
+            threads,
+            time,
+            json: as_json,
+        } => {
+            let method = match method.as_str() {
+                "dp" => FitMethod::Dp,
+                "em" => FitMethod::Em,
+                other => bail!("--method: `{other}` is not a method (expected dp or em)"),
+            };
+            if !(resolution.is_finite() && resolution > 0.0) {
+                bail!("--resolution: {resolution}, expected a positive spacing in radians");
+            }
+            if resolution < foliated::limits::MIN_RESOLUTION {
+                bail!(
+                    "--resolution: {} is beyond the limit (at least {} rad)",
+                    foliated::limits::number(resolution),
+                    foliated::limits::MIN_RESOLUTION
+                );
+            }
+            if paths < 10 {
+                bail!("--paths: expected at least 10 (every 10th path is held out)");
+            }
+            for (flag, value, max) in [
+                ("--paths", paths, foliated::limits::MAX_TRAINING_PATHS),
+                ("--threads", threads, foliated::limits::MAX_THREADS),
+                (
+                    "--components",
+                    components,
+                    foliated::limits::MAX_GMM_COMPONENTS,
+                ),
+                ("--restarts", restarts, foliated::limits::MAX_GMM_RESTARTS),
+            ] {
+                if value > max {
+                    bail!("{flag}: {value} is beyond the limit (at most {max})");
+                }
+            }
+            if components == 0 {
+                bail!("--components: 0, expected at least 1");
+            }
+            if restarts == 0 {
+                bail!("--restarts: 0, expected at least 1");
+            }
+            if !(time.is_finite() && time > 0.0) {
+                bail!("--time: {time}, expected a finite time limit > 0 in seconds");
+            }
+            let r = Robot::resolve(&robot, None)?;
+            let started = std::time::Instant::now();
+            let bar = indicatif::ProgressBar::new(paths as u64);
+            bar.set_style(
+                indicatif::ProgressStyle::with_template(
+                    "training paths {bar:40} {pos}/{len} [{elapsed_precise} < {eta}]",
+                )
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+            );
+            if time.is_nan() || time <= 0.0 {
+                bail!("--time: expected a positive time limit in seconds");
+            }
+            let opts = PathOptions {
+                paths,
+                resolution,
+                seed,
+                threads,
+                time_limit: time,
+            };
+            let (all, failed) = gmm::training_paths(&r, &opts, &|_| bar.inc(1))?;
+            bar.finish_and_clear();
+            let path_time = started.elapsed().as_secs_f64();
+            let (train, heldout): (Vec<_>, Vec<_>) =
+                all.into_iter().enumerate().partition(|(i, _)| i % 10 != 0);
+            let train: Vec<Vec<Vec<f64>>> = train.into_iter().map(|(_, p)| p).collect();
+            let heldout: Vec<f64> = heldout
+                .into_iter()
+                .flat_map(|(_, p)| p.into_iter().flatten())
+                .collect();
+            let data: Vec<f64> = train.iter().flatten().flatten().copied().collect();
+            let dof = r.srdf.group_joints.len();
+            eprintln!(
+                "fitting K = {components} ({}) to {} waypoints of {} paths ({failed} queries failed; paths took {path_time:.1} s)",
+                method.as_str(),
+                data.len() / dof,
+                train.len()
+            );
+            let options = FitOptions {
+                components,
+                method,
+                seed,
+                n_init: restarts,
+                ..Default::default()
+            };
+            let result = gmm::fit(&data, dof, &options)?;
+            let mut g = result.into_gmm(r.name.clone(), r.srdf.group_joints.clone())?;
+            g.edges = gmm::edges_from_paths(&g, &train)?;
+            g.meta.paths = train.len();
+            g.meta.resolution = resolution;
+            g.meta.heldout_waypoints = heldout.len() / dof;
+            g.meta.heldout_loglik = Some(g.mean_log_likelihood(&heldout)?);
+            g.meta.time_s = Some(started.elapsed().as_secs_f64());
+            gmm::save(&g, &out)?;
+            let v = gmm_json(&g);
+            print(as_json, &v, || {
+                format!(
+                    "wrote {}: K = {}, {} effective, {} edges, held-out log-likelihood {:.3}, {:.1} s",
+                    out.display(),
+                    g.components.len(),
+                    v["effective_components"],
+                    g.edges.len(),
+                    g.meta.heldout_loglik.unwrap_or(f64::NAN),
+                    started.elapsed().as_secs_f64()
+                )
+            });
+        }
+    }
+    Ok(())
+}
