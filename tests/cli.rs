@@ -467,3 +467,85 @@ fn plan_and_bench_limits_are_checked_naming_the_option() {
     );
     assert!(!dir.exists(), "a rejected bench wrote {out}");
 }
+
+#[test]
+fn verify_accepts_a_planned_solution_and_rejects_a_tampered_one() {
+    let dir = std::env::temp_dir().join(format!("foliated-cli-verify-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let plan = dir.join("plan.json");
+    let out = foliated(&[
+        "plan",
+        "--robot",
+        "fetch",
+        "--task",
+        "slide_cup",
+        "--planner",
+        "mtg",
+        "--out",
+        plan.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v = json(&["verify", "--solution", plan.to_str().unwrap(), "--json"]);
+    let report = &v["report"];
+    assert_eq!(report["valid"], true);
+    assert_eq!(
+        report["collision_engine"],
+        foliated::verify::COLLISION_ENGINE
+    );
+    assert!(report["states_checked"].as_u64().unwrap() > 10);
+    assert!(report["worst_constraint_excess"].as_f64().unwrap() <= 1e-3);
+    assert!(report["min_clearance"].as_f64().unwrap() >= 0.0);
+    assert!(report["disagreements"].as_array().is_some());
+
+    // A constrained segment cut to its two ends: exit 1, the chord named.
+    let mut doc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&plan).unwrap()).unwrap();
+    let segments = doc["segments"].as_array_mut().unwrap();
+    let s = segments
+        .iter_mut()
+        .filter(|s| !s["constraint"].is_null())
+        .max_by_key(|s| s["waypoints"].as_array().unwrap().len())
+        .unwrap();
+    let w = s["waypoints"].as_array().unwrap().clone();
+    s["waypoints"] = serde_json::json!([w[0], w[w.len() - 1]]);
+    let cut = dir.join("cut.json");
+    std::fs::write(&cut, doc.to_string()).unwrap();
+    let out = foliated(&["verify", "--solution", cut.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(1));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("INVALID")
+            && text.contains("between waypoints 0 and 1")
+            && text.contains("constraint violated"),
+        "{text}"
+    );
+
+    // Malformed files: exit 2, one line naming the file and the field.
+    let bad = scratch(
+        "bad-solution.json",
+        r#"{"robot": "ur5", "task": "slide_cup", "segments": [{"manifold": {"foliation": "slide", "co_parameter": 100000}, "waypoints": []}]}"#,
+    );
+    rejects(
+        &["verify", "--solution", bad.to_str().unwrap()],
+        "segments[0].manifold.co_parameter",
+    );
+    let bad = scratch(
+        "bad-waypoints.json",
+        r#"{"robot": "ur5", "task": "slide_cup", "segments": [{"manifold": {"foliation": "slide", "co_parameter": 0}, "waypoints": [["a"]]}]}"#,
+    );
+    rejects(
+        &["verify", "--solution", bad.to_str().unwrap()],
+        "segments[0].waypoints",
+    );
+    let bad = scratch("no-robot.json", r#"{"segments": []}"#);
+    rejects(
+        &["verify", "--solution", bad.to_str().unwrap()],
+        "no `robot`",
+    );
+    let bad = scratch("not-json.json", "{");
+    rejects(&["verify", "--solution", bad.to_str().unwrap()], "not JSON");
+}

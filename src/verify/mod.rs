@@ -243,10 +243,14 @@ enum ObjectFrame {
 }
 
 /// parry's verdict on one state: the first failing category, with its pair and depth.
-struct Verdict {
-    status: Validity,
-    pair: Option<(String, String)>,
-    depth: f64,
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Verdict {
+    /// The first failing category (joint limits, self, environment, object), or valid.
+    pub status: Validity,
+    /// The deepest pair of that category (a joint and `"limit"` for joint limits).
+    pub pair: Option<(String, String)>,
+    /// Its penetration depth (m), or how far beyond the limit.
+    pub depth: f64,
 }
 
 /// The verifier: the robot and scene rebuilt in parry, and buffers for checking states.
@@ -269,6 +273,9 @@ fn aabb_gap(a: &Aabb, b: &Aabb) -> f64 {
     }
     s.sqrt()
 }
+
+/// A body and its pose and bounding box in the current state.
+type BodyAt<'a> = (&'a Body, &'a (Isometry3<f64>, Aabb));
 
 fn posed(body: &Body, frame: &Isometry3<f64>) -> (Isometry3<f64>, Aabb) {
     let pose = frame * body.local;
@@ -379,12 +386,7 @@ impl Verifier {
             .iter()
             .map(|&(i, j)| ((&rb[i], &self.robot_at[i]), (&rb[j], &self.robot_at[j])));
         let mut min = self.min_clearance;
-        let mut check = |pairs: &mut dyn Iterator<
-            Item = (
-                (&Body, &(Isometry3<f64>, Aabb)),
-                (&Body, &(Isometry3<f64>, Aabb)),
-            ),
-        >,
+        let mut check = |pairs: &mut dyn Iterator<Item = (BodyAt, BodyAt)>,
                          status: Validity|
          -> Option<Verdict> {
             let mut hit: Option<Verdict> = None;
@@ -615,7 +617,11 @@ impl Verifier {
                     report.states_checked += 1;
                     let verdict = self.collide(&q, object);
                     if let Some(w) = fcl.as_deref_mut() {
-                        self.compare(w, &q, place, &verdict, report)?;
+                        if report.disagreements.len() < MAX_DISAGREEMENTS {
+                            if let Some(d) = self.disagreement(w, &q, place, &verdict)? {
+                                report.disagreements.push(d);
+                            }
+                        }
                     }
                     if verdict.status != Validity::Valid {
                         let (a, b) = verdict.pair.clone().unwrap_or_default();
@@ -638,7 +644,8 @@ impl Verifier {
                     if let Some((c, link)) = constraint {
                         let excess = self.violation(c, link);
                         report.worst_constraint_excess = report.worst_constraint_excess.max(excess);
-                        if !(excess <= opts.tolerance) {
+                        // NaN fails too.
+                        if excess.is_nan() || excess > opts.tolerance {
                             return fail(
                                 place,
                                 Failure::Constraint,
@@ -666,23 +673,36 @@ impl Verifier {
             .sqrt()
     }
 
-    /// FCL's verdict at `q` against parry's; a disagreement beyond [`DISAGREEMENT_M`] is added to
-    /// the report.
-    fn compare(
+    /// parry's verdict on configuration `q` in manifold `m` (the object placed or held as `m`
+    /// says); `None` when `m` is not the problem's or `q` has the wrong length.
+    pub fn check_state(&mut self, problem: &Problem, m: ManifoldId, q: &[f64]) -> Option<Verdict> {
+        if q.len() != self.robot.joints.len() || q.iter().any(|v| !v.is_finite()) {
+            return None;
+        }
+        let object = self.object_frame(problem, m)?;
+        Some(self.collide(q, object))
+    }
+
+    /// FCL's verdict at `q` (the state [`Verifier::check_state`] or the check last looked at)
+    /// against parry's `verdict`: the disagreement when they differ by more than
+    /// [`DISAGREEMENT_M`]. `world` must be in the same manifold.
+    ///
+    /// # Errors
+    /// [`VerifyError::World`] when FCL fails.
+    pub fn disagreement(
         &self,
         world: &mut World,
         q: &[f64],
         place: Place,
-        parry: &Verdict,
-        report: &mut Report,
-    ) -> Result<(), VerifyError> {
+        verdict: &Verdict,
+    ) -> Result<Option<Disagreement>, VerifyError> {
         let fcl = world.check(q)?;
-        if fcl == parry.status || report.disagreements.len() >= MAX_DISAGREEMENTS {
-            return Ok(());
+        if fcl == verdict.status {
+            return Ok(None);
         }
         // The engine whose failing category comes first saw a contact the other did not.
-        let (pair, magnitude) = if rank(parry.status) < rank(fcl) {
-            (parry.pair.clone().unwrap_or_default(), parry.depth)
+        let (pair, magnitude) = if rank(verdict.status) < rank(fcl) {
+            (verdict.pair.clone().unwrap_or_default(), verdict.depth)
         } else {
             let fcl_report = world.check_report(q)?;
             let (a, b) = fcl_report.pairs.first().cloned().unwrap_or_default();
@@ -693,16 +713,13 @@ impl Verifier {
             };
             ((a, b), d)
         };
-        if magnitude > DISAGREEMENT_M {
-            report.disagreements.push(Disagreement {
-                place,
-                fcl,
-                parry: parry.status,
-                pair,
-                magnitude_m: magnitude,
-            });
-        }
-        Ok(())
+        Ok((magnitude > DISAGREEMENT_M).then_some(Disagreement {
+            place,
+            fcl,
+            parry: verdict.status,
+            pair,
+            magnitude_m: magnitude,
+        }))
     }
 }
 
