@@ -82,53 +82,7 @@ Eigen::Matrix3d inverse_left_jacobian(const Eigen::Vector3d &phi)
     return Eigen::Matrix3d::Identity() - 0.5 * k + c * k * k;
 }
 
-void require_tolerance(double t, const char *what, int axis)
-{
-    if (std::isnan(t) || t < 0.0)
-        throw std::invalid_argument(std::string(what) + " tolerance of axis " + "xyz"[axis] +
-                                    " must be non-negative (or infinite for a free axis)");
-}
 }  // namespace
-
-std::vector<ConstraintRow> PoseConstraint::rows_for(const std::array<double, 3> &position_tolerance,
-                                                    const std::array<double, 3> &orientation_tolerance)
-{
-    std::vector<ConstraintRow> rows;
-    for (int a = 0; a < 3; ++a)
-    {
-        const double t = position_tolerance[a];
-        require_tolerance(t, "position", a);
-        if (!(t < kFreePosition))
-            continue;  // free (infinite, null or large)
-        rows.push_back(ConstraintRow{a, t < kEqualityPosition ? 0.0 : t});
-    }
-    for (int a = 0; a < 3; ++a)
-    {
-        const double t = orientation_tolerance[a];
-        require_tolerance(t, "orientation", a);
-        if (!(t < kPi))
-            continue;  // free
-        rows.push_back(ConstraintRow{3 + a, t});
-    }
-    return rows;
-}
-
-std::vector<ConstraintRow> PoseConstraint::split_inequalities(std::vector<ConstraintRow> &rows,
-                                                              std::size_t dof)
-{
-    std::vector<ConstraintRow> out;
-    while (rows.size() >= dof)
-    {
-        auto widest =
-            std::max_element(rows.begin(), rows.end(),
-                             [](const ConstraintRow &a, const ConstraintRow &b) { return a.band < b.band; });
-        if (widest == rows.end() || widest->band <= 0.0)
-            break;  // only equality rows are left: over-constrained, from_data says so
-        out.push_back(*widest);
-        rows.erase(widest);
-    }
-    return out;
-}
 
 PoseConstraint::PoseConstraint(const Kinematics &kinematics, std::size_t link,
                                const Eigen::Isometry3d &object_in_link, const Eigen::Isometry3d &reference,
@@ -172,8 +126,22 @@ PoseConstraint::PoseConstraint(const Kinematics &kinematics, std::size_t link,
 std::shared_ptr<PoseConstraint> PoseConstraint::from_data(const Kinematics &kinematics,
                                                           const ConstraintData &data)
 {
-    auto rows = rows_for(data.position_tolerance, data.orientation_tolerance);
-    auto inequalities = split_inequalities(rows, kinematics.dof());
+    // The rows come classified from Rust (src/foliation/constraint.rs); only their shape is checked.
+    auto convert = [](const rust::Vec<RowData> &in, const char *what)
+    {
+        std::vector<ConstraintRow> out;
+        for (const auto &r : in)
+        {
+            if (r.axis > 5 || !std::isfinite(r.band) || r.band < 0.0)
+                throw std::invalid_argument(std::string("constraint ") + what + ": axis " +
+                                            std::to_string(r.axis) + ", band " + std::to_string(r.band) +
+                                            " (expected an axis 0..5 and a finite band >= 0)");
+            out.push_back(ConstraintRow{static_cast<int>(r.axis), r.band});
+        }
+        return out;
+    };
+    auto rows = convert(data.rows, "row");
+    auto inequalities = convert(data.inequalities, "inequality");
     if (rows.size() >= kinematics.dof())
         throw std::invalid_argument("the constraint has " + std::to_string(rows.size()) +
                                     " rows but the robot only " + std::to_string(kinematics.dof()) +
@@ -338,18 +306,6 @@ bool PoseConstraint::full_rank(const double *q) const
     const auto &s = svd_.singularValues();
     return j_.fullPivLu().isSurjective() && s.size() == static_cast<Eigen::Index>(rows_.size()) &&
            s.minCoeff() > kMinSingularValue;
-}
-
-std::size_t constraint_codimension(const ConstraintData &data, std::size_t dof)
-{
-    return guarded("constraint_codimension",
-                   [&]
-                   {
-                       auto rows =
-                           PoseConstraint::rows_for(data.position_tolerance, data.orientation_tolerance);
-                       PoseConstraint::split_inequalities(rows, dof);
-                       return rows.size();
-                   });
 }
 
 void constraint_evaluate(const World &world, const ConstraintData &data, rust::Slice<const double> q,

@@ -30,10 +30,10 @@ struct ConstraintRow
 /// Errors, in the reference frame:
 ///   e_p = R_ref^T (p(q) - p_ref)                  position of the object frame
 ///   e_o = log(R_ref^T R(q))                       rotation vector
-/// Each axis is classified from its tolerance t:
-///   position:    t < 1e-3 -> equality row F = e;  1e-3 <= t < 10 m -> dead-zone row;  otherwise free (no
-///   row) orientation: t >= pi -> free;  otherwise dead-zone row (t = 0 is an equality row)
-/// A dead-zone row is F = 0 inside [-t, t] and e -/+ t outside. The co-dimension is the number of rows.
+/// The rows come classified from Rust (src/foliation/constraint.rs, the one definition of the axis rules):
+/// each is an axis and a band t; a row is F = e for t = 0 and a dead-zone row otherwise (F = 0 inside
+/// [-t, t], e -/+ t outside); the co-dimension is the number of rows. Inequalities (the bands of an
+/// over-constrained manifold moved out of F) are checked beside F by project() and isSatisfied().
 ///
 /// Jacobian (analytic, from the link's geometric Jacobian [J_v; J_w] at the link origin, root frame):
 ///   J_p = R_ref^T (J_v - [R_link t_obj]x J_w)
@@ -53,23 +53,6 @@ struct ConstraintRow
 class PoseConstraint : public ompl::base::Constraint
 {
 public:
-    /// Position tolerances at or above this are free (m).
-    static constexpr double kFreePosition = 10.0;
-    /// Position tolerances below this are equality rows (m).
-    static constexpr double kEqualityPosition = 1e-3;
-
-    /// Rows implied by the tolerances (order: position x, y, z, then rotation x, y, z). Throws
-    /// std::invalid_argument on a negative or NaN tolerance.
-    static std::vector<ConstraintRow> rows_for(const std::array<double, 3> &position_tolerance,
-                                               const std::array<double, 3> &orientation_tolerance);
-
-    /// Splits `rows` for a robot of `dof` joints: when there are at least as many rows as joints (the
-    /// manifold would have no dimension), the widest dead-band rows move to the returned inequalities, widest
-    /// first, until dof - 1 rows are left. An inequality |e| <= t is not a row of F: project() and
-    /// isSatisfied() check it (a projection that ends outside it fails), so the manifold is {F = 0} within
-    /// the bands.
-    static std::vector<ConstraintRow> split_inequalities(std::vector<ConstraintRow> &rows, std::size_t dof);
-
     /// `tolerance` is OMPL's projection tolerance on |F| (row units), `max_iterations` its Newton limit.
     PoseConstraint(const Kinematics &kinematics, std::size_t link, const Eigen::Isometry3d &object_in_link,
                    const Eigen::Isometry3d &reference, const std::vector<ConstraintRow> &rows,
@@ -135,7 +118,6 @@ private:
 // Bridged entry points (src/ffi.rs), for tests and benchmarks of the constraint alone.
 
 /// Number of rows of the constraint (its co-dimension) for a robot of `dof` joints.
-std::size_t constraint_codimension(const ConstraintData &data, std::size_t dof);
 /// F(q) into `values` (codim) and its Jacobian into `jacobian` (codim x dof, row-major).
 void constraint_evaluate(const World &world, const ConstraintData &data, rust::Slice<const double> q,
                          rust::Slice<double> values, rust::Slice<double> jacobian);

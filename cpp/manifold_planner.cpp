@@ -709,10 +709,10 @@ private:
             why = "discontinuity: consecutive waypoints differ by " + std::to_string(d) + " rad";
             return false;
         }
-        // An even number of points, 2 ceil(d / 2 check_step): every point the independent verifier checks
-        // (Rust's verify_solution, steps of 2 check_step, at k / ceil(d / 2 check_step)) is checked here too,
-        // so a grazing contact cannot pass here and fail there.
-        const int m = 2 * std::max(1, static_cast<int>(std::ceil(d / (2.0 * req_.check_step))));
+        // ceil(d / check_step) points at j / m: the grid of the independent verifier (src/verify/, the same
+        // formula with its step, 0.01 rad = the default check_step), so a grazing contact cannot pass here
+        // and fail there.
+        const int m = std::max(1, static_cast<int>(std::ceil(d / req_.check_step)));
         Eigen::VectorXd x(static_cast<Eigen::Index>(n_));
         bool chord_on_manifold = true;
         for (int j = 1; j <= m; ++j)

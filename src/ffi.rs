@@ -135,8 +135,16 @@ pub(crate) mod bridge {
     // ==== Motion planning in one manifold (owner: src/motion/, cpp/constraint.*, cpp/manifold_planner.*,
     // cpp/guided_sampler.cpp). Paper Sec. III-A, V-A.3, V-B. ====
 
-    /// A pose constraint as `cpp/constraint.h` takes it (built from `motion::ConstraintSpec`).
+    /// One row of F: axis 0..2 position, 3..5 rotation vector; band 0 = equality.
     #[derive(Debug, Clone, Copy, PartialEq)]
+    struct RowData {
+        axis: u32,
+        band: f64,
+    }
+
+    /// A pose constraint as `cpp/constraint.h` takes it (built from `motion::ConstraintSpec`,
+    /// classified in Rust).
+    #[derive(Debug, Clone, PartialEq)]
     struct ConstraintData {
         /// Index of the link holding the object.
         link: usize,
@@ -144,10 +152,10 @@ pub(crate) mod bridge {
         object_in_link: Pose,
         /// Reference pose of the object in the root frame.
         reference: Pose,
-        /// Position tolerance per reference-frame axis (m); infinity = free.
-        position_tolerance: [f64; 3],
-        /// Orientation tolerance per rotation-vector axis (rad); infinity = free.
-        orientation_tolerance: [f64; 3],
+        /// Rows of F, classified in Rust (`foliation::constraint`).
+        rows: Vec<RowData>,
+        /// Bands checked beside F (over-constrained manifolds), widest first.
+        inequalities: Vec<RowData>,
         /// Projection tolerance on |F| (row units).
         tolerance: f64,
         /// Newton iterations of one projection.
@@ -256,8 +264,6 @@ pub(crate) mod bridge {
     unsafe extern "C++" {
         include!("foliated/cpp/constraint.h");
         include!("foliated/cpp/manifold_planner.h");
-
-        fn constraint_codimension(data: &ConstraintData, dof: usize) -> Result<usize>;
         fn constraint_evaluate(
             world: &World,
             data: &ConstraintData,

@@ -30,6 +30,7 @@ mod error;
 mod ffi;
 pub mod foliation;
 pub mod gmm;
+pub mod joint_space;
 pub mod limits;
 pub mod motion;
 pub mod planners;

@@ -345,10 +345,10 @@ fn the_constraint_and_the_verifier_read_rotations_near_pi_alike() {
                         "{case}: C++ {f:?} vs Rust {r:?}"
                     );
                 }
-                // The verifier's violation is the same reading.
-                let v = tol.violation(&pose);
-                let largest = r.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-                assert!((v - largest).abs() < 1e-9, "{case}: violation {v} vs {r:?}");
+                // The excess the verifier and the generator read is |F| of the same rows.
+                let v = tol.excess(&pose);
+                let norm = r.iter().map(|x| x * x).sum::<f64>().sqrt();
+                assert!((v - norm).abs() < 1e-9, "{case}: excess {v} vs {r:?}");
                 if reference_roll == 0.0 {
                     // The expected vector: angle about +axis below π, about −axis (by 2π − angle)
                     // above, and +π at π (the tie rule: the largest component positive).

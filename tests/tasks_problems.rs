@@ -60,7 +60,7 @@ fn recheck(robot: &Robot, p: &Problem) {
             let f = p.foliation(m.foliation);
             if f.kind == FoliationKind::Grasp {
                 let object = gripper * f.co_parameters[m.co_parameter].inverse();
-                let v = f.tolerance.as_ref().unwrap().violation(&object);
+                let v = f.tolerance.as_ref().unwrap().excess(&object);
                 assert!(
                     v < 1e-4,
                     "{} intersection {i}: object outside `{}` by {v}",

@@ -8,11 +8,13 @@
 //! [`Intersection`] is a configuration valid in two manifolds of different foliations. A
 //! [`Problem`] gathers them with the start/goal pairs of a task.
 
+pub mod constraint;
 pub mod similarity;
 
 use nalgebra::Isometry3;
 use serde::{Deserialize, Serialize};
 
+pub use constraint::{ConstraintSpec, Frame, PoseTolerance};
 pub use similarity::{Similarity, SimilarityKind};
 
 /// Index of a foliation in its [`Problem`].
@@ -39,35 +41,6 @@ pub enum FoliationKind {
     /// An application's own foliation (C ABI): co-parameters are indices whose meaning, and the
     /// constraint of each manifold, belong to the application; the similarity is given.
     Custom,
-}
-
-/// Per-axis tolerances of the held object's pose about a reference pose (DESIGN.md,
-/// "Constraint semantics"): position in the reference frame (m), orientation as rotation-vector
-/// axes (rad); `None` = free.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct PoseTolerance {
-    /// Reference pose of the object in the robot's root frame.
-    pub reference: Isometry3<f64>,
-    /// Position tolerance per axis; `None` = free.
-    pub position: [Option<f64>; 3],
-    /// Orientation tolerance per axis; `None` = free.
-    pub orientation: [Option<f64>; 3],
-}
-
-impl PoseTolerance {
-    /// Largest violation (m or rad beyond the tolerance band; 0 inside) of an object pose.
-    pub fn violation(&self, object: &Isometry3<f64>) -> f64 {
-        let rel = self.reference.inverse() * object;
-        let ep = rel.translation.vector;
-        let eo = crate::world::rotation_vector(&rel.rotation);
-        let band = |e: f64, tol: Option<f64>| match tol {
-            None => 0.0,
-            Some(t) => (e.abs() - t).max(0.0),
-        };
-        (0..3)
-            .map(|i| band(ep[i], self.position[i]).max(band(eo[i], self.orientation[i])))
-            .fold(0.0, f64::max)
-    }
 }
 
 /// A foliation Ξ: a constraint form and its co-parameters Θ.

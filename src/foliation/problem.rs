@@ -4,11 +4,11 @@
 use nalgebra::Isometry3;
 use serde::{Deserialize, Serialize};
 
+use super::{ConstraintSpec, Frame};
 use super::{
     Endpoint, Foliation, FoliationId, FoliationKind, Intersection, ManifoldId, PoseTolerance,
     Similarity,
 };
-use crate::motion::{ConstraintSpec, Frame};
 use crate::world::{World, WorldError};
 
 /// How one `[[intersection]]` entry of a task file fared.

@@ -79,12 +79,7 @@ pub fn edges_from_paths(gmm: &Gmm, paths: &[Vec<Vec<f64>>]) -> Result<Vec<Edge>,
 }
 
 fn mean_distance(gmm: &Gmm, a: usize, b: usize) -> f64 {
-    let (ma, mb) = (&gmm.components[a].mean, &gmm.components[b].mean);
-    ma.iter()
-        .zip(mb)
-        .map(|(x, y)| (x - y) * (x - y))
-        .sum::<f64>()
-        .sqrt()
+    crate::joint_space::distance(&gmm.components[a].mean, &gmm.components[b].mean)
 }
 
 /// Number of connected components of the roadmap restricted to the components with

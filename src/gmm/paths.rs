@@ -79,19 +79,6 @@ impl PathOptions {
     }
 }
 
-/// Joint-space length of a polyline.
-fn polyline_length(path: &[Vec<f64>]) -> f64 {
-    path.windows(2)
-        .map(|w| {
-            w[0].iter()
-                .zip(&w[1])
-                .map(|(x, y)| (y - x) * (y - x))
-                .sum::<f64>()
-                .sqrt()
-        })
-        .sum()
-}
-
 /// Resamples a polyline at `step` spacing along its length (both ends kept).
 pub fn resample(path: &[Vec<f64>], step: f64) -> Vec<Vec<f64>> {
     let Some(first) = path.first() else {
@@ -101,12 +88,7 @@ pub fn resample(path: &[Vec<f64>], step: f64) -> Vec<Vec<f64>> {
     let mut carried = 0.0; // distance travelled since the last emitted point
     for w in path.windows(2) {
         let (a, b) = (&w[0], &w[1]);
-        let len = a
-            .iter()
-            .zip(b)
-            .map(|(x, y)| (y - x) * (y - x))
-            .sum::<f64>()
-            .sqrt();
+        let len = crate::joint_space::distance(a, b);
         let mut s = step - carried;
         while s <= len {
             let t = s / len;
@@ -179,7 +161,7 @@ pub fn training_paths(
                         .map_err(|e| GmmError::Training(e.to_string()))?;
                     progress(done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1);
                     // A path that would resample to more than the limit is skipped (failed).
-                    let waypoints = polyline_length(&result.path) / opts.resolution;
+                    let waypoints = crate::joint_space::path_length(&result.path) / opts.resolution;
                     Ok(
                         (result.solved() && waypoints < crate::limits::MAX_PATH_WAYPOINTS as f64)
                             .then(|| resample(&result.path, opts.resolution)),

@@ -675,19 +675,14 @@ pub fn plan_in_manifold(
             if rows >= dof {
                 return Err(MotionError::OverConstrained { rows, dof });
             }
-            let data = spec.to_ffi(link, o.tolerance, o.max_iterations);
-            // The axis rules are written twice (here and in cpp/constraint.cpp): make sure they agree.
-            let shim_rows = ffi::constraint_codimension(&data, dof)?;
-            if shim_rows != rows {
-                return Err(MotionError::Shim(format!(
-                    "constraint classification differs: {rows} rows in Rust, {shim_rows} in C++"
-                )));
-            }
-            (rows > 0, data)
+            (
+                rows > 0,
+                spec.to_ffi(link, dof, o.tolerance, o.max_iterations),
+            )
         }
         None => (
             false,
-            ConstraintSpec::free().to_ffi(0, o.tolerance, o.max_iterations),
+            ConstraintSpec::free().to_ffi(0, dof, o.tolerance, o.max_iterations),
         ),
     };
 
@@ -769,16 +764,7 @@ pub fn plan_in_manifold(
         }
     };
     let path: Vec<Vec<f64>> = reply.path.chunks(dof).map(<[f64]>::to_vec).collect();
-    let length = path
-        .windows(2)
-        .map(|w| {
-            w[0].iter()
-                .zip(&w[1])
-                .map(|(a, b)| (a - b) * (a - b))
-                .sum::<f64>()
-                .sqrt()
-        })
-        .sum();
+    let length = crate::joint_space::path_length(&path);
     Ok(MotionResult {
         goal_index: (outcome == Outcome::Solved).then_some(reply.index),
         outcome,

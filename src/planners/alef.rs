@@ -5,35 +5,56 @@
 
 use std::collections::{BinaryHeap, HashMap};
 
-use super::mtg::{
-    first_task, transition, ManifoldGraph, FAILURE_PENALTY, LEAD_PENALTY, SUCCESS_PENALTY,
-};
+use serde::{Deserialize, Serialize};
+
+use super::mtg::{first_task, transition, ManifoldGraph};
 use super::{tasks_from_route, MotionTask, TaskPlanner};
 use crate::foliation::{Endpoint, ManifoldId, Problem};
+use crate::joint_space::distance;
 use crate::motion::{GaussianComponent, Guidance, MotionResult};
 use crate::repmap::leads::Item;
 
-/// Similarity from which a manifold's experience guides another (as Alg. 1's threshold).
-pub const EXPERIENCE_SIMILARITY: f64 = 0.3;
-/// Standard deviation of the Gaussians around experience waypoints (rad).
-pub const EXPERIENCE_SIGMA: f64 = 0.1;
-/// Probability of sampling near experience when there is some.
-pub const EXPERIENCE_RATIO: f64 = 0.5;
-/// Waypoints kept per successful path.
-pub const WAYPOINTS_PER_PATH: usize = 10;
-/// Gaussians given to one motion task at most.
-pub const MAX_COMPONENTS: usize = 60;
+/// ALEF's tunables (the reference code's values by default).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct AlefParams {
+    /// Penalty added to every edge of a lead. Default 0.1.
+    pub lead_penalty: f64,
+    /// Penalty of the transition a failed motion task was heading for. Default 10.
+    pub failure_penalty: f64,
+    /// Penalty after a successful motion task. Default 0.1.
+    pub success_penalty: f64,
+    /// Similarity from which a manifold's experience guides another (as Alg. 1's threshold).
+    /// Default 0.3.
+    pub experience_similarity: f64,
+    /// Standard deviation (rad) of the Gaussian around each experience waypoint. Default 0.1.
+    pub experience_sigma: f64,
+    /// Probability of sampling near experience when there is some. Default 0.5.
+    pub experience_ratio: f64,
+    /// Waypoints kept per successful path. Default 10.
+    pub waypoints_per_path: usize,
+    /// Gaussians given to one motion task at most. Default 60.
+    pub max_components: usize,
+}
 
-fn dist(a: &[f64], b: &[f64]) -> f64 {
-    a.iter()
-        .zip(b)
-        .map(|(x, y)| (x - y) * (x - y))
-        .sum::<f64>()
-        .sqrt()
+impl Default for AlefParams {
+    fn default() -> Self {
+        AlefParams {
+            lead_penalty: 0.1,
+            failure_penalty: 10.0,
+            success_penalty: 0.1,
+            experience_similarity: 0.3,
+            experience_sigma: 0.1,
+            experience_ratio: 0.5,
+            waypoints_per_path: 10,
+            max_components: 60,
+        }
+    }
 }
 
 /// The ALEF planner.
 pub struct Alef {
+    params: AlefParams,
     problem: Problem,
     graph: ManifoldGraph,
     /// Waypoints of successful motions, per manifold number.
@@ -42,8 +63,9 @@ pub struct Alef {
 
 impl Alef {
     /// A planner for `problem` without experience.
-    pub fn new(problem: &Problem) -> Alef {
+    pub fn new(problem: &Problem, params: AlefParams) -> Alef {
         Alef {
+            params,
             graph: ManifoldGraph::new(problem),
             problem: problem.clone(),
             experience: HashMap::new(),
@@ -56,7 +78,7 @@ impl Alef {
         let mut similar: Vec<(f64, usize)> = f
             .similarity
             .neighbours(m.co_parameter)
-            .filter(|(_, s)| *s >= EXPERIENCE_SIMILARITY)
+            .filter(|(_, s)| *s >= self.params.experience_similarity)
             .map(|(t, s)| {
                 (
                     s,
@@ -70,16 +92,19 @@ impl Alef {
         similar.sort_by(|a, b| b.0.total_cmp(&a.0));
         'outer: for (_, n) in similar {
             for q in self.experience.get(&n).into_iter().flatten() {
-                if comps.len() >= MAX_COMPONENTS {
+                if comps.len() >= self.params.max_components {
                     break 'outer;
                 }
-                comps.push(GaussianComponent::isotropic(q.clone(), EXPERIENCE_SIGMA));
+                comps.push(GaussianComponent::isotropic(
+                    q.clone(),
+                    self.params.experience_sigma,
+                ));
             }
         }
         let ratio = if comps.is_empty() {
             0.0
         } else {
-            EXPERIENCE_RATIO
+            self.params.experience_ratio
         };
         Guidance::gaussians(comps, ratio)
     }
@@ -118,7 +143,7 @@ impl Alef {
             }
             let (m, q) = state(u);
             if m == goal_m {
-                let c = d + dist(q, &goal.q);
+                let c = d + distance(q, &goal.q);
                 if c < done_cost {
                     done_cost = c;
                     done = u;
@@ -131,7 +156,7 @@ impl Alef {
                     1
                 };
                 let v = 1 + 2 * x + side;
-                let nd = d + dist(q, &xs[x].q) + self.graph.weights[x];
+                let nd = d + distance(q, &xs[x].q) + self.graph.weights[x];
                 if nd < best[v] {
                     best[v] = nd;
                     prev[v] = u;
@@ -154,7 +179,8 @@ impl Alef {
         route.reverse();
         for (_, x) in route.iter().skip(1) {
             if let Some(x) = x {
-                self.graph.spread(&self.problem, *x, LEAD_PENALTY);
+                self.graph
+                    .spread(&self.problem, *x, self.params.lead_penalty);
             }
         }
         Some(route)
@@ -200,14 +226,14 @@ impl TaskPlanner for Alef {
                 &self.problem,
                 x,
                 if result.solved() {
-                    SUCCESS_PENALTY
+                    self.params.success_penalty
                 } else {
-                    FAILURE_PENALTY
+                    self.params.failure_penalty
                 },
             );
         }
         if result.solved() && !result.path.is_empty() {
-            let step = (result.path.len() / WAYPOINTS_PER_PATH).max(1);
+            let step = (result.path.len() / self.params.waypoints_per_path.max(1)).max(1);
             let e = self
                 .experience
                 .entry(self.graph.index(task.manifold))

@@ -8,6 +8,8 @@ mod mtg;
 mod repmap;
 mod solve;
 
+pub use alef::{Alef, AlefParams};
+pub use mtg::{Mtg, MtgParams};
 pub use solve::close;
 
 pub use solve::{
@@ -218,7 +220,8 @@ pub fn by_name(
     build(PlannerKind::parse(name)?, problem, gmm, params)
 }
 
-/// Builds a planner for `problem`. FoliatedRepMap variants need `gmm`, of the problem's joints.
+/// Builds a planner for `problem`. FoliatedRepMap variants need `gmm`, of the problem's joints;
+/// MTG and ALEF take their default parameters ([`Mtg::new`] and [`Alef::new`] take others).
 pub fn build(
     kind: PlannerKind,
     problem: &Problem,
@@ -227,8 +230,8 @@ pub fn build(
 ) -> Result<Box<dyn TaskPlanner>, PlannerError> {
     if !kind.needs_gmm() {
         return Ok(match kind {
-            PlannerKind::Alef => Box::new(alef::Alef::new(problem)),
-            _ => Box::new(mtg::Mtg::new(problem)),
+            PlannerKind::Alef => Box::new(Alef::new(problem, AlefParams::default())),
+            _ => Box::new(Mtg::new(problem, MtgParams::default())),
         });
     }
     let gmm_error = |message: String| PlannerError::Gmm {

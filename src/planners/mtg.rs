@@ -4,19 +4,37 @@
 
 use std::collections::{BinaryHeap, HashMap};
 
+use serde::{Deserialize, Serialize};
+
 use super::{tasks_from_route, MotionTask, TaskGoal, TaskPlanner};
 use crate::foliation::{Endpoint, FoliationId, ManifoldId, Problem};
 use crate::motion::{Guidance, MotionResult, SpaceKind};
 use crate::repmap::leads::Item;
 
-/// Penalty added to every edge of a lead (reference code).
-pub const LEAD_PENALTY: f64 = 0.1;
-/// Penalty of the transition a failed motion task was heading for (reference code).
-pub const FAILURE_PENALTY: f64 = 10.0;
-/// Penalty after a successful motion task (reference code).
-pub const SUCCESS_PENALTY: f64 = 0.1;
-/// Base cost of an edge.
-pub const BASE_COST: f64 = 0.01;
+/// MTG's tunables (the reference code's values by default).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct MtgParams {
+    /// Penalty added to every edge of a lead. Default 0.1.
+    pub lead_penalty: f64,
+    /// Penalty of the transition a failed motion task was heading for. Default 10.
+    pub failure_penalty: f64,
+    /// Penalty after a successful motion task. Default 0.1.
+    pub success_penalty: f64,
+    /// Base cost of an edge. Default 0.01.
+    pub base_cost: f64,
+}
+
+impl Default for MtgParams {
+    fn default() -> Self {
+        MtgParams {
+            lead_penalty: 0.1,
+            failure_penalty: 10.0,
+            success_penalty: 0.1,
+            base_cost: 0.01,
+        }
+    }
+}
 
 /// Manifold graph shared by MTG and ALEF: adjacency by manifold and similarity-spread penalties.
 #[derive(Debug, Clone)]
@@ -108,14 +126,16 @@ impl ManifoldGraph {
 pub struct Mtg {
     problem: Problem,
     graph: ManifoldGraph,
+    params: MtgParams,
 }
 
 impl Mtg {
     /// A planner for `problem` with zero edge weights.
-    pub fn new(problem: &Problem) -> Mtg {
+    pub fn new(problem: &Problem, params: MtgParams) -> Mtg {
         Mtg {
             graph: ManifoldGraph::new(problem),
             problem: problem.clone(),
+            params,
         }
     }
 }
@@ -142,7 +162,7 @@ impl Mtg {
                 continue;
             }
             for &(v, x) in &g.adjacency[u] {
-                let nd = d + BASE_COST + g.weights[x];
+                let nd = d + self.params.base_cost + g.weights[x];
                 if nd < dist[v] {
                     dist[v] = nd;
                     prev[v] = (u, x);
@@ -164,7 +184,8 @@ impl Mtg {
         route.reverse();
         for (_, x) in route.iter().skip(1) {
             if let Some(x) = x {
-                self.graph.spread(&self.problem, *x, LEAD_PENALTY);
+                self.graph
+                    .spread(&self.problem, *x, self.params.lead_penalty);
             }
         }
         Some(route)
@@ -257,9 +278,9 @@ impl TaskPlanner for Mtg {
             return;
         };
         let p = if result.solved() {
-            SUCCESS_PENALTY
+            self.params.success_penalty
         } else {
-            FAILURE_PENALTY
+            self.params.failure_penalty
         };
         self.graph.spread(&self.problem, x, p);
     }

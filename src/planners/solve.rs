@@ -557,20 +557,4 @@ fn plan_task(
     }
 }
 
-/// Sum of joint-space distances between consecutive waypoints.
-pub fn path_length(path: &[Vec<f64>]) -> f64 {
-    path.windows(2)
-        .map(|w| {
-            w[0].iter()
-                .zip(&w[1])
-                .map(|(a, b)| (a - b) * (a - b))
-                .sum::<f64>()
-                .sqrt()
-        })
-        .sum()
-}
-
-/// Whether two configurations are equal within 1e-6 per joint.
-pub fn close(a: &[f64], b: &[f64]) -> bool {
-    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-6)
-}
+pub use crate::joint_space::{close, path_length};

@@ -738,7 +738,7 @@ impl TaskSpec {
                             let v = foliations[f]
                                 .tolerance
                                 .as_ref()
-                                .map_or(0.0, |t| t.violation(p));
+                                .map_or(0.0, |t| t.excess(p));
                             if v > 1e-9 {
                                 return Err(c.err(
                                     format!("{field}.object_poses[{k}]"),

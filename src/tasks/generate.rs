@@ -156,7 +156,7 @@ pub fn generate(
                 let (pf, gf) = (&foliations[*placement], &foliations[*grasp]);
                 let tol = gf.tolerance.as_ref();
                 for (pi, p) in pf.co_parameters.iter().enumerate() {
-                    if tol.is_some_and(|t| t.violation(p) > 1e-9) {
+                    if tol.is_some_and(|t| t.excess(p) > 1e-9) {
                         continue;
                     }
                     for (gi, g) in gf.co_parameters.iter().enumerate() {

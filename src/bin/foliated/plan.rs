@@ -118,16 +118,9 @@ pub(crate) fn plan(args: PlanArgs) -> Result<()> {
         "joints": problem.joints,
         "segments": segments_json(&problem, &result.segments),
     });
-    if record.claimed && !record.verified {
-        bail!(
-            "{}",
-            record
-                .failure
-                .as_deref()
-                .unwrap_or("the solution failed the independent check")
-        );
-    }
-    if let Some(path) = &args.out {
+    // A solution the check rejects is a failure like any other (printed, `success` false), and
+    // `--out` gets nothing.
+    if let Some(path) = args.out.as_ref().filter(|_| record.verified) {
         std::fs::write(path, serde_json::to_string_pretty(&value)?)
             .with_context(|| format!("{}: cannot write", path.display()))?;
     }
