@@ -236,3 +236,95 @@ fn bench_rejects_unknown_planner_with_status_2_and_writes_nothing() {
     );
     assert!(!dir.exists(), "bad input wrote {}", dir.display());
 }
+
+/// A task given by path (issue 16): its rows, log file and table row are named by the file's
+/// `name` field (a file without one by its stem), and the run resumes.
+#[test]
+fn bench_names_a_task_file_by_its_name_and_resumes() {
+    let dir = out_dir("task-path");
+    let tasks = dir.join("my tasks");
+    std::fs::create_dir_all(&tasks).unwrap();
+    let text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("data/tasks/fetch/slide_cup.toml"),
+    )
+    .unwrap();
+    assert!(text.contains("name = \"slide_cup\""));
+    let named = tasks.join("cup.toml");
+    std::fs::write(
+        &named,
+        text.replace("name = \"slide_cup\"", "name = \"my_cup\""),
+    )
+    .unwrap();
+    let out = dir.join("out");
+    let run = |extra: &[&str]| {
+        Command::new(env!("CARGO_BIN_EXE_foliated"))
+            .args(["bench", "--robot", "fetch", "--tasks"])
+            .arg(&named)
+            .args(["--planners", "mtg", "--trials", "1", "--query-time", "20"])
+            .args(extra)
+            .arg("--out")
+            .arg(&out)
+            .output()
+            .expect("the binary runs")
+    };
+    let first = run(&["--json"]);
+    assert!(
+        first.status.success(),
+        "bench with a task path failed: {}",
+        String::from_utf8_lossy(&first.stderr)
+    );
+    let log = std::fs::read_to_string(out.join("benchmark-fetch-my_cup.log"))
+        .expect("the log is named by the task's name");
+    assert!(
+        log.contains("\n1 planners\n"),
+        "the trial is in its log:\n{log}"
+    );
+    let logs: Vec<String> = std::fs::read_dir(&out)
+        .unwrap()
+        .filter_map(|e| e.ok()?.file_name().into_string().ok())
+        .filter(|n| n.starts_with("benchmark-"))
+        .collect();
+    assert_eq!(
+        logs,
+        ["benchmark-fetch-my_cup.log"],
+        "no log named by the path"
+    );
+    let table = std::fs::read_to_string(out.join("table.md")).unwrap();
+    let row = table
+        .lines()
+        .find(|l| l.starts_with("| my_cup | mtg |"))
+        .unwrap_or_else(|| panic!("a table row for my_cup:\n{table}"));
+    assert!(
+        row.trim_end().ends_with("| 1 |"),
+        "one trial counted: {row}"
+    );
+    let again = run(&["--resume", "--json"]);
+    assert!(
+        again.status.success(),
+        "resuming failed: {}",
+        String::from_utf8_lossy(&again.stderr)
+    );
+    // Two tasks of one name would share their rows and log: refused before anything runs.
+    let twin = tasks.join("twin.toml");
+    std::fs::copy(&named, &twin).unwrap();
+    let both = format!("{},{}", named.display(), twin.display());
+    let clash = Command::new(env!("CARGO_BIN_EXE_foliated"))
+        .args([
+            "bench",
+            "--robot",
+            "fetch",
+            "--tasks",
+            &both,
+            "--planners",
+            "mtg",
+        ])
+        .args(["--trials", "1", "--out"])
+        .arg(dir.join("clash"))
+        .output()
+        .expect("the binary runs");
+    assert_eq!(clash.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&clash.stderr);
+    assert!(err.contains("both named `my_cup`"), "{err}");
+    assert!(!dir.join("clash").exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}

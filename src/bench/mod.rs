@@ -79,8 +79,14 @@ pub enum BenchError {
 pub struct BenchConfig {
     /// Robots (`fetch`, `ur5`).
     pub robots: Vec<String>,
-    /// Task names (shipped tasks).
+    /// Tasks as given: shipped task names (`slide_cup`, `hard/pour_water`) or task-file paths.
     pub tasks: Vec<String>,
+    /// The name of each task of `tasks`, as rows, logs and tables call it: the task file's `name`
+    /// (its stem when it has none); a shipped task's name is its own. Empty: the entries of
+    /// `tasks` themselves (runs recorded before the field existed). Filled by
+    /// [`BenchConfig::name_tasks`].
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub task_names: Vec<String>,
     /// Planner names, in the order they are reported.
     pub planners: Vec<String>,
     /// Trials (start/goal pairs 0..trials) per planner.
@@ -117,8 +123,32 @@ impl BenchConfig {
             .saturating_mul(self.trials)
     }
 
+    /// The name of task `i` of the grid ([`BenchConfig::task_names`], else the task as given).
+    pub fn task_name(&self, i: usize) -> &str {
+        self.task_names
+            .get(i)
+            .or_else(|| self.tasks.get(i))
+            .map_or("", String::as_str)
+    }
+
+    /// Fills [`BenchConfig::task_names`]: each task resolved for the first robot and parsed, its
+    /// name taken from the file.
+    ///
+    /// # Errors
+    /// [`crate::Error::Task`] when a task cannot be resolved or parsed.
+    pub fn name_tasks(&mut self) -> Result<(), crate::Error> {
+        let robot = self.robots.first().map_or("fetch", String::as_str);
+        self.task_names = self
+            .tasks
+            .iter()
+            .map(|t| Ok(crate::tasks::TaskSource::resolve(robot, t)?.spec()?.name))
+            .collect::<Result<_, crate::Error>>()?;
+        Ok(())
+    }
+
     /// Checks the limits before anything runs or is allocated: 1..=[`MAX_GRID_ENTRIES`] robots,
-    /// tasks and planners (no repeats; robots `fetch` or `ur5`, known planner names),
+    /// tasks and planners (no repeats; no two tasks of one name, since a task's rows and log
+    /// file are named by it; robots `fetch` or `ur5`, known planner names),
     /// 1..=[`crate::limits::MAX_PAIRS`] trials, at most [`MAX_GRID_CELLS`] cells, a valid shard,
     /// one robot when `gmm` is given.
     ///
@@ -142,6 +172,24 @@ impl BenchConfig {
                 .find(|(i, x)| list[..*i].contains(x))
             {
                 return Err(format!("{what}: `{}` is given twice", d.1));
+            }
+        }
+        if !self.task_names.is_empty() && self.task_names.len() != self.tasks.len() {
+            return Err(format!(
+                "task_names: {} names for {} tasks (expected one per task)",
+                self.task_names.len(),
+                self.tasks.len()
+            ));
+        }
+        for i in 0..self.tasks.len() {
+            if let Some(j) = (0..i).find(|&j| self.task_name(j) == self.task_name(i)) {
+                return Err(format!(
+                    "tasks: `{}` and `{}` are both named `{}` (a task's rows and log file are \
+                     named by it); give one of them another `name`",
+                    self.tasks[j],
+                    self.tasks[i],
+                    self.task_name(i)
+                ));
             }
         }
         if let Some(r) = self
@@ -404,7 +452,14 @@ pub fn run_bench(
                 &cfg.solve,
                 &cfg.extras,
             ),
-            Err(e) => TrialRecord::error(robot_name, task, planner, cell.trial, cfg.seed, e),
+            Err(e) => TrialRecord::error(
+                robot_name,
+                cfg.task_name(cell.task),
+                planner,
+                cell.trial,
+                cfg.seed,
+                e,
+            ),
         };
         row.wall_s = wall.elapsed().as_secs_f64();
         append(&row)?;
@@ -517,10 +572,10 @@ pub fn write_reports(
     let (host, cpu) = (host_name(), cpu_info());
     let gmm_text = cfg.gmm_text();
     for robot_name in &cfg.robots {
-        for task in &cfg.tasks {
+        for task in (0..cfg.tasks.len()).map(|i| cfg.task_name(i)) {
             let mine: Vec<TrialRecord> = rows
                 .iter()
-                .filter(|r| &r.robot == robot_name && &r.task == task)
+                .filter(|r| &r.robot == robot_name && r.task == task)
                 .cloned()
                 .collect();
             let info = ExperimentInfo {
@@ -582,6 +637,9 @@ pub fn write_reports(
     }
     write(&out.join("benchmark.log"), &logs, &mut files)?;
     let summaries = summarize(rows);
+    let names: Vec<String> = (0..cfg.tasks.len())
+        .map(|i| cfg.task_name(i).to_owned())
+        .collect();
     let header =
         format!(
         "Robots {}; {} trial(s) per planner; problem seed {}; {} loop{}; FoliatedRepMap tunables \
@@ -611,13 +669,13 @@ pub fn write_reports(
     );
     write(
         &out.join("table.md"),
-        &table_markdown(&summaries, &cfg.tasks, &cfg.planners, &header),
+        &table_markdown(&summaries, &names, &cfg.planners, &header),
         &mut files,
     )?;
     let groups: Vec<(String, String)> = cfg
         .robots
         .iter()
-        .flat_map(|r| cfg.tasks.iter().map(move |t| (r.clone(), t.clone())))
+        .flat_map(|r| names.iter().map(move |t| (r.clone(), t.clone())))
         .collect();
     let labels: Vec<String> = groups
         .iter()
@@ -695,7 +753,10 @@ pub fn run_budget_sweep(
         "# Equal-budget comparison\n\nTasks {}; {} trial(s) per cell; success % and mean planning \
          time of the successful trials against the motion-time limit.\n\n| Robot | Planner | Motion limit (s) \
          | Success % | Mean time (s) | n |\n|---|---|---:|---:|---:|---:|\n",
-        cfg.tasks.join(", "),
+        (0..cfg.tasks.len())
+            .map(|i| cfg.task_name(i))
+            .collect::<Vec<_>>()
+            .join(", "),
         cfg.trials
     );
     for robot in &cfg.robots {

@@ -111,7 +111,7 @@ impl BenchConfig {
         let find = |v: &[String], x: &str| v.iter().position(|s| s == x);
         Some(Cell {
             robot: find(&self.robots, &row.robot)?,
-            task: find(&self.tasks, &row.task)?,
+            task: (0..self.tasks.len()).find(|&i| self.task_name(i) == row.task)?,
             planner: find(&self.planners, &row.planner)?,
             trial: (row.trial < self.trials && row.seed == self.seed).then_some(row.trial)?,
         })
@@ -400,6 +400,7 @@ mod tests {
         BenchConfig {
             robots: vec!["fetch".into(), "ur5".into()],
             tasks: vec!["slide_cup".into(), "open_door".into(), "pour_water".into()],
+            task_names: Vec::new(),
             planners: vec!["mtg".into(), "alef".into()],
             trials,
             seed: 0,

@@ -482,9 +482,10 @@ fn bench(args: BenchArgs) -> Result<()> {
             gmm_fits(&gmm, &robot.srdf.group_joints, &whose)?;
         }
     }
-    let cfg = BenchConfig {
+    let mut cfg = BenchConfig {
         robots,
         tasks,
+        task_names: Vec::new(),
         planners,
         trials: args.trials,
         seed: args.seed,
@@ -497,6 +498,7 @@ fn bench(args: BenchArgs) -> Result<()> {
         gmm: args.gmm.clone(),
         shard: args.shard.unwrap_or_default(),
     };
+    cfg.name_tasks().context("--tasks")?;
     if let Err(e) = cfg.check() {
         bail!("{e}");
     }
