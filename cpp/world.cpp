@@ -216,6 +216,7 @@ World::World(const RobotSpec &spec, const urdf::ModelInterface &model)
             if (!collision || !collision->geometry)
                 continue;
             std::shared_ptr<fcl::CollisionGeometryd> shape;
+            ShapeRecord record;
             const auto &g = *collision->geometry;
             switch (g.type)
             {
@@ -223,26 +224,35 @@ World::World(const RobotSpec &spec, const urdf::ModelInterface &model)
                 {
                     const auto &b = static_cast<const urdf::Box &>(g);
                     shape = std::make_shared<fcl::Boxd>(b.dim.x, b.dim.y, b.dim.z);
+                    record.kind = static_cast<int>(ShapeKind::Box);
+                    record.dims = Eigen::Vector3d(b.dim.x, b.dim.y, b.dim.z);
                     break;
                 }
                 case urdf::Geometry::CYLINDER:
                 {
                     const auto &c = static_cast<const urdf::Cylinder &>(g);
                     // Convention: <collision name="capsule"> with a cylinder is a capsule (urdfdom has none).
-                    if (collision->name == "capsule")
+                    const bool capsule = collision->name == "capsule";
+                    if (capsule)
                         shape = std::make_shared<fcl::Capsuled>(c.radius, c.length);
                     else
                         shape = std::make_shared<fcl::Cylinderd>(c.radius, c.length);
+                    record.kind = static_cast<int>(capsule ? ShapeKind::Capsule : ShapeKind::Cylinder);
+                    record.dims = Eigen::Vector3d(c.radius, c.length, 0.0);
                     break;
                 }
                 case urdf::Geometry::SPHERE:
                     shape = std::make_shared<fcl::Sphered>(static_cast<const urdf::Sphere &>(g).radius);
+                    record.kind = static_cast<int>(ShapeKind::Sphere);
+                    record.dims = Eigen::Vector3d(static_cast<const urdf::Sphere &>(g).radius, 0.0, 0.0);
                     break;
                 case urdf::Geometry::MESH:
                 {
                     const auto &m = static_cast<const urdf::Mesh &>(g);
-                    shape = mesh_geometry(resolve_mesh(m.filename, base_dir, link->name),
-                                          Eigen::Vector3d(m.scale.x, m.scale.y, m.scale.z));
+                    record.mesh = resolve_mesh(m.filename, base_dir, link->name);
+                    record.kind = static_cast<int>(ShapeKind::Mesh);
+                    record.dims = Eigen::Vector3d(m.scale.x, m.scale.y, m.scale.z);
+                    shape = mesh_geometry(record.mesh, record.dims);
                     break;
                 }
             }
@@ -253,6 +263,7 @@ World::World(const RobotSpec &spec, const urdf::ModelInterface &model)
             geom.object = std::make_unique<fcl::CollisionObjectd>(shape);
             geom.classify();
             robot_.push_back(std::move(geom));
+            shape_records_.push_back(std::move(record));
         }
     }
 
@@ -310,6 +321,39 @@ rust::Vec<rust::String> World::link_names() const
     rust::Vec<rust::String> out;
     for (std::size_t l = 0; l < kin_.num_links(); ++l) out.push_back(rust::String(kin_.link(l).name));
     return out;
+}
+
+rust::Vec<LinkShape> World::link_shapes() const
+{
+    rust::Vec<LinkShape> out;
+    for (std::size_t i = 0; i < robot_.size(); ++i)
+    {
+        const auto &r = shape_records_[i];
+        ShapeSpec spec;
+        spec.kind = static_cast<ShapeKind>(r.kind);
+        spec.dims = {r.dims.x(), r.dims.y(), r.dims.z()};
+        spec.mesh_path = rust::String(r.mesh);
+        spec.pose = to_pose(robot_[i].local);
+        LinkShape shape;
+        shape.link = static_cast<std::size_t>(robot_[i].link);
+        shape.shape = spec;
+        out.push_back(std::move(shape));
+    }
+    return out;
+}
+
+rust::Vec<double> mesh_triangles(rust::Str path, std::array<double, 3> scale)
+{
+    return guarded("mesh_triangles",
+                   [&]
+                   {
+                       const auto mesh = load_stl(std::string(path), Eigen::Vector3d(scale[0], scale[1], scale[2]));
+                       rust::Vec<double> out;
+                       out.reserve(3 * mesh.indices.size());
+                       for (int i : mesh.indices)
+                           for (int k = 0; k < 3; ++k) out.push_back(mesh.vertices[i][k]);
+                       return out;
+                   });
 }
 
 void World::require_q(std::size_t n) const

@@ -5,6 +5,7 @@
 #include <fcl/narrowphase/collision_object.h>
 #include <rust/cxx.h>
 
+#include <array>
 #include <memory>
 #include <string>
 #include <vector>
@@ -19,6 +20,7 @@ struct Pose;
 struct CheckReport;
 struct IkRequest;
 struct IkResult;
+struct LinkShape;
 enum class Validity : std::uint8_t;
 
 /// One collision shape with its owner (a link, the scene or the manipulated object).
@@ -51,6 +53,9 @@ public:
     rust::Vec<rust::String> joint_names() const;
     rust::Vec<double> joint_bounds() const;
     rust::Vec<rust::String> link_names() const;
+    /// The robot's collision shapes as loaded (capsule convention applied, mesh paths resolved), each
+    /// in its link's frame: what pictures draw.
+    rust::Vec<LinkShape> link_shapes() const;
 
     void fk_all(rust::Slice<const double> q, rust::Slice<double> out);
     Pose link_pose(rust::Slice<const double> q, std::size_t link);
@@ -84,6 +89,14 @@ private:
     std::vector<Eigen::Isometry3d> poses_;
     Eigen::Matrix<double, 6, Eigen::Dynamic> jac_;  // Jacobian buffer, sized once
     std::vector<Geom> robot_;                       // robot collision geometry
+    /// What `link_shapes` reports, one per entry of robot_: kind (ShapeKind), dims, mesh file.
+    struct ShapeRecord
+    {
+        int kind = 0;
+        Eigen::Vector3d dims = Eigen::Vector3d::Zero();
+        std::string mesh;
+    };
+    std::vector<ShapeRecord> shape_records_;
     std::vector<std::pair<int, int>> self_pairs_;   // indices into robot_ checked for self-collision
     std::vector<char> gripper_;                     // per link: may touch the object
     std::vector<Geom> obstacles_;
@@ -97,4 +110,6 @@ private:
 };
 
 std::unique_ptr<World> new_world(const RobotSpec &spec);
+/// The triangles of an STL file times `scale`: 9 numbers (three vertices) per triangle, for pictures.
+rust::Vec<double> mesh_triangles(rust::Str path, std::array<double, 3> scale);
 }  // namespace foliated

@@ -18,4 +18,7 @@ pub enum Error {
     /// A GMM could not be fitted, read or written; see [`crate::gmm::GmmError`].
     #[error(transparent)]
     Gmm(#[from] crate::gmm::GmmError),
+    /// A solution could not be shown; see [`crate::viz::ViewError`].
+    #[error(transparent)]
+    View(#[from] crate::viz::ViewError),
 }

@@ -65,6 +65,13 @@ pub(crate) mod bridge {
         pose: Pose,
     }
 
+    /// One collision shape of a robot link: the link's index and the shape in the link's frame.
+    #[derive(Debug, Clone, PartialEq)]
+    struct LinkShape {
+        link: usize,
+        shape: ShapeSpec,
+    }
+
     #[derive(Debug, Clone, Copy, PartialEq, Eq)]
     enum Validity {
         Valid,
@@ -113,6 +120,9 @@ pub(crate) mod bridge {
         /// Lower and upper bound of each joint, interleaved.
         fn joint_bounds(self: &World) -> Vec<f64>;
         fn link_names(self: &World) -> Vec<String>;
+        fn link_shapes(self: &World) -> Vec<LinkShape>;
+        /// The triangles of an STL file times `scale`, 9 numbers per triangle.
+        fn mesh_triangles(path: &str, scale: [f64; 3]) -> Result<Vec<f64>>;
         fn fk_all(self: Pin<&mut World>, q: &[f64], out: &mut [f64]) -> Result<()>;
         fn link_pose(self: Pin<&mut World>, q: &[f64], link: usize) -> Result<Pose>;
         fn jacobian(self: Pin<&mut World>, q: &[f64], link: usize, out: &mut [f64]) -> Result<()>;

@@ -11,7 +11,7 @@
 //! - [`data`]: the robots and scenes shipped under `data/`, embedded in the library.
 //! - [`foliation`]: foliations, manifolds, intersections, problems, similarity.
 //! - [`gmm`]: the Dirichlet-process GMM of the self-collision-free space.
-//! - [`viz`]: SVG pictures of a scene and a solution.
+//! - [`viz`]: pictures of a scene and a solution: a 2-D SVG, a 3-D HTML page (three.js).
 //! - [`tasks`]: task files and problem generation (the seven paper tasks).
 //! - [`repmap`]: the FoliatedRepMap graph, weights (Eq. 1), leads, guidance (Alg. 1), dynamic roadmap.
 //! - [`planners`]: the six task planners and the shared attempt loop.

@@ -50,6 +50,98 @@ enum Command {
         #[command(subcommand)]
         command: TaskCommand,
     },
+    /// Writes one self-contained HTML page (three.js inline, no network) that shows a solution
+    /// (`plan --out`) in 3-D and animates it: scene, robot links, held object, placements,
+    /// constraint frames, segments coloured by foliation, the manifold sequence.
+    View(ViewArgs),
+}
+
+#[derive(Args)]
+struct ViewArgs {
+    /// The solution: a file written by `foliated plan --out`.
+    #[arg(long)]
+    solution: PathBuf,
+    /// Where the page goes.
+    #[arg(long, default_value = "view.html")]
+    out: PathBuf,
+    /// `fetch`, `ur5` or a URDF path (default: the solution file's `robot`).
+    #[arg(long)]
+    robot: Option<String>,
+    /// A shipped task or a task file (default: the solution file's `task`).
+    #[arg(long)]
+    task: Option<String>,
+    /// Seed of the problem generation (default: the solution file's `seed`, else 0).
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Print JSON.
+    #[arg(long)]
+    json: bool,
+}
+
+/// `foliated view`: the solution file checked against its problem, then the page written.
+fn view(args: ViewArgs) -> Result<()> {
+    let file = args.solution.display().to_string();
+    let sol = foliated::viz::read_solution(&args.solution)?;
+    let robot_arg = args
+        .robot
+        .clone()
+        .or(sol.robot.clone())
+        .with_context(|| format!("--robot: needed ({file} names no `robot`)"))?;
+    let task_arg = args
+        .task
+        .clone()
+        .or(sol.task.clone())
+        .with_context(|| format!("--task: needed ({file} names no `task`)"))?;
+    let robot = Robot::resolve(&robot_arg, None).context("--robot")?;
+    let source =
+        foliated::tasks::TaskSource::resolve(&robot.name, &task_arg).with_context(|| {
+            if args.task.is_some() {
+                "--task".to_owned()
+            } else {
+                format!("{file}: `task` (a task file is given with --task)")
+            }
+        })?;
+    let spec = source.spec()?;
+    let scene = source.scene(&spec)?;
+    let seed = args.seed.or(sol.seed).unwrap_or(0);
+    let (problem, _) = foliated::tasks::load_problem(&robot, &source, seed, true)?;
+    let segments = sol.segments(&problem)?;
+    let mut world = World::new(&robot)?;
+    let caption = format!(
+        "{}, {}{}: {} segments, {} waypoints",
+        robot.name,
+        problem.task,
+        sol.planner
+            .as_deref()
+            .map(|p| format!(", {p}"))
+            .unwrap_or_default(),
+        segments.len(),
+        segments.iter().map(|s| s.waypoints.len()).sum::<usize>()
+    );
+    let html = foliated::viz::solution_html(&mut world, &scene, &problem, &segments, &caption)?;
+    write_beside(&args.out, &html)?;
+    let value = json!({
+        "out": args.out.display().to_string(),
+        "robot": robot.name,
+        "task": problem.task,
+        "segments": segments.len(),
+        "bytes": html.len(),
+    });
+    print(args.json, &value, || {
+        format!("{caption}\n  wrote {}", args.out.display())
+    });
+    Ok(())
+}
+
+/// Writes `text` to `path`, creating its folder.
+fn write_beside(path: &std::path::Path, text: &str) -> Result<()> {
+    std::fs::create_dir_all(
+        path.parent()
+            .filter(|p| !p.as_os_str().is_empty())
+            .unwrap_or(std::path::Path::new(".")),
+    )
+    .with_context(|| format!("{}: cannot create its folder", path.display()))?;
+    std::fs::write(path, text).with_context(|| format!("{}: cannot write", path.display()))
 }
 
 #[derive(Args, Clone)]
@@ -1243,6 +1335,10 @@ fn demo(args: DemoArgs) -> Result<()> {
     .with_context(|| format!("{}: cannot create its folder", args.out.display()))?;
     std::fs::write(&args.out, svg)
         .with_context(|| format!("{}: cannot write", args.out.display()))?;
+    let view_path = args.out.with_file_name("view.html");
+    let html =
+        foliated::viz::solution_html(&mut world, &scene, &problem, &result.segments, &caption)?;
+    write_beside(&view_path, &html)?;
     let value = json!({
         "robot": "fetch",
         "task": task,
@@ -1262,6 +1358,7 @@ fn demo(args: DemoArgs) -> Result<()> {
             "constrained": s.constraint.is_some(),
         })).collect::<Vec<_>>(),
         "picture": args.out.display().to_string(),
+        "view": view_path.display().to_string(),
     });
     print(args.json, &value, || {
         let mut s = format!(
@@ -1288,7 +1385,11 @@ fn demo(args: DemoArgs) -> Result<()> {
                 }
             );
         }
-        s += &format!("\n  picture: {}", args.out.display());
+        s += &format!(
+            "\n  picture: {}\n  3-D view: {} (open it in a browser)",
+            args.out.display(),
+            view_path.display()
+        );
         s
     });
     Ok(())
@@ -1426,6 +1527,7 @@ fn main() -> ExitCode {
         Command::Gmm { command } => gmm_command(command),
         Command::Plan(args) => plan(args),
         Command::Bench(args) => bench(args),
+        Command::View(args) => view(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -605,6 +605,59 @@ pub fn rotation_vector(r: &UnitQuaternion<f64>) -> Vector3<f64> {
     (2.0 * s.atan2(w) / s) * v
 }
 
+/// The shape a [`ffi::ShapeSpec`] describes (the inverse of `shape_spec`).
+fn shape_of(s: &ffi::ShapeSpec) -> Shape {
+    let d = s.dims;
+    match s.kind {
+        ffi::ShapeKind::Box => Shape::Box { size: d },
+        ffi::ShapeKind::Cylinder => Shape::Cylinder {
+            radius: d[0],
+            length: d[1],
+        },
+        ffi::ShapeKind::Capsule => Shape::Capsule {
+            radius: d[0],
+            length: d[1],
+        },
+        ffi::ShapeKind::Mesh => Shape::Mesh {
+            file: PathBuf::from(&s.mesh_path),
+            scale: d,
+        },
+        _ => Shape::Sphere { radius: d[0] },
+    }
+}
+
+impl World {
+    /// The robot's collision shapes as the checker loaded them (the capsule convention applied,
+    /// mesh files resolved), each with the index of its link and its pose in the link's frame:
+    /// what pictures of the robot draw ([`crate::viz`]).
+    pub fn link_shapes(&self) -> Vec<(usize, PosedShape)> {
+        self.inner
+            .link_shapes()
+            .iter()
+            .map(|s| {
+                (
+                    s.link,
+                    PosedShape {
+                        name: String::new(),
+                        shape: shape_of(&s.shape),
+                        pose: pose_from_parts(s.shape.pose.translation, &s.shape.pose.rotation),
+                    },
+                )
+            })
+            .collect()
+    }
+}
+
+/// The triangles of an STL file (binary or ASCII, read by the C++ shim's reader within
+/// [`crate::limits::MAX_MESH_BYTES`] and [`crate::limits::MAX_MESH_TRIANGLES`]) times `scale`: nine
+/// numbers (three vertices) per triangle.
+///
+/// # Errors
+/// [`WorldError::Shim`] naming the file when it cannot be read or is not an STL mesh.
+pub fn mesh_triangles(path: &Path, scale: [f64; 3]) -> Result<Vec<f64>, WorldError> {
+    Ok(ffi::mesh_triangles(&path.display().to_string(), scale)?)
+}
+
 // Crate-internal access to the C++ handle for the motion planner (`crate::motion`), which passes it
 // to its own bridged functions (added with the "Planning inside one manifold" issue).
 impl World {

@@ -1,0 +1,41 @@
+//! Pictures of a scene and a solution.
+//!
+//! - [`solution_svg`] ([`svg`]): a 2-D SVG with a top view (x-y) and a side view (x-z) of the
+//!   obstacles, the placements, the gripper's path and the held object's path.
+//! - [`solution_html`] ([`html`]): one self-contained HTML page (three.js embedded, no network)
+//!   that shows the scene, the robot's links, the held object, the placements and the constraint
+//!   frames in 3-D and animates the solution. The link poses of every frame are computed here in
+//!   Rust ([`model`]); the page only renders them.
+//! - [`read_solution`] ([`solution`]): a solution file as `foliated plan --out` writes it, checked
+//!   against the problem it solves, for `foliated view`.
+
+pub mod html;
+pub mod model;
+pub mod solution;
+mod svg;
+
+pub use html::solution_html;
+pub use solution::{read_solution, SolutionFile};
+pub use svg::solution_svg;
+
+/// Errors of `foliated view`: a solution file that cannot be read or does not fit its problem.
+#[derive(Debug, thiserror::Error)]
+pub enum ViewError {
+    /// The file cannot be read or is beyond [`crate::limits::MAX_TEXT_FILE_BYTES`].
+    #[error(transparent)]
+    Read(#[from] crate::limits::ReadError),
+    /// A field is missing or holds the wrong thing. Fix: write the file with `foliated plan --out`,
+    /// or correct the named field.
+    #[error("{file}: `{field}`: expected {expected}")]
+    Field {
+        /// The solution file.
+        file: String,
+        /// The offending key, e.g. `segments[2].waypoints[5][3]`.
+        field: String,
+        /// What was expected (and what was found).
+        expected: String,
+    },
+    /// Forward kinematics or a mesh failed; see [`crate::world::WorldError`].
+    #[error(transparent)]
+    World(#[from] crate::world::WorldError),
+}
