@@ -15,7 +15,7 @@ pub mod solution;
 mod svg;
 
 pub use html::solution_html;
-pub use solution::{read_solution, SolutionFile};
+pub use solution::{read_solution, FileSegment, SolutionFile};
 pub use svg::solution_svg;
 
 /// Errors of `foliated view`: a solution file that cannot be read or does not fit its problem.

@@ -27,8 +27,21 @@ pub struct SolutionFile {
     pub planner: Option<String>,
     /// `joints`: joint names in waypoint order.
     pub joints: Vec<String>,
-    /// `segments`: (foliation name, co-parameter, constraint, waypoints), in order.
-    pub segments: Vec<(String, usize, Option<ConstraintSpec>, Vec<Vec<f64>>)>,
+    /// `segments`, in order.
+    pub segments: Vec<FileSegment>,
+}
+
+/// One segment as the file gives it, before its foliation is looked up in a problem.
+#[derive(Debug, Clone)]
+pub struct FileSegment {
+    /// `manifold.foliation`: the foliation's name.
+    pub foliation: String,
+    /// `manifold.co_parameter`.
+    pub co_parameter: usize,
+    /// `constraint` (`null`: none).
+    pub constraint: Option<ConstraintSpec>,
+    /// `waypoints`, each as long as `joints`.
+    pub waypoints: Vec<Vec<f64>>,
 }
 
 /// Reads and checks the shape of a solution file (at most [`crate::limits::MAX_DATA_FILE_BYTES`],
@@ -259,7 +272,12 @@ pub fn parse_solution(file: &str, text: &str) -> Result<SolutionFile, ViewError>
             }
             waypoints.push(q);
         }
-        segments.push((foliation.to_owned(), co as usize, constraint, waypoints));
+        segments.push(FileSegment {
+            foliation: foliation.to_owned(),
+            co_parameter: co as usize,
+            constraint,
+            waypoints,
+        });
     }
     Ok(SolutionFile {
         file: file.to_owned(),
@@ -293,7 +311,8 @@ impl SolutionFile {
         self.segments
             .iter()
             .enumerate()
-            .map(|(i, (name, co, constraint, waypoints))| {
+            .map(|(i, seg)| {
+                let (name, co) = (&seg.foliation, &seg.co_parameter);
                 let Some(f) = problem.foliations.iter().position(|f| &f.name == name) else {
                     return Err(field_err(
                         &self.file,
@@ -323,8 +342,8 @@ impl SolutionFile {
                         foliation: FoliationId(f),
                         co_parameter: *co,
                     },
-                    constraint: constraint.clone(),
-                    waypoints: waypoints.clone(),
+                    constraint: seg.constraint.clone(),
+                    waypoints: seg.waypoints.clone(),
                 })
             })
             .collect()
@@ -348,7 +367,7 @@ mod tests {
             "waypoints":[[0,1],[0.5,1]]}]}"#;
         let s = parse_solution("plan.json", ok).expect("a valid file");
         assert_eq!(s.segments.len(), 1);
-        assert_eq!(s.segments[0].3[1], vec![0.5, 1.0]);
+        assert_eq!(s.segments[0].waypoints[1], vec![0.5, 1.0]);
         assert_eq!(s.robot.as_deref(), Some("fetch"));
         let e = err(&ok.replace("[0.5,1]", "[0.5]"));
         assert!(
