@@ -525,9 +525,13 @@ fn verify_accepts_a_planned_solution_and_rejects_a_tampered_one() {
     );
 
     // Malformed files: exit 2, one line naming the file and the field.
+    let joints = serde_json::to_string(&doc["joints"]).unwrap();
+    let w0 = serde_json::to_string(&doc["segments"][0]["waypoints"][0]).unwrap();
     let bad = scratch(
         "bad-solution.json",
-        r#"{"robot": "ur5", "task": "slide_cup", "segments": [{"manifold": {"foliation": "slide", "co_parameter": 100000}, "waypoints": []}]}"#,
+        &format!(
+            r#"{{"robot": "fetch", "task": "slide_cup", "joints": {joints}, "segments": [{{"manifold": {{"foliation": "slide", "co_parameter": 100000}}, "waypoints": [{w0}]}}]}}"#
+        ),
     );
     rejects(
         &["verify", "--solution", bad.to_str().unwrap()],
@@ -535,17 +539,24 @@ fn verify_accepts_a_planned_solution_and_rejects_a_tampered_one() {
     );
     let bad = scratch(
         "bad-waypoints.json",
-        r#"{"robot": "ur5", "task": "slide_cup", "segments": [{"manifold": {"foliation": "slide", "co_parameter": 0}, "waypoints": [["a"]]}]}"#,
+        &format!(
+            r#"{{"robot": "fetch", "task": "slide_cup", "joints": {joints}, "segments": [{{"manifold": {{"foliation": "slide", "co_parameter": 0}}, "waypoints": [[1.0]]}}]}}"#
+        ),
     );
     rejects(
         &["verify", "--solution", bad.to_str().unwrap()],
-        "segments[0].waypoints",
+        "segments[0].waypoints[0]",
     );
-    let bad = scratch("no-robot.json", r#"{"segments": []}"#);
+    let bad = scratch(
+        "no-robot.json",
+        &format!(
+            r#"{{"task": "slide_cup", "joints": {joints}, "segments": [{{"manifold": {{"foliation": "slide", "co_parameter": 0}}, "waypoints": [{w0}]}}]}}"#
+        ),
+    );
     rejects(
         &["verify", "--solution", bad.to_str().unwrap()],
         "no `robot`",
     );
     let bad = scratch("not-json.json", "{");
-    rejects(&["verify", "--solution", bad.to_str().unwrap()], "not JSON");
+    rejects(&["verify", "--solution", bad.to_str().unwrap()], "(file)");
 }

@@ -174,9 +174,10 @@ pub(crate) fn bench(args: BenchArgs) -> Result<()> {
             gmm_fits(&gmm, &robot.srdf.group_joints, &whose)?;
         }
     }
-    let cfg = BenchConfig {
+    let mut cfg = BenchConfig {
         robots,
         tasks,
+        task_names: Vec::new(),
         planners,
         trials: args.trials,
         seed: args.seed,
@@ -189,6 +190,7 @@ pub(crate) fn bench(args: BenchArgs) -> Result<()> {
         gmm: args.gmm.clone(),
         shard: args.shard.unwrap_or_default(),
     };
+    cfg.name_tasks().context("--tasks")?;
     if let Err(e) = cfg.check() {
         bail!("{e}");
     }

@@ -228,3 +228,14 @@ pub(crate) fn verification_line(r: &foliated::verify::Report) -> String {
     }
     s
 }
+
+/// Writes `text` to `path`, creating its folder.
+pub(crate) fn write_beside(path: &std::path::Path, text: &str) -> Result<()> {
+    std::fs::create_dir_all(
+        path.parent()
+            .filter(|p| !p.as_os_str().is_empty())
+            .unwrap_or(std::path::Path::new(".")),
+    )
+    .with_context(|| format!("{}: cannot create its folder", path.display()))?;
+    std::fs::write(path, text).with_context(|| format!("{}: cannot write", path.display()))
+}

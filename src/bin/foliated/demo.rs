@@ -90,6 +90,10 @@ pub(crate) fn demo(args: DemoArgs) -> Result<()> {
     .with_context(|| format!("{}: cannot create its folder", args.out.display()))?;
     std::fs::write(&args.out, svg)
         .with_context(|| format!("{}: cannot write", args.out.display()))?;
+    let view_path = args.out.with_file_name("view.html");
+    let html =
+        foliated::viz::solution_html(&mut world, &scene, &problem, &result.segments, &caption)?;
+    write_beside(&view_path, &html)?;
     let value = json!({
         "robot": "fetch",
         "task": task,
@@ -110,6 +114,7 @@ pub(crate) fn demo(args: DemoArgs) -> Result<()> {
             "constrained": s.constraint.is_some(),
         })).collect::<Vec<_>>(),
         "picture": args.out.display().to_string(),
+        "view": view_path.display().to_string(),
     });
     print(args.json, &value, || {
         let mut s = format!(
@@ -137,7 +142,11 @@ pub(crate) fn demo(args: DemoArgs) -> Result<()> {
                 }
             );
         }
-        s += &format!("\n  picture: {}", args.out.display());
+        s += &format!(
+            "\n  picture: {}\n  3-D view: {} (open it in a browser)",
+            args.out.display(),
+            view_path.display()
+        );
         s
     });
     Ok(())

@@ -10,6 +10,7 @@ mod plan;
 mod robot;
 mod task;
 mod verify;
+mod view;
 
 use std::process::ExitCode;
 
@@ -23,6 +24,7 @@ use plan::PlanArgs;
 use robot::RobotCommand;
 use task::TaskCommand;
 use verify::VerifyArgs;
+use view::ViewArgs;
 
 #[derive(Parser)]
 #[command(
@@ -60,6 +62,10 @@ enum Command {
     /// Re-checks a solution file (ours or another planner's) with an independent verifier: its
     /// own kinematics and the parry collision engine; exit 0 when it holds, 1 when it does not.
     Verify(VerifyArgs),
+    /// Writes one self-contained HTML page (three.js inline, no network) that shows a solution
+    /// (`plan --out`) in 3-D and animates it: scene, robot links, held object, placements,
+    /// constraint frames, segments coloured by foliation, the manifold sequence.
+    View(ViewArgs),
     /// Task definitions: show a task's foliations, generate its problem.
     Task {
         #[command(subcommand)]
@@ -98,6 +104,7 @@ fn main() -> ExitCode {
         Command::Gmm { command } => gmm::gmm_command(command),
         Command::Plan(args) => plan::plan(args),
         Command::Bench(args) => bench::bench(args),
+        Command::View(args) => view::view(args),
         Command::Verify(args) => match verify::verify(args) {
             Ok(true) => Ok(()),
             Ok(false) => return ExitCode::from(1),
