@@ -62,19 +62,28 @@ fn embed_data() {
         v.sort();
         v
     };
-    out.push_str("/// (name, URDF, SRDF) of each robot under data/robots/.\n");
-    out.push_str("pub const ROBOTS: &[(&str, &str, &str)] = &[\n");
+    out.push_str(
+        "/// (name, URDF, SRDF, description TOML or \"\") of each robot under data/robots/.\n",
+    );
+    out.push_str("pub const ROBOTS: &[(&str, &str, &str, &str)] = &[\n");
     for dir in sorted(root.join("data/robots")) {
         let Some(name) = dir.file_name().and_then(|n| n.to_str()).map(str::to_owned) else {
             continue;
         };
         let urdf = dir.join(format!("{name}.urdf"));
         let srdf = dir.join(format!("{name}.srdf"));
+        let toml = dir.join(format!("{name}.toml"));
         if urdf.exists() && srdf.exists() {
             println!("cargo:rerun-if-changed={}", urdf.display());
             println!("cargo:rerun-if-changed={}", srdf.display());
+            println!("cargo:rerun-if-changed={}", toml.display());
+            let description = if toml.exists() {
+                format!("include_str!({:?})", toml.display().to_string())
+            } else {
+                "\"\"".to_owned()
+            };
             out.push_str(&format!(
-                "    ({name:?}, include_str!({:?}), include_str!({:?})),\n",
+                "    ({name:?}, include_str!({:?}), include_str!({:?}), {description}),\n",
                 urdf.display().to_string(),
                 srdf.display().to_string()
             ));
@@ -88,22 +97,21 @@ fn embed_data() {
             file.display().to_string()
         ));
     }
-    out.push_str("];\n/// (robot, task name, TOML) of each task under data/tasks/<robot>/.\n");
-    out.push_str("pub const TASKS: &[(&str, &str, &str)] = &[\n");
-    for dir in sorted(root.join("data/tasks")) {
-        let Some(robot) = dir.file_name().and_then(|n| n.to_str()).map(str::to_owned) else {
-            continue;
-        };
-        // The seven paper tasks, then the hard set under `hard/` (named `hard/<task>`).
-        let hard = files(&sorted, dir.join("hard"), "toml")
-            .into_iter()
-            .map(|(name, file)| (format!("hard/{name}"), file));
-        for (name, file) in files(&sorted, dir.clone(), "toml").into_iter().chain(hard) {
-            out.push_str(&format!(
-                "    ({robot:?}, {name:?}, include_str!({:?})),\n",
-                file.display().to_string()
-            ));
-        }
+    out.push_str("];\n/// (task name, TOML) of each task under data/tasks/ (robot-independent).\n");
+    out.push_str("pub const TASKS: &[(&str, &str)] = &[\n");
+    // The seven paper tasks, then the hard set under `hard/` (named `hard/<task>`).
+    let tasks = root.join("data/tasks");
+    let hard = files(&sorted, tasks.join("hard"), "toml")
+        .into_iter()
+        .map(|(name, file)| (format!("hard/{name}"), file));
+    for (name, file) in files(&sorted, tasks.clone(), "toml")
+        .into_iter()
+        .chain(hard)
+    {
+        out.push_str(&format!(
+            "    ({name:?}, include_str!({:?})),\n",
+            file.display().to_string()
+        ));
     }
     out.push_str("];\n/// (name, JSON) of each GMM under data/gmm/.\n");
     out.push_str("pub const GMMS: &[(&str, &str)] = &[\n");

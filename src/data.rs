@@ -5,7 +5,8 @@ mod embedded {
     include!(concat!(env!("OUT_DIR"), "/embedded.rs"));
 }
 
-/// Names of the shipped robots (`data/robots/<name>/<name>.urdf` + `.srdf`).
+/// Names of the shipped robots (`data/robots/<name>/<name>.urdf` + `.srdf`, and their description
+/// `<name>.toml`).
 pub fn robot_names() -> Vec<&'static str> {
     embedded::ROBOTS.iter().map(|r| r.0).collect()
 }
@@ -18,6 +19,15 @@ pub fn robot(name: &str) -> Option<(&'static str, &'static str)> {
         .map(|r| (r.1, r.2))
 }
 
+/// The description file (`data/robots/<name>/<name>.toml`) of a shipped robot, if it has one.
+pub fn robot_description(name: &str) -> Option<&'static str> {
+    embedded::ROBOTS
+        .iter()
+        .find(|r| r.0 == name)
+        .map(|r| r.3)
+        .filter(|t| !t.is_empty())
+}
+
 /// Names of the shipped scenes (`data/scenes/<name>.toml`).
 pub fn scene_names() -> Vec<&'static str> {
     embedded::SCENES.iter().map(|s| s.0).collect()
@@ -28,21 +38,16 @@ pub fn scene(name: &str) -> Option<&'static str> {
     embedded::SCENES.iter().find(|s| s.0 == name).map(|s| s.1)
 }
 
-/// Names of the shipped tasks of a robot (`data/tasks/<robot>/<name>.toml`).
-pub fn task_names(robot: &str) -> Vec<&'static str> {
-    embedded::TASKS
-        .iter()
-        .filter(|t| t.0 == robot)
-        .map(|t| t.1)
-        .collect()
+/// Names of the shipped tasks (`data/tasks/<name>.toml`, `data/tasks/hard/<name>.toml` as
+/// `hard/<name>`). They are robot-independent: a `[robot.NAME]` section holds what one robot needs
+/// otherwise (`data/tasks/README.md`).
+pub fn task_names() -> Vec<&'static str> {
+    embedded::TASKS.iter().map(|t| t.0).collect()
 }
 
 /// TOML text of a shipped task.
-pub fn task(robot: &str, name: &str) -> Option<&'static str> {
-    embedded::TASKS
-        .iter()
-        .find(|t| t.0 == robot && t.1 == name)
-        .map(|t| t.2)
+pub fn task(name: &str) -> Option<&'static str> {
+    embedded::TASKS.iter().find(|t| t.0 == name).map(|t| t.1)
 }
 
 /// Names of the shipped GMMs (`data/gmm/<robot>-k<K>.json`).
@@ -79,8 +84,73 @@ pub fn load_gmm(robot: &str, arg: Option<&str>) -> Result<crate::gmm::Gmm, crate
             })?
             .to_owned(),
     };
-    match gmm(&name) {
+    load_gmm_named(&name)
+}
+
+/// A shipped GMM by name, or a GMM file.
+fn load_gmm_named(name: &str) -> Result<crate::gmm::Gmm, crate::gmm::GmmError> {
+    match gmm(name) {
         Some(text) => crate::gmm::from_str(text, &format!("data/gmm/{name}.json")),
-        None => crate::gmm::load(&name),
+        None => crate::gmm::load(name),
     }
+}
+
+/// The shipped GMM a path names, when it is `data/gmm/<name>.json` (as a shipped robot's
+/// description points to it, from any working directory).
+fn shipped_gmm_at(path: &std::path::Path) -> Option<&'static str> {
+    let parent = path.parent()?;
+    if parent != std::path::Path::new("data/gmm") {
+        return None;
+    }
+    let stem = path.file_stem()?.to_str()?;
+    embedded::GMMS.iter().find(|g| g.0 == stem).map(|g| g.0)
+}
+
+/// The GMM of a robot's FoliatedRepMap planners: `arg` (a shipped name or a file) when given,
+/// else the file the robot's description points to (`gmm = ...`), else the robot's default.
+///
+/// # Errors
+/// [`crate::gmm::GmmError`] when there is none (the message names the `foliated gmm fit` command
+/// that makes one), or the file is missing or corrupt.
+pub fn load_robot_gmm(
+    robot: &crate::world::Robot,
+    arg: Option<&str>,
+) -> Result<crate::gmm::Gmm, crate::gmm::GmmError> {
+    if let Some(a) = arg {
+        return load_gmm_named(a);
+    }
+    if let Some(path) = &robot.gmm {
+        if let Some(name) = shipped_gmm_at(path) {
+            return load_gmm_named(name);
+        }
+        if !path.exists() {
+            return Err(crate::gmm::GmmError::Training(format!(
+                "{}: the GMM of robot `{}` (its description's `gmm`) does not exist; make it with \
+                 `foliated gmm fit --robot {} --paths 1000 --components 30 --seed 0` (it writes \
+                 there), or pass --gmm FILE",
+                path.display(),
+                robot.name,
+                robot.description_file.as_deref().unwrap_or(&robot.name)
+            )));
+        }
+        return crate::gmm::load(path);
+    }
+    if let Some(name) = default_gmm(&robot.name) {
+        return load_gmm_named(name);
+    }
+    let how = match &robot.description_file {
+        Some(file) => format!(
+            "add `gmm = \"NAME.json\"` to {file} and run `foliated gmm fit --robot {file} \
+             --paths 1000 --components 30 --seed 0` (it writes there)"
+        ),
+        None => format!(
+            "run `foliated gmm fit --robot NAME.toml --paths 1000 --components 30 --seed 0 --out \
+             FILE` on a description file of `{}` (data/robots/README.md) and pass --gmm FILE",
+            robot.name
+        ),
+    };
+    Err(crate::gmm::GmmError::Training(format!(
+        "robot `{}` has no GMM for the repmap planners: {how}",
+        robot.name
+    )))
 }

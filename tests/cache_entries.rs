@@ -7,7 +7,7 @@ use foliated::world::Robot;
 
 /// slide_cup, small: few grasps, few attempts, two pairs.
 fn small_task(dir: &std::path::Path) -> std::path::PathBuf {
-    let text = foliated::data::task("fetch", "slide_cup")
+    let text = foliated::data::task("slide_cup")
         .unwrap()
         .replacen("count = 150", "count = 6", 1)
         .replacen("attempts = 300", "attempts = 80", 1)

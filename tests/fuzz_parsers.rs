@@ -166,10 +166,10 @@ fn mutated_task_files_never_panic() {
     let mut rng = Mutator(TestRng(seed()));
     let mut total = (0, 0);
     for robot in foliated::data::robot_names() {
-        for task in foliated::data::task_names(robot) {
-            let text = foliated::data::task(robot, task).unwrap();
+        for task in foliated::data::task_names() {
+            let text = foliated::data::task(task).unwrap();
             let (o, e) = fuzz(task, "t.toml", text, 150 * scale(), &mut rng, &|t| {
-                foliated::tasks::TaskSpec::parse("t.toml", "t", t)
+                foliated::tasks::TaskSpec::parse_for("t.toml", "t", t, Some(robot))
                     .err()
                     .map(|e| e.to_string())
             });

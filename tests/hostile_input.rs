@@ -15,7 +15,7 @@ use foliated::tasks::{TaskError, TaskSpec};
 use foliated::world::{Robot, Scene, WorldError};
 
 fn slide_cup() -> String {
-    foliated::data::task("fetch", "slide_cup")
+    foliated::data::task("slide_cup")
         .expect("shipped")
         .to_owned()
 }
@@ -35,9 +35,10 @@ fn parse_task(text: &str) -> Result<TaskSpec, TaskError> {
 fn the_shipped_tasks_scenes_and_robots_are_within_the_limits() {
     for robot in foliated::data::robot_names() {
         let r = Robot::resolve(robot, None).expect(robot);
-        for task in foliated::data::task_names(robot) {
-            let text = foliated::data::task(robot, task).unwrap();
-            TaskSpec::parse(task, task, text).unwrap_or_else(|e| panic!("{robot}/{task}: {e}"));
+        for task in foliated::data::task_names() {
+            let text = foliated::data::task(task).unwrap();
+            TaskSpec::parse_for(task, task, text, Some(robot))
+                .unwrap_or_else(|e| panic!("{robot}/{task}: {e}"));
         }
         assert!(!r.srdf.group_joints.is_empty());
     }

@@ -376,7 +376,7 @@ pub fn run_bench(
             let r = Robot::resolve(robot_name, None).map_err(|e| e.to_string());
             let gmm = match (&r, needs_gmm) {
                 (Ok(r), true) => {
-                    crate::data::load_gmm(&r.name, cfg.gmm.as_deref()).map_err(|e| e.to_string())
+                    crate::data::load_robot_gmm(r, cfg.gmm.as_deref()).map_err(|e| e.to_string())
                 }
                 (Err(e), _) => Err(e.clone()),
                 (_, false) => Err("not loaded".to_owned()),

@@ -346,7 +346,7 @@ pub fn run_trial(
         Err(e) => return TrialRecord::error(&r.name, task, planner, trial, seed, &e.to_string()),
     };
     let gmm = if planner.starts_with("repmap") {
-        crate::data::load_gmm(&r.name, None).map_err(|e| e.to_string())
+        crate::data::load_robot_gmm(&r, None).map_err(|e| e.to_string())
     } else {
         Err("not needed".to_owned())
     };

@@ -54,9 +54,12 @@ enum Command {
 
 #[derive(Args, Clone)]
 struct PlanArgs {
-    /// `fetch` or `ur5`.
+    /// `fetch`, `ur5`, `panda`, a robot description file (.toml) or a URDF.
     #[arg(long)]
     robot: String,
+    /// SRDF file for a URDF given by path (or instead of a description's).
+    #[arg(long)]
+    srdf: Option<PathBuf>,
     /// A shipped task or a task file.
     #[arg(long)]
     task: String,
@@ -150,7 +153,7 @@ impl LimitArgs {
 
 fn plan(args: PlanArgs) -> Result<()> {
     use foliated::planners::{by_name, solve, verification_error, SolveOptions};
-    let robot = Robot::resolve(&args.robot, None)?;
+    let robot = Robot::resolve(&args.robot, args.srdf.as_deref())?;
     let source = foliated::tasks::TaskSource::resolve(&robot.name, &args.task)?;
     let (problem, _) = foliated::tasks::load_problem(&robot, &source, args.seed, true)?;
     let (start, goal) = problem
@@ -168,7 +171,7 @@ fn plan(args: PlanArgs) -> Result<()> {
         eprintln!("{line}");
     }
     let gmm = if args.planner.starts_with("repmap") {
-        Some(foliated::data::load_gmm(&robot.name, args.gmm.as_deref())?)
+        Some(foliated::data::load_robot_gmm(&robot, args.gmm.as_deref())?)
     } else {
         None
     };
@@ -280,7 +283,8 @@ fn plan(args: PlanArgs) -> Result<()> {
 struct BenchArgs {
     #[command(subcommand)]
     action: Option<BenchAction>,
-    /// `fetch`, `ur5` or `all`.
+    /// `fetch`, `ur5`, `all` (the two of Table I), another shipped robot or a robot description
+    /// file.
     #[arg(long, default_value = "all")]
     robot: String,
     /// Comma-separated task names, `all` (the seven paper tasks) or `hard` (the hard set:
@@ -446,8 +450,8 @@ fn bench(args: BenchArgs) -> Result<()> {
     };
     let planners = bench_list(&args.planners, &PLANNERS, "planners")?;
     for r in &robots {
-        if r != "fetch" && r != "ur5" {
-            bail!("--robot: `{r}` is not a robot (expected fetch, ur5 or all)");
+        if let Err(e) = Robot::resolve(r, None) {
+            bail!("--robot: {e}");
         }
         for t in &tasks {
             // Parsed here, before anything is written: a task file beyond its limits is refused
@@ -476,8 +480,8 @@ fn bench(args: BenchArgs) -> Result<()> {
             bail!("--gmm: a GMM belongs to one robot; give --robot fetch or --robot ur5");
         }
         if planners.iter().any(|p| p.starts_with("repmap")) {
-            let gmm = foliated::data::load_gmm(&robots[0], Some(g)).context("--gmm")?;
             let robot = foliated::world::Robot::resolve(&robots[0], None)?;
+            let gmm = foliated::data::load_robot_gmm(&robot, Some(g)).context("--gmm")?;
             let whose = format!("robot `{}` plans", robots[0]);
             gmm_fits(&gmm, &robot.srdf.group_joints, &whose)?;
         }
@@ -574,9 +578,12 @@ fn bench(args: BenchArgs) -> Result<()> {
 enum GmmCommand {
     /// Plans training paths in an empty world and fits a Dirichlet-process GMM to their waypoints.
     Fit {
-        /// `fetch`, `ur5`, or a path to a URDF file.
+        /// `fetch`, `ur5`, `panda`, a robot description file (.toml) or a URDF.
         #[arg(long)]
         robot: String,
+        /// SRDF file for a URDF given by path (or instead of a description's).
+        #[arg(long)]
+        srdf: Option<PathBuf>,
         /// Number of training paths (the paper used 10,000); every 10th is held out.
         #[arg(long, default_value_t = 10_000)]
         paths: usize,
@@ -586,9 +593,9 @@ enum GmmCommand {
         /// Seed of the endpoints and of the fit.
         #[arg(long, default_value_t = 0)]
         seed: u64,
-        /// Output file.
+        /// Output file (default: where the robot's description points, its `gmm`).
         #[arg(long)]
-        out: PathBuf,
+        out: Option<PathBuf>,
         /// `dp` (variational Dirichlet process) or `em` (maximum likelihood, fixed K).
         #[arg(long, default_value = "dp")]
         method: String,
@@ -656,6 +663,7 @@ fn gmm_command(cmd: GmmCommand) -> Result<()> {
         }
         GmmCommand::Fit {
             robot,
+            srdf,
             paths,
             components,
             seed,
@@ -708,7 +716,22 @@ fn gmm_command(cmd: GmmCommand) -> Result<()> {
             if !(time.is_finite() && time > 0.0) {
                 bail!("--time: {time}, expected a finite time limit > 0 in seconds");
             }
-            let r = Robot::resolve(&robot, None)?;
+            let r = Robot::resolve(&robot, srdf.as_deref())?;
+            let out = match out {
+                Some(out) => out,
+                None => match &r.gmm {
+                    Some(g) if g.exists() => bail!(
+                        "{}: the GMM robot `{}`'s description points to exists; pass --out to replace it",
+                        g.display(),
+                        r.name
+                    ),
+                    Some(g) => g.clone(),
+                    None => bail!(
+                        "--out: required (robot `{}` has no description with `gmm = ...` to write to)",
+                        r.name
+                    ),
+                },
+            };
             let started = std::time::Instant::now();
             let bar = indicatif::ProgressBar::new(paths as u64);
             bar.set_style(
@@ -780,9 +803,12 @@ fn gmm_command(cmd: GmmCommand) -> Result<()> {
 
 #[derive(Args, Clone)]
 struct TaskArg {
-    /// `fetch`, `ur5`, or a path to a URDF file.
+    /// `fetch`, `ur5`, `panda`, a robot description file (.toml) or a URDF.
     #[arg(long)]
     robot: String,
+    /// SRDF file for a URDF given by path (or instead of a description's).
+    #[arg(long)]
+    srdf: Option<PathBuf>,
     /// A shipped task (slide_cup, pour_water, ...) or a path to a task file.
     #[arg(long)]
     task: String,
@@ -816,10 +842,11 @@ enum TaskCommand {
 
 #[derive(Args, Clone)]
 struct RobotArg {
-    /// `fetch`, `ur5`, or a path to a URDF file (SRDF beside it or via --srdf).
+    /// `fetch`, `ur5`, `panda`, a robot description file (.toml), or a URDF (SRDF beside it or
+    /// via --srdf).
     #[arg(long)]
     robot: String,
-    /// SRDF file for a URDF given by path.
+    /// SRDF file for a URDF given by path (or instead of a description's).
     #[arg(long)]
     srdf: Option<PathBuf>,
     /// Print JSON.
@@ -1067,7 +1094,7 @@ fn task_command(cmd: TaskCommand) -> Result<()> {
         TaskCommand::Show { task } => (task, None),
         TaskCommand::Generate { task, out } => (task, out),
     };
-    let robot = Robot::resolve(&arg.robot, None)?;
+    let robot = Robot::resolve(&arg.robot, arg.srdf.as_deref())?;
     let source = foliated::tasks::TaskSource::resolve(&robot.name, &arg.task)?;
     let (problem, cached) =
         foliated::tasks::load_problem(&robot, &source, arg.seed, !arg.no_cache)?;

@@ -49,6 +49,9 @@ pub(super) struct RawTask {
     start_goal: Option<RawStartGoal>,
     #[serde(default)]
     generation: RawGeneration,
+    /// Per-robot overrides, `[robot.NAME]` ([`TaskSpec::parse_for`]); read as TOML and merged.
+    #[serde(default)]
+    robot: Option<toml::Value>,
 }
 
 #[derive(Deserialize)]
@@ -504,6 +507,46 @@ impl Ctx<'_> {
     }
 }
 
+/// Merges a `[robot.NAME]` section into the task: tables key by key, an array of tables element
+/// by element (the section's i-th entry into the task's i-th; it may have fewer, not more),
+/// anything else replaced.
+fn merge_override(base: &mut toml::Value, over: &toml::Value, at: &str) -> Result<(), String> {
+    use toml::Value;
+    match (base, over) {
+        (Value::Table(b), Value::Table(o)) => {
+            for (k, v) in o {
+                let here = format!("{at}.{k}");
+                match b.get_mut(k) {
+                    Some(bv) => merge_override(bv, v, &here)?,
+                    None => {
+                        b.insert(k.clone(), v.clone());
+                    }
+                }
+            }
+            Ok(())
+        }
+        (Value::Array(b), Value::Array(o))
+            if !o.is_empty() && o.iter().all(Value::is_table) && b.iter().all(Value::is_table) =>
+        {
+            if o.len() > b.len() {
+                return Err(format!(
+                    "`{at}` has {} entries, the task {} (expected at most as many: entry i overrides the task's i-th)",
+                    o.len(),
+                    b.len()
+                ));
+            }
+            for (i, v) in o.iter().enumerate() {
+                merge_override(&mut b[i], v, &format!("{at}[{i}]"))?;
+            }
+            Ok(())
+        }
+        (b, o) => {
+            *b = o.clone();
+            Ok(())
+        }
+    }
+}
+
 impl TaskSpec {
     /// Parses and validates task text; `file` names it in messages.
     ///
@@ -511,10 +554,94 @@ impl TaskSpec {
     /// [`TaskError::Toml`] for malformed TOML or an unknown key, [`TaskError::Field`] naming the
     /// field for a missing or inconsistent value (an unknown foliation, a bad tolerance, ...).
     pub fn parse(file: &str, default_name: &str, text: &str) -> Result<TaskSpec, TaskError> {
-        let raw: RawTask = toml::from_str(text).map_err(|e| TaskError::Toml {
+        TaskSpec::parse_for(file, default_name, text, None)
+    }
+
+    /// [`TaskSpec::parse`] for one robot: the file's `[robot.NAME]` section for `robot` (if any)
+    /// is merged into the task before it is read (tables key by key, arrays of tables element by
+    /// element, anything else replaced; `data/tasks/README.md`, "Per-robot overrides"). Every
+    /// robot's section is checked, whichever robot plans, so a mistake in one is found by all.
+    ///
+    /// # Errors
+    /// As [`TaskSpec::parse`]; in a section, the message names `[robot.NAME]`.
+    pub fn parse_for(
+        file: &str,
+        default_name: &str,
+        text: &str,
+        robot: Option<&str>,
+    ) -> Result<TaskSpec, TaskError> {
+        let toml_err = |e: toml::de::Error| TaskError::Toml {
             file: file.to_owned(),
             message: limits::toml_message(text, &e),
-        })?;
+        };
+        // The task without its sections first, so that its errors carry their line.
+        let raw: RawTask = toml::from_str(text).map_err(toml_err)?;
+        if raw.robot.is_none() {
+            return TaskSpec::from_raw(file, default_name, raw);
+        }
+        let mut doc: toml::Table = toml::from_str(text).map_err(toml_err)?;
+        let Some(sections) = doc.remove("robot") else {
+            return TaskSpec::from_raw(file, default_name, raw);
+        };
+        let section_err = |name: &str, message: String| TaskError::Toml {
+            file: file.to_owned(),
+            message: format!("[robot.{name}]: {message}"),
+        };
+        let toml::Value::Table(sections) = sections else {
+            return Err(TaskError::Field {
+                file: file.to_owned(),
+                field: "robot".into(),
+                message: "expected [robot.NAME] sections (tables), one per robot".into(),
+            });
+        };
+        let base = toml::Value::Table(doc);
+        let read = |over: Option<(&String, &toml::Value)>| -> Result<TaskSpec, TaskError> {
+            let mut merged = base.clone();
+            if let Some((name, v)) = over {
+                if !v.is_table() {
+                    return Err(TaskError::Field {
+                        file: file.to_owned(),
+                        field: format!("robot.{name}"),
+                        message: "expected a table of the task's keys to override".into(),
+                    });
+                }
+                merge_override(&mut merged, v, &format!("robot.{name}"))
+                    .map_err(|m| section_err(name, m))?;
+            }
+            let raw: RawTask = merged.try_into().map_err(|e: toml::de::Error| match over {
+                Some((name, _)) => section_err(name, limits::toml_message("", &e)),
+                None => toml_err(e),
+            })?;
+            TaskSpec::from_raw(file, default_name, raw).map_err(|e| match (over, e) {
+                (
+                    Some((name, _)),
+                    TaskError::Field {
+                        file,
+                        field,
+                        message,
+                    },
+                ) => TaskError::Field {
+                    file,
+                    field: format!("[robot.{name}] {field}"),
+                    message,
+                },
+                (_, e) => e,
+            })
+        };
+        let mut chosen = None;
+        for (name, v) in &sections {
+            let spec = read(Some((name, v)))?;
+            if Some(name.as_str()) == robot {
+                chosen = Some(spec);
+            }
+        }
+        match chosen {
+            Some(spec) => Ok(spec),
+            None => read(None),
+        }
+    }
+
+    fn from_raw(file: &str, default_name: &str, raw: RawTask) -> Result<TaskSpec, TaskError> {
         let c = Ctx { file };
         let scene = raw
             .scene

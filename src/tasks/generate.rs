@@ -5,7 +5,7 @@
 use std::collections::BTreeMap;
 use std::time::Instant;
 
-use nalgebra::Isometry3;
+use nalgebra::{Isometry3, Vector3};
 use rand::seq::SliceRandom;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -100,6 +100,12 @@ pub fn generate(
                 object.name, g.shape
             ),
         })?;
+        // Grasps are made with x the approach and y the closing direction; the robot's tool frame
+        // may approach along another axis (MoveIt arms: z).
+        let list = match robot.tool.grasp_to_tool() {
+            Some(m) => list.into_iter().map(|g| g * m).collect(),
+            None => list,
+        };
         sets.insert(name.clone(), list);
     }
 
@@ -232,7 +238,8 @@ pub fn generate(
 
     let ee_name = robot.srdf.end_effector.clone();
     let ik_restarts = spec.ik_restarts;
-    let approach = spec.approach;
+    // The straight pre-grasp approach: back along the tool's approach axis.
+    let approach = spec.approach * robot.tool.approach.vector();
 
     // Intersections are chained per grasp: a job's chain is the grasp it holds, keyed by the grasp
     // set and the grasp's index, so that every foliation holding the same grasp (transport, pour,
@@ -487,7 +494,8 @@ fn follow(
 }
 
 /// One intersection attempt: IK for the gripper at object·grasp, collision-free, and (for a
-/// placement) a collision-free straight approach of `approach` m back along the gripper's x axis.
+/// placement) a collision-free straight approach back by `approach` (in the tool frame: the task's
+/// approach length along the tool's approach axis).
 #[allow(clippy::too_many_arguments)]
 fn intersection_attempt(
     w: &mut World,
@@ -496,7 +504,7 @@ fn intersection_attempt(
     ee_name: &str,
     seed: u64,
     restarts: u32,
-    approach: f64,
+    approach: Vector3<f64>,
 ) -> Result<Option<Intersection>, TaskError> {
     let ee = w.link_index(ee_name)?;
     let target = job.object * job.grasp;
@@ -525,7 +533,7 @@ fn intersection_attempt(
         if held != Validity::Valid {
             return Ok(None);
         }
-        let pre = target * Isometry3::translation(-approach, 0.0, 0.0);
+        let pre = target * Isometry3::translation(-approach.x, -approach.y, -approach.z);
         let pre_opts = IkOptions {
             seed: ik_seed ^ 1,
             attempts: 1,

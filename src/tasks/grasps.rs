@@ -1,6 +1,7 @@
 //! Grasp generation on the primitive objects: gripper poses in the object frame, with the
-//! gripper's x axis the approach direction and y the closing direction (the convention of both
-//! shipped robots' `gripper_link`).
+//! gripper's x axis the approach direction and y the closing direction (the convention of the
+//! shipped Fetch and UR5 `gripper_link`). A robot whose tool frame approaches along another axis
+//! gets them mapped onto it (`ToolFrame::grasp_to_tool`, applied in `generate`).
 
 use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
 use rand::Rng;

@@ -1,7 +1,8 @@
 //! Task files and problem generation (paper Sec. IV-A, VI-A, Appendix B).
 //!
 //! Entry points: [`TaskSpec::parse`] reads a task file (format in `data/tasks/README.md`);
-//! [`load_problem`] resolves a shipped task (`data/tasks/<robot>/<task>.toml`) or a path, and
+//! [`load_problem`] resolves a shipped task (`data/tasks/<task>.toml`, robot-independent, with
+//! per-robot `[robot.NAME]` overrides) or a path, and
 //! generates its [`Problem`] for a seed — or reads it from the cache, keyed by a hash of the task
 //! file, the robot model, the scene and the seed, so that every planner of a benchmark sees the
 //! same pre-generated problem (the paper's fairness rule).
@@ -31,7 +32,7 @@ pub const PAPER_TASKS: [&str; 7] = [
     "navigate_maze",
 ];
 
-/// The hard set (`data/tasks/<robot>/hard/`): the paper's counts where the seven are smaller
+/// The hard set (`data/tasks/hard/`): the paper's counts where the seven are smaller
 /// (Table V's nine placements, the authors' grasp counts) and harder scenes and tolerances.
 /// Benchmarked with `foliated bench --tasks hard`.
 pub const HARD_TASKS: [&str; 3] = ["hard/pour_water", "hard/slide_cup", "hard/rearrange_shelf"];
@@ -60,7 +61,7 @@ pub enum TaskError {
         /// What was expected.
         message: String,
     },
-    /// `--task` names neither a shipped task of the robot nor a file.
+    /// `--task` names neither a shipped task nor a file.
     #[error("unknown task `{name}` for robot `{robot}` (expected one of {known}, or a path to a .toml task file)")]
     Unknown {
         /// What was asked for.
@@ -98,8 +99,10 @@ impl From<crate::limits::ReadError> for TaskError {
 /// A task file resolved: its text, where it came from, and its scene.
 #[derive(Debug, Clone)]
 pub struct TaskSource {
-    /// Name for messages (`data/tasks/fetch/slide_cup.toml` or the path).
+    /// Name for messages (`data/tasks/slide_cup.toml` or the path).
     pub file: String,
+    /// The robot whose `[robot.NAME]` section of the file applies.
+    pub robot: String,
     /// The file's stem.
     pub name: String,
     /// The TOML text.
@@ -109,17 +112,20 @@ pub struct TaskSource {
 }
 
 impl TaskSource {
-    /// A shipped task of `robot` by name, or a task file path.
+    /// A shipped task by name, or a task file path, for `robot` (whose `[robot.NAME]` section
+    /// of the file applies).
     pub fn resolve(robot: &str, arg: &str) -> Result<TaskSource, TaskError> {
-        if let Some(text) = crate::data::task(robot, arg) {
+        if let Some(text) = crate::data::task(arg) {
+            let file = format!("data/tasks/{arg}.toml");
             return Ok(TaskSource {
-                file: format!("data/tasks/{robot}/{arg}.toml"),
-                name: arg.to_owned(),
-                text: text.to_owned(),
-                dir: Path::new(&format!("data/tasks/{robot}/{arg}.toml"))
+                dir: Path::new(&file)
                     .parent()
                     .map(Path::to_path_buf)
                     .unwrap_or_default(),
+                file,
+                robot: robot.to_owned(),
+                name: arg.to_owned(),
+                text: text.to_owned(),
             });
         }
         let path = Path::new(arg);
@@ -127,6 +133,7 @@ impl TaskSource {
             let text = crate::limits::read_text_capped(path, crate::limits::MAX_TEXT_FILE_BYTES)?;
             return Ok(TaskSource {
                 file: arg.to_owned(),
+                robot: robot.to_owned(),
                 name: path
                     .file_stem()
                     .and_then(|s| s.to_str())
@@ -139,13 +146,13 @@ impl TaskSource {
         Err(TaskError::Unknown {
             name: arg.to_owned(),
             robot: robot.to_owned(),
-            known: crate::data::task_names(robot).join(", "),
+            known: crate::data::task_names().join(", "),
         })
     }
 
-    /// Parses the task file.
+    /// Parses the task file, with the robot's `[robot.NAME]` section applied.
     pub fn spec(&self) -> Result<TaskSpec, TaskError> {
-        TaskSpec::parse(&self.file, &self.name, &self.text)
+        TaskSpec::parse_for(&self.file, &self.name, &self.text, Some(&self.robot))
     }
 
     /// The task's scene: a shipped scene name, or a path relative to the task file.
@@ -182,13 +189,16 @@ fn fnv1a(parts: &[&[u8]]) -> u64 {
     h
 }
 
-/// The cache key of a problem: task text, robot model, scene, seed and format version.
+/// The cache key of a problem: task text and the robot it is read for, robot model (URDF with its
+/// mount, SRDF, tool frame), scene, seed and format version.
 pub fn problem_key(task: &TaskSource, robot: &Robot, scene: &Scene, seed: u64) -> String {
     let scene_text = format!("{scene:?}");
     let h = fnv1a(&[
         task.text.as_bytes(),
         robot.urdf.as_bytes(),
         format!("{:?}", robot.srdf).as_bytes(),
+        // The tool frame and the override section the task file applies.
+        format!("{:?} {}", robot.tool, task.robot).as_bytes(),
         scene_text.as_bytes(),
         &seed.to_le_bytes(),
         &PROBLEM_FORMAT.to_le_bytes(),

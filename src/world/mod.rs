@@ -13,6 +13,7 @@
 //! # Ok::<(), foliated::world::WorldError>(())
 //! ```
 
+mod description;
 mod scene;
 mod srdf;
 
@@ -22,6 +23,7 @@ use nalgebra::{Isometry3, Matrix3, Matrix6xX, Rotation3, Translation3, UnitQuate
 use serde::Serialize;
 
 use crate::ffi;
+pub use description::{Axis, Description, ToolFrame};
 pub use scene::{MovableObject, Obstacle, PosedShape, Scene, Shape};
 pub use srdf::Srdf;
 
@@ -54,8 +56,19 @@ pub enum WorldError {
         /// The OS error.
         message: String,
     },
+    /// A robot description file (`NAME.toml`) is malformed. Fix: correct the named field (see
+    /// `data/robots/README.md`).
+    #[error("{file}: `{field}`: {message}")]
+    Description {
+        /// The description file.
+        file: String,
+        /// The offending key, e.g. `mount.rpy`.
+        field: String,
+        /// What was expected.
+        message: String,
+    },
     /// `--robot` names neither a shipped robot nor an existing URDF file.
-    #[error("unknown robot `{name}` (expected one of {known}, or a path to a .urdf file)")]
+    #[error("unknown robot `{name}` (expected one of {known}, a path to a .urdf file, or a robot description .toml file)")]
     UnknownRobot {
         /// What was asked for.
         name: String,
@@ -111,37 +124,63 @@ impl From<cxx::Exception> for WorldError {
     }
 }
 
-/// A robot description: URDF text plus its SRDF facts.
+/// A robot description: URDF text plus its SRDF facts, and what its description file adds.
 #[derive(Debug, Clone)]
 pub struct Robot {
-    /// Robot name (shipped name, or the URDF's `<robot name>`).
+    /// Robot name (shipped name, the description file's stem, or the URDF's `<robot name>`).
     pub name: String,
     /// Where the URDF came from, for messages.
     pub urdf_file: String,
-    /// The URDF document.
+    /// The URDF document (with the description's mount added as a fixed root joint).
     pub urdf: String,
     /// Directory relative mesh paths are resolved against.
     pub base_dir: PathBuf,
-    /// Semantic facts from the SRDF.
+    /// Semantic facts from the SRDF (the end effector as the description chose it).
     pub srdf: Srdf,
+    /// The end effector's grasp convention (approach and closing axes).
+    pub tool: ToolFrame,
+    /// The GMM file the description points to (resolved against its directory), if any.
+    pub gmm: Option<PathBuf>,
+    /// The description file the robot was loaded from, if any.
+    pub description_file: Option<String>,
 }
 
 impl Robot {
-    /// A shipped robot (`fetch`, `ur5`) or the URDF at a path, with its SRDF from `srdf` or
-    /// beside the URDF (same stem, `.srdf`).
+    /// A shipped robot (`fetch`, `ur5`, ...: its description file `data/robots/NAME/NAME.toml`), a
+    /// robot description file (`.toml`, `data/robots/README.md`), or the URDF at a path, with its
+    /// SRDF from `srdf` (which also overrides a description's) or beside the URDF (same stem,
+    /// `.srdf`).
     ///
     /// # Errors
-    /// [`WorldError::UnknownRobot`], [`WorldError::Io`], or [`WorldError::Robot`] naming the
-    /// file and element that is malformed.
+    /// [`WorldError::UnknownRobot`], [`WorldError::Io`], [`WorldError::Description`], or
+    /// [`WorldError::Robot`] naming the file and element that is malformed.
     pub fn resolve(arg: &str, srdf: Option<&Path>) -> Result<Robot, WorldError> {
         if let (Some((urdf, shipped_srdf)), None) = (crate::data::robot(arg), srdf) {
-            return Robot::from_text(
+            let dir = PathBuf::from(format!("data/robots/{arg}"));
+            let urdf_file = format!("data/robots/{arg}/{arg}.urdf");
+            let srdf_file = format!("data/robots/{arg}/{arg}.srdf");
+            let Some(text) = crate::data::robot_description(arg) else {
+                return Robot::from_text(arg, &urdf_file, urdf, &srdf_file, shipped_srdf, dir);
+            };
+            let file = format!("data/robots/{arg}/{arg}.toml");
+            let d = Description::parse(&file, dir.clone(), text)?;
+            for (field, p, want) in [("urdf", &d.urdf, "urdf"), ("srdf", &d.srdf, "srdf")] {
+                if p != Path::new(&format!("{arg}.{want}")) {
+                    return Err(WorldError::Description {
+                        file,
+                        field: field.into(),
+                        message: format!(
+                            "a shipped robot's {field} is `{arg}.{want}` beside it, not `{}`",
+                            p.display()
+                        ),
+                    });
+                }
+            }
+            return Robot::from_description(
                 arg,
-                &format!("data/robots/{arg}/{arg}.urdf"),
-                urdf,
-                &format!("data/robots/{arg}/{arg}.srdf"),
-                shipped_srdf,
-                PathBuf::from(format!("data/robots/{arg}")),
+                &d,
+                (&urdf_file, urdf),
+                (&srdf_file, shipped_srdf),
             );
         }
         let path = Path::new(arg);
@@ -157,6 +196,24 @@ impl Robot {
                 crate::limits::MAX_TEXT_FILE_BYTES,
             )?)
         };
+        if path.extension().and_then(|e| e.to_str()) == Some("toml") {
+            let d = Description::load(path)?;
+            let urdf_path = d.dir.join(&d.urdf);
+            let srdf_path = srdf
+                .map(Path::to_path_buf)
+                .unwrap_or_else(|| d.dir.join(&d.srdf));
+            let name = path
+                .file_stem()
+                .and_then(|s| s.to_str())
+                .unwrap_or("robot")
+                .to_owned();
+            return Robot::from_description(
+                &name,
+                &d,
+                (&urdf_path.display().to_string(), &read(&urdf_path)?),
+                (&srdf_path.display().to_string(), &read(&srdf_path)?),
+            );
+        }
         let srdf_path = srdf
             .map(Path::to_path_buf)
             .unwrap_or_else(|| path.with_extension("srdf"));
@@ -199,6 +256,82 @@ impl Robot {
             urdf: urdf.to_owned(),
             base_dir,
             srdf,
+            tool: ToolFrame::default(),
+            gmm: None,
+            description_file: None,
+        })
+    }
+
+    /// Builds a robot from a description and the (file name, text) of its URDF and SRDF: the SRDF
+    /// read with the description's group and state names, its end effector and tool frame, and
+    /// the URDF given a root link `world` (or `world_mount` when `world` is taken) fixed at the
+    /// mount, when the mount is not the identity.
+    pub fn from_description(
+        name: &str,
+        d: &Description,
+        (urdf_file, urdf): (&str, &str),
+        (srdf_file, srdf): (&str, &str),
+    ) -> Result<Robot, WorldError> {
+        let (_, joints) = srdf::urdf_joints(urdf_file, urdf)?;
+        let names = srdf::SrdfNames {
+            group: d.group.clone(),
+            initial: d.initial_state.clone(),
+            fixed: d.fixed_state.clone(),
+        };
+        let mut facts = Srdf::parse_with(srdf_file, srdf, &joints, &names)?;
+        let links: std::collections::HashSet<&str> = joints
+            .iter()
+            .flat_map(|j| [j.parent.as_str(), j.child.as_str()])
+            .collect();
+        if let Some(ee) = &d.end_effector {
+            if !links.contains(ee.as_str()) {
+                return Err(WorldError::Description {
+                    file: d.file.clone(),
+                    field: "end_effector".into(),
+                    message: format!("`{ee}` is not a link of {urdf_file}"),
+                });
+            }
+            facts.end_effector = ee.clone();
+        }
+        let urdf = if d.mount_is_identity() {
+            urdf.to_owned()
+        } else {
+            let children: std::collections::HashSet<&str> =
+                joints.iter().map(|j| j.child.as_str()).collect();
+            let root = joints
+                .iter()
+                .map(|j| j.parent.as_str())
+                .find(|p| !children.contains(p))
+                .or_else(|| urdf_first_link(urdf))
+                .ok_or_else(|| WorldError::Robot {
+                    file: urdf_file.to_owned(),
+                    message: "no root link to mount".into(),
+                })?
+                .to_owned();
+            let mount_link = if links.contains("world") || root == "world" {
+                "world_mount"
+            } else {
+                "world"
+            };
+            description::mounted_urdf(urdf, &root, mount_link, d.mount_position, d.mount_rpy)
+                .ok_or_else(|| WorldError::Robot {
+                    file: urdf_file.to_owned(),
+                    message: "no closing </robot> to add the mount before".into(),
+                })?
+        };
+        let base_dir = Path::new(urdf_file)
+            .parent()
+            .map(Path::to_path_buf)
+            .unwrap_or_default();
+        Ok(Robot {
+            name: name.to_owned(),
+            urdf_file: urdf_file.to_owned(),
+            urdf,
+            base_dir,
+            srdf: facts,
+            tool: d.tool,
+            gmm: d.gmm.as_ref().map(|g| d.resolve(g)),
+            description_file: Some(d.file.clone()),
         })
     }
 
@@ -228,6 +361,15 @@ impl Robot {
                 .collect(),
         }
     }
+}
+
+/// The first `<link name>` of a URDF (the root of a robot without joints).
+fn urdf_first_link(urdf: &str) -> Option<&str> {
+    let i = urdf.find("<link")?;
+    let rest = &urdf[i..];
+    let n = rest.find("name=\"")? + 6;
+    let end = rest[n..].find('"')?;
+    Some(&rest[n..n + end])
 }
 
 /// Verdict of a validity check, in the order they are tested.

@@ -29,6 +29,27 @@ pub struct Srdf {
     pub disabled_pairs: Vec<(String, String)>,
 }
 
+/// The SRDF names a robot description chooses ([`Srdf::parse_with`]).
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct SrdfNames {
+    /// The planning group; `None` = `arm`, else the end effector's `parent_group`.
+    pub group: Option<String>,
+    /// The group state of start and goal.
+    pub initial: String,
+    /// The group state of the movable joints outside the group.
+    pub fixed: String,
+}
+
+impl Default for SrdfNames {
+    fn default() -> Self {
+        SrdfNames {
+            group: None,
+            initial: "initial".into(),
+            fixed: "fixed".into(),
+        }
+    }
+}
+
 /// Joint structure of a URDF: enough to resolve a `<chain>` (name, type, parent link, child link).
 #[derive(Debug, Clone)]
 pub(crate) struct UrdfJoint {
@@ -258,6 +279,20 @@ impl Srdf {
     /// [`WorldError::Robot`] naming the file and the element when the XML is malformed, the group
     /// `arm` or the end effector is missing, or an element names an unknown joint or link.
     pub(crate) fn parse(file: &str, srdf: &str, joints: &[UrdfJoint]) -> Result<Srdf, WorldError> {
+        Srdf::parse_with(file, srdf, joints, &SrdfNames::default())
+    }
+
+    /// [`Srdf::parse`] with the names a robot description chose: the planning group (by default
+    /// `arm`, else the `<end_effector parent_group>`), the group state of start and goal (by
+    /// default `initial`) and the one giving the joints outside the group (by default `fixed`).
+    /// Without a group `gripper`, the gripper links are those of the end effector's `group`
+    /// (MoveIt's `hand`).
+    pub(crate) fn parse_with(
+        file: &str,
+        srdf: &str,
+        joints: &[UrdfJoint],
+        names: &SrdfNames,
+    ) -> Result<Srdf, WorldError> {
         let doc = roxmltree::Document::parse(srdf)
             .map_err(|e| robot_err(file, format!("not XML: {e}")))?;
         let root = doc.root_element();
@@ -287,10 +322,25 @@ impl Srdf {
             .children()
             .filter(|n| n.has_tag_name("group"))
             .collect();
+        let ee_node = root.children().find(|n| n.has_tag_name("end_effector"));
+        let group_name: String = match &names.group {
+            Some(g) => g.clone(),
+            None if groups.iter().any(|g| g.attribute("name") == Some("arm")) => "arm".into(),
+            None => ee_node
+                .and_then(|e| e.attribute("parent_group"))
+                .unwrap_or("arm")
+                .to_owned(),
+        };
+        let group_name = group_name.as_str();
         let arm = groups
             .iter()
-            .find(|g| g.attribute("name") == Some("arm"))
-            .ok_or_else(|| robot_err(file, "no <group name=\"arm\"> (the planning group)"))?;
+            .find(|g| g.attribute("name") == Some(group_name))
+            .ok_or_else(|| {
+                robot_err(
+                    file,
+                    format!("no <group name=\"{group_name}\"> (the planning group)"),
+                )
+            })?;
         for item in arm.children().filter(|n| n.is_element()) {
             match item.tag_name().name() {
                 "joint" => {
@@ -298,7 +348,9 @@ impl Srdf {
                     let j = by_name.get(name.as_str()).ok_or_else(|| {
                         robot_err(
                             file,
-                            format!("group `arm`: <joint name=\"{name}\"> is not a URDF joint"),
+                            format!(
+                                "group `{group_name}`: <joint name=\"{name}\"> is not a URDF joint"
+                            ),
                         )
                     })?;
                     if j.kind != "fixed" {
@@ -313,17 +365,22 @@ impl Srdf {
                 other => {
                     return Err(robot_err(
                         file,
-                        format!("group `arm`: <{other}> not supported (use <joint> or <chain>)"),
+                        format!(
+                            "group `{group_name}`: <{other}> not supported (use <joint> or <chain>)"
+                        ),
                     ))
                 }
             }
         }
         if out.group_joints.is_empty() {
-            return Err(robot_err(file, "group `arm` has no movable joints"));
+            return Err(robot_err(
+                file,
+                format!("group `{group_name}` has no movable joints"),
+            ));
         }
         crate::limits::at_most(
             file,
-            "group `arm` joints",
+            &format!("group `{group_name}` joints"),
             out.group_joints.len(),
             crate::limits::MAX_GROUP_JOINTS,
         )?;
@@ -335,28 +392,35 @@ impl Srdf {
         {
             return Err(robot_err(
                 file,
-                format!("group `arm`: joint `{j}` is listed twice"),
+                format!("group `{group_name}`: joint `{j}` is listed twice"),
             ));
         }
+        let gripper_name = if groups
+            .iter()
+            .any(|g| g.attribute("name") == Some("gripper"))
+        {
+            "gripper"
+        } else {
+            ee_node
+                .and_then(|e| e.attribute("group"))
+                .unwrap_or("gripper")
+        };
         if let Some(g) = groups
             .iter()
-            .find(|g| g.attribute("name") == Some("gripper"))
+            .find(|g| g.attribute("name") == Some(gripper_name))
         {
             for l in g.children().filter(|n| n.has_tag_name("link")) {
                 let name = attr(l, "name")?;
                 if !links.contains(name.as_str()) {
                     return Err(robot_err(
                         file,
-                        format!("group `gripper`: link `{name}` is not a URDF link"),
+                        format!("group `{gripper_name}`: link `{name}` is not a URDF link"),
                     ));
                 }
                 out.gripper_links.push(name);
             }
         }
-        let ee = root
-            .children()
-            .find(|n| n.has_tag_name("end_effector"))
-            .ok_or_else(|| robot_err(file, "no <end_effector parent_link=\"..\"/>"))?;
+        let ee = ee_node.ok_or_else(|| robot_err(file, "no <end_effector parent_link=\"..\"/>"))?;
         out.end_effector = attr(ee, "parent_link")?;
         if !links.contains(out.end_effector.as_str()) {
             return Err(robot_err(
@@ -382,6 +446,7 @@ impl Srdf {
             }
             out.disabled_pairs.push((a, b));
         }
+        let mut found_initial = false;
         for state in root.children().filter(|n| n.has_tag_name("group_state")) {
             let sname = attr(state, "name")?;
             let mut values = HashMap::new();
@@ -409,28 +474,32 @@ impl Srdf {
                 }
                 values.insert(name, value);
             }
-            match sname.as_str() {
-                "fixed" => {
-                    let mut v: Vec<_> = values.into_iter().collect();
-                    v.sort_by(|a, b| a.0.cmp(&b.0));
-                    out.fixed_joints = v;
-                }
-                "initial" => {
-                    out.initial = out
-                        .group_joints
-                        .iter()
-                        .map(|j| {
-                            values.get(j).copied().ok_or_else(|| {
-                                robot_err(
-                                    file,
-                                    format!("group_state `initial`: no value for `{j}`"),
-                                )
-                            })
-                        })
-                        .collect::<Result<_, _>>()?;
-                }
-                _ => {}
+            if sname == names.fixed {
+                let mut v: Vec<_> = values.iter().map(|(k, v)| (k.clone(), *v)).collect();
+                v.sort_by(|a, b| a.0.cmp(&b.0));
+                out.fixed_joints = v;
             }
+            if sname == names.initial {
+                found_initial = true;
+                out.initial = out
+                    .group_joints
+                    .iter()
+                    .map(|j| {
+                        values.get(j).copied().ok_or_else(|| {
+                            robot_err(file, format!("group_state `{sname}`: no value for `{j}`"))
+                        })
+                    })
+                    .collect::<Result<_, _>>()?;
+            }
+        }
+        if !found_initial && names.initial != "initial" {
+            return Err(robot_err(
+                file,
+                format!(
+                    "no <group_state name=\"{}\"> (the description's initial_state)",
+                    names.initial
+                ),
+            ));
         }
         Ok(out)
     }
