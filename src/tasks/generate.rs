@@ -84,7 +84,10 @@ pub fn generate(
         return Err(TaskError::Field {
             file: robot.urdf_file.clone(),
             field: "group_state initial".into(),
-            message: "the SRDF gives no initial configuration for the arm".into(),
+            message: "the SRDF gives no initial configuration for the arm (add a \
+                      <group_state name=\"initial\">, or name another in a robot description \
+                      file's `initial_state`, data/robots/README.md)"
+                .into(),
         });
     }
 
