@@ -10,9 +10,7 @@ mod common;
 
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 
-use foliated::planners::{
-    by_name, solve, verify_solution, SolveOptions, VERIFY_STEP, VERIFY_TOLERANCE,
-};
+use foliated::planners::{by_name, solve, SolveOptions};
 use foliated::repmap::RepMapParams;
 use foliated::tasks::{load_problem, TaskSource};
 use foliated::world::{IkOptions, Robot, Scene, Validity, World, WorldError};
@@ -377,14 +375,14 @@ fn plans(robot: &Robot, task: &str, planner: &str, trial: usize) -> f64 {
         "{} {task} {planner}: {:?}",
         robot.name, r.failure
     );
-    verify_solution(
-        &mut world,
+    // The independent check (its own kinematics and parry, FCL compared).
+    common::verify_segments(
+        robot,
+        task,
         &problem,
-        &start,
-        &goal,
+        (&start, &goal),
         &r.segments,
-        VERIFY_TOLERANCE,
-        VERIFY_STEP,
+        &mut world,
     )
     .unwrap_or_else(|e| panic!("{} {task} {planner}: {e}", robot.name));
     r.planning_time_s
