@@ -245,7 +245,7 @@ fn bench_names_a_task_file_by_its_name_and_resumes() {
     let tasks = dir.join("my tasks");
     std::fs::create_dir_all(&tasks).unwrap();
     let text = std::fs::read_to_string(
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("data/tasks/fetch/slide_cup.toml"),
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("data/tasks/slide_cup.toml"),
     )
     .unwrap();
     assert!(text.contains("name = \"slide_cup\""));

@@ -13,7 +13,8 @@ use crate::common::*;
 pub(crate) struct BenchArgs {
     #[command(subcommand)]
     pub(crate) action: Option<BenchAction>,
-    /// `fetch`, `ur5` or `all`.
+    /// `fetch`, `ur5`, `all` (the two of Table I), another shipped robot or a robot description
+    /// file.
     #[arg(long, default_value = "all")]
     pub(crate) robot: String,
     /// Comma-separated task names, `all` (the seven paper tasks) or `hard` (the hard set:
@@ -138,8 +139,8 @@ pub(crate) fn bench(args: BenchArgs) -> Result<()> {
     };
     let planners = bench_list(&args.planners, &PLANNERS, "planners")?;
     for r in &robots {
-        if r != "fetch" && r != "ur5" {
-            bail!("--robot: `{r}` is not a robot (expected fetch, ur5 or all)");
+        if let Err(e) = foliated::world::Robot::resolve(r, None) {
+            bail!("--robot: {e}");
         }
         for t in &tasks {
             // Parsed here, before anything is written: a task file beyond its limits is refused
@@ -168,8 +169,8 @@ pub(crate) fn bench(args: BenchArgs) -> Result<()> {
             bail!("--gmm: a GMM belongs to one robot; give --robot fetch or --robot ur5");
         }
         if planners.iter().any(|p| p.starts_with("repmap")) {
-            let gmm = foliated::data::load_gmm(&robots[0], Some(g)).context("--gmm")?;
             let robot = foliated::world::Robot::resolve(&robots[0], None)?;
+            let gmm = foliated::data::load_robot_gmm(&robot, Some(g)).context("--gmm")?;
             let whose = format!("robot `{}` plans", robots[0]);
             gmm_fits(&gmm, &robot.srdf.group_joints, &whose)?;
         }

@@ -111,10 +111,11 @@ pub(crate) fn repmap_params(
 
 #[derive(Args, Clone)]
 pub(crate) struct RobotArg {
-    /// `fetch`, `ur5`, or a path to a URDF file (SRDF beside it or via --srdf).
+    /// `fetch`, `ur5`, `panda`, a robot description file (.toml), or a URDF (SRDF beside it or
+    /// via --srdf).
     #[arg(long)]
     pub(crate) robot: String,
-    /// SRDF file for a URDF given by path.
+    /// SRDF file for a URDF given by path (or instead of a description's).
     #[arg(long)]
     pub(crate) srdf: Option<PathBuf>,
     /// Print JSON.

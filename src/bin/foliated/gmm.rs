@@ -14,9 +14,12 @@ use crate::common::*;
 pub(crate) enum GmmCommand {
     /// Plans training paths in an empty world and fits a Dirichlet-process GMM to their waypoints.
     Fit {
-        /// `fetch`, `ur5`, or a path to a URDF file.
+        /// `fetch`, `ur5`, `panda`, a robot description file (.toml) or a URDF.
         #[arg(long)]
         robot: String,
+        /// SRDF file for a URDF given by path (or instead of a description's).
+        #[arg(long)]
+        srdf: Option<PathBuf>,
         /// Number of training paths (the paper used 10,000); every 10th is held out.
         #[arg(long, default_value_t = 10_000)]
         paths: usize,
@@ -26,9 +29,9 @@ pub(crate) enum GmmCommand {
         /// Seed of the endpoints and of the fit.
         #[arg(long, default_value_t = 0)]
         seed: u64,
-        /// Output file.
+        /// Output file (default: where the robot's description points, its `gmm`).
         #[arg(long)]
-        out: PathBuf,
+        out: Option<PathBuf>,
         /// `dp` (variational Dirichlet process) or `em` (maximum likelihood, fixed K).
         #[arg(long, default_value = "dp")]
         method: String,
@@ -96,6 +99,7 @@ pub(crate) fn gmm_command(cmd: GmmCommand) -> Result<()> {
         }
         GmmCommand::Fit {
             robot,
+            srdf,
             paths,
             components,
             seed,
@@ -148,7 +152,22 @@ pub(crate) fn gmm_command(cmd: GmmCommand) -> Result<()> {
             if !(time.is_finite() && time > 0.0) {
                 bail!("--time: {time}, expected a finite time limit > 0 in seconds");
             }
-            let r = Robot::resolve(&robot, None)?;
+            let r = Robot::resolve(&robot, srdf.as_deref())?;
+            let out = match out {
+                Some(out) => out,
+                None => match &r.gmm {
+                    Some(g) if g.exists() => bail!(
+                        "{}: the GMM robot `{}`'s description points to exists; pass --out to replace it",
+                        g.display(),
+                        r.name
+                    ),
+                    Some(g) => g.clone(),
+                    None => bail!(
+                        "--out: required (robot `{}` has no description with `gmm = ...` to write to)",
+                        r.name
+                    ),
+                },
+            };
             let started = std::time::Instant::now();
             let bar = indicatif::ProgressBar::new(paths as u64);
             bar.set_style(

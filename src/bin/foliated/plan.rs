@@ -12,9 +12,12 @@ use crate::common::*;
 
 #[derive(Args, Clone)]
 pub(crate) struct PlanArgs {
-    /// `fetch` or `ur5`.
+    /// `fetch`, `ur5`, `panda`, a robot description file (.toml) or a URDF.
     #[arg(long)]
     pub(crate) robot: String,
+    /// SRDF file for a URDF given by path (or instead of a description's).
+    #[arg(long)]
+    pub(crate) srdf: Option<PathBuf>,
     /// A shipped task or a task file.
     #[arg(long)]
     pub(crate) task: String,
@@ -50,7 +53,7 @@ pub(crate) struct PlanArgs {
 pub(crate) fn plan(args: PlanArgs) -> Result<()> {
     use foliated::planners::{PlannerKind, SolveOptions};
     use foliated::query::{run_query, Query};
-    let robot = Robot::resolve(&args.robot, None)?;
+    let robot = Robot::resolve(&args.robot, args.srdf.as_deref())?;
     let kind = PlannerKind::parse(&args.planner).context("--planner")?;
     let source = foliated::tasks::TaskSource::resolve(&robot.name, &args.task)?;
     let (problem, _) = foliated::tasks::load_problem(&robot, &source, args.seed, true)?;
@@ -65,7 +68,7 @@ pub(crate) fn plan(args: PlanArgs) -> Result<()> {
         eprintln!("{line}");
     }
     let gmm = if kind.needs_gmm() {
-        Some(foliated::data::load_gmm(&robot.name, args.gmm.as_deref())?)
+        Some(foliated::data::load_robot_gmm(&robot, args.gmm.as_deref())?)
     } else {
         None
     };

@@ -13,9 +13,12 @@ use crate::common::*;
 
 #[derive(Args, Clone)]
 pub(crate) struct TaskArg {
-    /// `fetch`, `ur5`, or a path to a URDF file.
+    /// `fetch`, `ur5`, `panda`, a robot description file (.toml) or a URDF.
     #[arg(long)]
     pub(crate) robot: String,
+    /// SRDF file for a URDF given by path (or instead of a description's).
+    #[arg(long)]
+    pub(crate) srdf: Option<PathBuf>,
     /// A shipped task (slide_cup, pour_water, ...) or a path to a task file.
     #[arg(long)]
     pub(crate) task: String,
@@ -52,7 +55,7 @@ pub(crate) fn task_command(cmd: TaskCommand) -> Result<()> {
         TaskCommand::Show { task } => (task, None),
         TaskCommand::Generate { task, out } => (task, out),
     };
-    let robot = Robot::resolve(&arg.robot, None)?;
+    let robot = Robot::resolve(&arg.robot, arg.srdf.as_deref())?;
     let source = foliated::tasks::TaskSource::resolve(&robot.name, &arg.task)?;
     let (problem, cached) =
         foliated::tasks::load_problem(&robot, &source, arg.seed, !arg.no_cache)?;

@@ -18,9 +18,13 @@ pub(crate) struct VerifyArgs {
     /// co_parameter}, optional `constraint`, `waypoints`), as `plan --out` writes.
     #[arg(long)]
     pub(crate) solution: PathBuf,
-    /// `fetch`, `ur5` or a URDF (default: the file's `robot`).
+    /// `fetch`, `ur5`, `panda`, a robot description file (.toml) or a URDF (default: the file's
+    /// `robot`).
     #[arg(long)]
     pub(crate) robot: Option<String>,
+    /// SRDF file for a URDF given by path (or instead of a description's).
+    #[arg(long)]
+    pub(crate) srdf: Option<PathBuf>,
     /// A shipped task or a task file (default: the file's `task`).
     #[arg(long)]
     pub(crate) task: Option<String>,
@@ -57,7 +61,7 @@ pub(crate) fn verify(args: VerifyArgs) -> Result<bool> {
         .with_context(|| format!("{file}: no `task`; give --task"))?;
     let seed = args.seed.or(sol.seed).unwrap_or(0);
     let trial = args.trial.or(sol.trial).unwrap_or(0);
-    let robot = Robot::resolve(&robot_arg, None).context("--robot")?;
+    let robot = Robot::resolve(&robot_arg, args.srdf.as_deref()).context("--robot")?;
     let source = foliated::tasks::TaskSource::resolve(&robot.name, &task_arg)?;
     let (problem, _) = foliated::tasks::load_problem(&robot, &source, seed, true)?;
     let (start, goal) = problem.start_goal.get(trial).cloned().with_context(|| {
