@@ -412,7 +412,9 @@ pub fn run_bench(
     // The robot, its GMM and the problem are made when the first cell needing them runs.
     let mut robot: Option<LoadedRobot> = None;
     let mut prep: Option<((usize, usize), Result<Prepared, String>)> = None;
-    let needs_gmm = cfg.planners.iter().any(|p| p.starts_with("repmap"));
+    let needs_gmm = cfg.planners.iter().any(|p| {
+        crate::planners::PlannerKind::parse(p).is_ok_and(crate::planners::PlannerKind::needs_gmm)
+    });
     for cell in cfg.cells().filter(|c| !done.contains(c)) {
         let (robot_name, task, planner) = (
             &cfg.robots[cell.robot],

@@ -168,7 +168,10 @@ pub(crate) fn bench(args: BenchArgs) -> Result<()> {
         if robots.len() != 1 {
             bail!("--gmm: a GMM belongs to one robot; give --robot fetch or --robot ur5");
         }
-        if planners.iter().any(|p| p.starts_with("repmap")) {
+        if planners.iter().any(|p| {
+            foliated::planners::PlannerKind::parse(p)
+                .is_ok_and(foliated::planners::PlannerKind::needs_gmm)
+        }) {
             let robot = foliated::world::Robot::resolve(&robots[0], None)?;
             let gmm = foliated::data::load_robot_gmm(&robot, Some(g)).context("--gmm")?;
             let whose = format!("robot `{}` plans", robots[0]);

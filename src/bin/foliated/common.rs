@@ -240,3 +240,57 @@ pub(crate) fn write_beside(path: &std::path::Path, text: &str) -> Result<()> {
     .with_context(|| format!("{}: cannot create its folder", path.display()))?;
     std::fs::write(path, text).with_context(|| format!("{}: cannot write", path.display()))
 }
+
+/// A solution file with the robot, task and problem it was made for: the flags where given, else
+/// what the file says (`view` and `verify`).
+pub(crate) struct SolutionInput {
+    /// The file, for messages.
+    pub(crate) file: String,
+    /// What the file holds (shape checked).
+    pub(crate) sol: foliated::viz::SolutionFile,
+    /// The robot.
+    pub(crate) robot: Robot,
+    /// The task.
+    pub(crate) source: foliated::tasks::TaskSource,
+    /// The problem, regenerated or read from the cache.
+    pub(crate) problem: foliated::foliation::Problem,
+}
+
+/// Reads a solution file and resolves its robot, task and problem (`--robot`, `--srdf`,
+/// `--task`, `--seed` override the file's `robot`, `task`, `seed`).
+pub(crate) fn read_solution_input(
+    path: &std::path::Path,
+    robot: Option<&str>,
+    srdf: Option<&std::path::Path>,
+    task: Option<&str>,
+    seed: Option<u64>,
+) -> Result<SolutionInput> {
+    let file = path.display().to_string();
+    let sol = foliated::viz::read_solution(path)?;
+    let robot_arg = robot
+        .map(str::to_owned)
+        .or(sol.robot.clone())
+        .with_context(|| format!("--robot: needed ({file} names no `robot`)"))?;
+    let task_arg = task
+        .map(str::to_owned)
+        .or(sol.task.clone())
+        .with_context(|| format!("--task: needed ({file} names no `task`)"))?;
+    let robot = Robot::resolve(&robot_arg, srdf).context("--robot")?;
+    let source =
+        foliated::tasks::TaskSource::resolve(&robot.name, &task_arg).with_context(|| {
+            if task.is_some() {
+                "--task".to_owned()
+            } else {
+                format!("{file}: `task` (a task file is given with --task)")
+            }
+        })?;
+    let seed = seed.or(sol.seed).unwrap_or(0);
+    let (problem, _) = foliated::tasks::load_problem(&robot, &source, seed, true)?;
+    Ok(SolutionInput {
+        file,
+        sol,
+        robot,
+        source,
+        problem,
+    })
+}

@@ -8,9 +8,9 @@ use clap::Args;
 use serde_json::json;
 
 use foliated::verify::{Verifier, VerifyOptions};
-use foliated::world::{Robot, World};
+use foliated::world::World;
 
-use crate::common::print;
+use crate::common::{print, read_solution_input, SolutionInput};
 
 #[derive(Args)]
 pub(crate) struct VerifyArgs {
@@ -47,23 +47,21 @@ pub(crate) struct VerifyArgs {
 
 /// Exit status 0 when the solution holds, 1 when it does not; errors (exit 2) for bad input.
 pub(crate) fn verify(args: VerifyArgs) -> Result<bool> {
-    let file = args.solution.display().to_string();
-    let sol = foliated::viz::read_solution(&args.solution)?;
-    let robot_arg = args
-        .robot
-        .clone()
-        .or(sol.robot.clone())
-        .with_context(|| format!("{file}: no `robot`; give --robot"))?;
-    let task_arg = args
-        .task
-        .clone()
-        .or(sol.task.clone())
-        .with_context(|| format!("{file}: no `task`; give --task"))?;
+    let SolutionInput {
+        file,
+        sol,
+        robot,
+        source,
+        problem,
+    } = read_solution_input(
+        &args.solution,
+        args.robot.as_deref(),
+        args.srdf.as_deref(),
+        args.task.as_deref(),
+        args.seed,
+    )?;
     let seed = args.seed.or(sol.seed).unwrap_or(0);
     let trial = args.trial.or(sol.trial).unwrap_or(0);
-    let robot = Robot::resolve(&robot_arg, args.srdf.as_deref()).context("--robot")?;
-    let source = foliated::tasks::TaskSource::resolve(&robot.name, &task_arg)?;
-    let (problem, _) = foliated::tasks::load_problem(&robot, &source, seed, true)?;
     let (start, goal) = problem.start_goal.get(trial).cloned().with_context(|| {
         format!(
             "trial {trial} is out of range (the problem has {} start/goal pairs)",

@@ -2,13 +2,13 @@
 
 use std::path::PathBuf;
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use clap::Args;
 use serde_json::json;
 
-use foliated::world::{Robot, World};
+use foliated::world::World;
 
-use crate::common::{print, write_beside};
+use crate::common::{print, read_solution_input, write_beside, SolutionInput};
 
 #[derive(Args)]
 pub(crate) struct ViewArgs {
@@ -34,31 +34,20 @@ pub(crate) struct ViewArgs {
 
 /// `foliated view`: the solution file checked against its problem, then the page written.
 pub(crate) fn view(args: ViewArgs) -> Result<()> {
-    let file = args.solution.display().to_string();
-    let sol = foliated::viz::read_solution(&args.solution)?;
-    let robot_arg = args
-        .robot
-        .clone()
-        .or(sol.robot.clone())
-        .with_context(|| format!("--robot: needed ({file} names no `robot`)"))?;
-    let task_arg = args
-        .task
-        .clone()
-        .or(sol.task.clone())
-        .with_context(|| format!("--task: needed ({file} names no `task`)"))?;
-    let robot = Robot::resolve(&robot_arg, None).context("--robot")?;
-    let source =
-        foliated::tasks::TaskSource::resolve(&robot.name, &task_arg).with_context(|| {
-            if args.task.is_some() {
-                "--task".to_owned()
-            } else {
-                format!("{file}: `task` (a task file is given with --task)")
-            }
-        })?;
-    let spec = source.spec()?;
-    let scene = source.scene(&spec)?;
-    let seed = args.seed.or(sol.seed).unwrap_or(0);
-    let (problem, _) = foliated::tasks::load_problem(&robot, &source, seed, true)?;
+    let SolutionInput {
+        sol,
+        robot,
+        source,
+        problem,
+        ..
+    } = read_solution_input(
+        &args.solution,
+        args.robot.as_deref(),
+        None,
+        args.task.as_deref(),
+        args.seed,
+    )?;
+    let scene = source.scene(&source.spec()?)?;
     let segments = sol.segments(&problem)?;
     let mut world = World::new(&robot)?;
     let caption = format!(
