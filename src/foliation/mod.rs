@@ -114,4 +114,4 @@ pub struct Endpoint {
 }
 
 mod problem;
-pub use problem::{GenerationStats, IntersectionStats, Problem};
+pub use problem::{GenerationStats, IntersectionStats, ObjectState, Problem};

@@ -11,6 +11,17 @@ use super::{
 };
 use crate::world::{World, WorldError};
 
+/// Where the manipulated object is in a manifold ([`Problem::object_state`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ObjectState {
+    /// Resting at this pose (root frame).
+    Placed(Isometry3<f64>),
+    /// Held by the end effector, at this pose in its frame.
+    Held(Isometry3<f64>),
+    /// A custom foliation: the application places the object.
+    Application,
+}
+
 /// How one `[[intersection]]` entry of a task file fared.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct IntersectionStats {
@@ -93,18 +104,29 @@ impl Problem {
     /// Puts the world in the state of manifold `m`: the object placed at the placement, or held
     /// with the grasp by the end effector. The world must hold the problem's scene.
     pub fn prepare_world(&self, world: &mut World, m: ManifoldId) -> Result<(), WorldError> {
+        match self.object_state(m) {
+            ObjectState::Placed(pose) => {
+                world.place_object(&pose);
+                Ok(())
+            }
+            ObjectState::Held(object_in_link) => {
+                let link = world.link_index(&self.end_effector)?;
+                world.attach_object(link, &object_in_link)
+            }
+            ObjectState::Application => Ok(()),
+        }
+    }
+
+    /// Where the manipulated object is in manifold `m`: at the placement (a placement
+    /// manifold), held by the end effector with grasp⁻¹ (a grasp manifold), or the
+    /// application's business (a custom foliation).
+    pub fn object_state(&self, m: ManifoldId) -> ObjectState {
         let f = self.foliation(m.foliation);
         let c = f.co_parameters[m.co_parameter];
         match f.kind {
-            FoliationKind::Placement => {
-                world.place_object(&c);
-                Ok(())
-            }
-            FoliationKind::Grasp => {
-                let link = world.link_index(&self.end_effector)?;
-                world.attach_object(link, &c.inverse())
-            }
-            FoliationKind::Custom => Ok(()),
+            FoliationKind::Placement => ObjectState::Placed(c),
+            FoliationKind::Grasp => ObjectState::Held(c.inverse()),
+            FoliationKind::Custom => ObjectState::Application,
         }
     }
 

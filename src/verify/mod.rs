@@ -33,8 +33,7 @@ use parry3d_f64::bounding_volume::Aabb;
 use parry3d_f64::query;
 use serde::Serialize;
 
-use crate::foliation::{Endpoint, FoliationKind, ManifoldId, Problem};
-use crate::motion::ConstraintSpec;
+use crate::foliation::{Endpoint, ManifoldId, ObjectState, Problem};
 use crate::planners::{close, Segment};
 use crate::world::{Robot, Scene, Validity, World};
 use model::{Body, RobotModel, SceneModel};
@@ -330,14 +329,15 @@ impl Verifier {
     }
 
     fn object_frame(&self, problem: &Problem, m: ManifoldId) -> Option<ObjectFrame> {
-        let f = problem.foliation(m.foliation);
-        let c = *f.co_parameters.get(m.co_parameter)?;
-        Some(match f.kind {
-            FoliationKind::Placement => ObjectFrame::Placed(c),
-            FoliationKind::Grasp => {
-                ObjectFrame::Held(self.robot.link(&problem.end_effector)?, c.inverse())
-            }
-            FoliationKind::Custom => ObjectFrame::Placed(self.scene.object_placement),
+        let f = problem.foliations.get(m.foliation.0)?;
+        if m.co_parameter >= f.len() {
+            return None;
+        }
+        Some(match problem.object_state(m) {
+            ObjectState::Placed(pose) => ObjectFrame::Placed(pose),
+            ObjectState::Held(t) => ObjectFrame::Held(self.robot.link(&problem.end_effector)?, t),
+            // The verifier has no application to ask: the object stays where the scene puts it.
+            ObjectState::Application => ObjectFrame::Placed(self.scene.object_placement),
         })
     }
 
@@ -562,8 +562,9 @@ impl Verifier {
                 );
             };
             let constraint = match &expected {
+                // The tolerance and the grasp, converted once per segment.
                 Some(c) => match self.robot.link(&c.link) {
-                    Some(l) => Some((c, l)),
+                    Some(l) => Some((c.tolerance(), c.object_in_link.to_isometry(), l)),
                     None => {
                         return fail(
                             Place::Waypoint {
@@ -641,8 +642,8 @@ impl Verifier {
                             ),
                         );
                     }
-                    if let Some((c, link)) = constraint {
-                        let excess = self.violation(c, link);
+                    if let Some((tolerance, grasp, link)) = &constraint {
+                        let excess = tolerance.excess(&(self.poses[*link] * grasp));
                         report.worst_constraint_excess = report.worst_constraint_excess.max(excess);
                         // NaN fails too.
                         if excess.is_nan() || excess > opts.tolerance {
@@ -661,16 +662,6 @@ impl Verifier {
             }
         }
         Ok(None)
-    }
-
-    /// |F| of constraint `c` at the state last checked (`link` is its link in the model).
-    fn violation(&self, c: &ConstraintSpec, link: usize) -> f64 {
-        let object = self.poses[link] * c.object_in_link.to_isometry();
-        c.row_values(&object)
-            .iter()
-            .map(|v| v * v)
-            .sum::<f64>()
-            .sqrt()
     }
 
     /// parry's verdict on configuration `q` in manifold `m` (the object placed or held as `m`

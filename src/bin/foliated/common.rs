@@ -254,6 +254,8 @@ pub(crate) struct SolutionInput {
     pub(crate) source: foliated::tasks::TaskSource,
     /// The problem, regenerated or read from the cache.
     pub(crate) problem: foliated::foliation::Problem,
+    /// The seed it was generated with.
+    pub(crate) seed: u64,
 }
 
 /// Reads a solution file and resolves its robot, task and problem (`--robot`, `--srdf`,
@@ -292,5 +294,6 @@ pub(crate) fn read_solution_input(
         robot,
         source,
         problem,
+        seed,
     })
 }

@@ -53,6 +53,7 @@ pub(crate) fn verify(args: VerifyArgs) -> Result<bool> {
         robot,
         source,
         problem,
+        seed,
     } = read_solution_input(
         &args.solution,
         args.robot.as_deref(),
@@ -60,7 +61,6 @@ pub(crate) fn verify(args: VerifyArgs) -> Result<bool> {
         args.task.as_deref(),
         args.seed,
     )?;
-    let seed = args.seed.or(sol.seed).unwrap_or(0);
     let trial = args.trial.or(sol.trial).unwrap_or(0);
     let (start, goal) = problem.start_goal.get(trial).cloned().with_context(|| {
         format!(
