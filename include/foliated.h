@@ -332,7 +332,7 @@ extern "C"
        src/repmap/weights.rs: `p_small` and `p_large` (the penalties of Eq. 1), `failure_penalty`,
        `within_cost`, `intersection_cost`, `sample_ratio` (in [0, 1]), `atlas_similarity`, `atlas_per_update`,
        `max_charts`, `dynamic_threshold`, `dynamic_growth`, `dynamic_initial`, `max_goals`, `branch_aware`
-       (0 or 1), `budget_start` (in (0, 1]: the share of `options.motion_time` a motion task gets in a
+       and `branch_pieces` (0 or 1), `budget_start` (in (0, 1]: the share of `options.motion_time` a motion task gets in a
        manifold before any timeout, doubled by each timeout there and by every second one in its foliation,
        never under 50 ms), `failure_route` (the share of its route's cost a failed motion task adds to the
        cost of crossing its goal intersection); whole numbers for the counts, >= 0 for all). The planner is

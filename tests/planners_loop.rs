@@ -290,3 +290,79 @@ fn each_motion_task_gets_the_share_of_the_motion_limit_its_planner_gave_it() {
         }
     }
 }
+
+/// The motion backend of our world that fails the `fail_at`-th motion task it is asked for
+/// (0-based), and counts the tasks it is asked for.
+struct FailingOnce<'a> {
+    inner: foliated::planners::WorldMotion<'a>,
+    fail_at: usize,
+    calls: usize,
+}
+
+impl foliated::planners::MotionBackend for FailingOnce<'_> {
+    fn plan(
+        &mut self,
+        problem: &Problem,
+        task: &foliated::planners::MotionTask,
+        opts: &SolveOptions,
+        seed: u64,
+        index: usize,
+    ) -> foliated::motion::MotionResult {
+        self.calls += 1;
+        if self.calls - 1 == self.fail_at {
+            return foliated::planners::motion_failure("failed on purpose".into());
+        }
+        self.inner.plan(problem, task, opts, seed, index)
+    }
+}
+
+/// After a failure restarts the query, `reuse_motions` answers the tasks solved before it from
+/// their paths (not planned, not counted); off, every task is planned again. Either way the
+/// solution holds (verified).
+#[test]
+fn reused_motions_replay_the_solved_tasks_after_a_restart_and_are_not_counted() {
+    let (robot, problem, mut world) = setup("fetch", "pour_water");
+    let (start, goal) = problem.start_goal[0].clone();
+    let mut runs = Vec::new();
+    for reuse_motions in [false, true] {
+        // The 4th motion task fails: three solved tasks lie before the restart.
+        let mut p = planner("mtg", &robot, &problem);
+        let opts = SolveOptions {
+            reuse_motions,
+            ..Default::default()
+        };
+        let mut backend = FailingOnce {
+            inner: foliated::planners::WorldMotion(&mut world),
+            fail_at: 3,
+            calls: 0,
+        };
+        let r = foliated::planners::solve_with(
+            &mut backend,
+            &problem,
+            p.as_mut(),
+            &start,
+            &goal,
+            &opts,
+            false,
+        );
+        assert!(r.success, "reuse {reuse_motions}: {:?}", r.failure);
+        // Motion tasks are the backend's calls, and the goals met at a task's start.
+        assert!(r.motion_tasks >= backend.calls, "reuse {reuse_motions}");
+        common::verify_segments(
+            &robot,
+            "pour_water",
+            &problem,
+            (&start, &goal),
+            &r.segments,
+            &mut world,
+        )
+        .unwrap_or_else(|e| panic!("reuse {reuse_motions}: {e}"));
+        runs.push(r);
+    }
+    assert_eq!(runs[0].reused_motions, 0);
+    assert!(
+        runs[1].reused_motions > 0,
+        "nothing reused after the restart ({} motion tasks)",
+        runs[1].motion_tasks
+    );
+}

@@ -88,7 +88,7 @@ fn toy_problem() -> Problem {
 #[test]
 fn eq1_adds_similarity_scaled_penalties_and_unscaled_env_collisions() {
     let (problem, gmm) = (toy_problem(), chain_gmm());
-    let g = TaskGraph::new(&problem, &gmm);
+    let g = TaskGraph::new(&problem, &gmm, true);
     let mut w = NodeWeights::new(g.len(), false);
     let p = RepMapParams::default();
     // In slide #0, component 1: 10 valid, 2 env, 3 object, 4 constraint-violated samples.
@@ -154,7 +154,7 @@ fn eq1_adds_similarity_scaled_penalties_and_unscaled_env_collisions() {
 #[test]
 fn a_failed_task_charges_its_goal_nodes_by_similarity_unless_paper_exact() {
     let (problem, gmm) = (toy_problem(), chain_gmm());
-    let g = TaskGraph::new(&problem, &gmm);
+    let g = TaskGraph::new(&problem, &gmm, true);
     let planned = ManifoldId {
         foliation: FoliationId(1),
         co_parameter: 0,
@@ -292,6 +292,50 @@ fn branches_decide_which_intersections_a_grasp_manifold_joins() {
     assert!(u.dead_ends().iter().all(|d| !d));
 }
 
+/// The roadmap joins intersections of one grasp manifold only on one IK branch: a grasp manifold
+/// with two branches is two pieces, and the cheapest lead changes branch only through another
+/// manifold (a re-grasp at placement 2); without the split (paper-exact) it goes across.
+#[test]
+fn a_grasp_manifold_is_one_roadmap_piece_per_branch_of_its_intersections() {
+    let gmm = chain_gmm();
+    let m = |f: usize, c: usize| ManifoldId {
+        foliation: FoliationId(f),
+        co_parameter: c,
+    };
+    let problem = branched_problem(true);
+    let split = TaskGraph::new(&problem, &gmm, true);
+    let whole = TaskGraph::new(&problem, &gmm, false);
+    assert_eq!(split.pieces_of(m(1, 0)).len(), 2);
+    assert_eq!(split.pieces_of(m(1, 1)).len(), 1);
+    assert_eq!(split.pieces(), 6);
+    assert_eq!(whole.pieces(), 5);
+    assert_eq!(split.len(), 6 * gmm.components.len());
+    // x0, x2 (branch 0) share a piece of slide #0; x1, x5 (branch 1) the other.
+    let piece = |x: usize| split.intersection_node(x, m(1, 0)) / split.k;
+    assert_eq!(piece(0), piece(2));
+    assert_eq!(piece(1), piece(5));
+    assert_ne!(piece(0), piece(1));
+    assert_eq!(
+        split.key(split.intersection_node(1, m(1, 0))).manifold,
+        m(1, 0)
+    );
+    // Unknown branches are not split.
+    assert_eq!(
+        TaskGraph::new(&branched_problem(false), &gmm, true).pieces(),
+        5
+    );
+    // The lead from placement 0 to placement 1.
+    let crossed = |g: &TaskGraph| {
+        let w = NodeWeights::new(g.len(), false);
+        let p = RepMapParams::default();
+        let (s, t) = (g.node(m(0, 0), 0), g.node(m(0, 1), 3));
+        let (_, steps) = shortest_lead(g, &w, &p, s, t, &|_| true).unwrap();
+        steps.iter().filter_map(|st| st.via).collect::<Vec<_>>()
+    };
+    assert_eq!(crossed(&whole), vec![0, 1]);
+    assert_eq!(crossed(&split), vec![0, 2, 5, 1]);
+}
+
 #[test]
 fn repmap_aims_a_grasp_manifold_task_only_at_exits_on_its_entry_branch() {
     let gmm = chain_gmm();
@@ -334,7 +378,7 @@ fn repmap_aims_a_grasp_manifold_task_only_at_exits_on_its_entry_branch() {
 #[test]
 fn leads_avoid_penalised_nodes_and_cut_at_intersections() {
     let (problem, gmm) = (toy_problem(), chain_gmm());
-    let g = TaskGraph::new(&problem, &gmm);
+    let g = TaskGraph::new(&problem, &gmm, true);
     let mut w = NodeWeights::new(g.len(), false);
     let p = RepMapParams::default();
     let start = g.node(
@@ -388,7 +432,7 @@ fn leads_avoid_penalised_nodes_and_cut_at_intersections() {
 #[test]
 fn dynamic_roadmap_grows_by_its_factor_and_clears_new_nodes() {
     let (problem, gmm) = (toy_problem(), chain_gmm());
-    let g = TaskGraph::new(&problem, &gmm);
+    let g = TaskGraph::new(&problem, &gmm, true);
     let start = g.node(
         ManifoldId {
             foliation: FoliationId(0),
@@ -420,7 +464,7 @@ fn dynamic_roadmap_grows_by_its_factor_and_clears_new_nodes() {
 #[test]
 fn guidance_uses_the_task_components_and_no_atlas_means_beta_zero() {
     let (problem, gmm) = (toy_problem(), chain_gmm());
-    let g = TaskGraph::new(&problem, &gmm);
+    let g = TaskGraph::new(&problem, &gmm, true);
     let w = NodeWeights::new(g.len(), true);
     let p = RepMapParams::default();
     let m = ManifoldId {
@@ -622,7 +666,7 @@ fn unknown_planner_is_refused() {
 fn a_goal_search_stopped_at_a_manifolds_nodes_agrees_with_the_full_search_where_it_is_read() {
     use foliated::repmap::leads::{ShortestPaths, Stop};
     let (_, _, problem, gmm) = fetch_slide_cup(true);
-    let g = TaskGraph::new(&problem, &gmm);
+    let g = TaskGraph::new(&problem, &gmm, true);
     let p = RepMapParams::for_robot("fetch");
     let w = NodeWeights::new(g.len(), false);
     let (k, manifolds) = (g.k, g.len() / g.k);

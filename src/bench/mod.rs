@@ -605,6 +605,10 @@ pub fn write_reports(
                 settings: vec![
                     ("loop".into(), cfg.solve.loop_kind.as_str().to_owned()),
                     (
+                        "reuse_motions".into(),
+                        if cfg.solve.reuse_motions { "on" } else { "off" }.into(),
+                    ),
+                    (
                         "repmap_extensions".into(),
                         if cfg.extras.paper_exact {
                             "none (paper-exact)"
@@ -642,15 +646,15 @@ pub fn write_reports(
     let names: Vec<String> = (0..cfg.tasks.len())
         .map(|i| cfg.task_name(i).to_owned())
         .collect();
-    let header =
-        format!(
-        "Robots {}; {} trial(s) per planner; problem seed {}; {} loop{}; FoliatedRepMap tunables \
-         set: {}; GMM {}; query time limit {}; motion time limit {} s; at most {} attempts{}. \
-         Started {}, reported {}.",
+    let header = format!(
+        "Robots {}; {} trial(s) per planner; problem seed {}; {} loop, reused motions {}{}; \
+         FoliatedRepMap tunables set: {}; GMM {}; query time limit {}; motion time limit {} s; at \
+         most {} attempts{}. Started {}, reported {}.",
         cfg.robots.join(", "),
         cfg.trials,
         cfg.seed,
         cfg.solve.loop_kind.as_str(),
+        if cfg.solve.reuse_motions { "on" } else { "off" },
         if cfg.extras.paper_exact {
             "; FoliatedRepMap paper-exact (Eq. 1 alone)"
         } else {
@@ -658,11 +662,17 @@ pub fn write_reports(
         },
         cfg.extras.params_text(),
         gmm_text,
-        cfg.solve.query_time.map_or("none".to_owned(), |q| format!("{q} s")),
+        cfg.solve
+            .query_time
+            .map_or("none".to_owned(), |q| format!("{q} s")),
         cfg.solve.motion_time,
         cfg.solve.max_attempts,
         if cfg.shard.count > 1 {
-            format!("; shard {} of the grid ({} cells)", cfg.shard, cfg.shard_total())
+            format!(
+                "; shard {} of the grid ({} cells)",
+                cfg.shard,
+                cfg.shard_total()
+            )
         } else {
             String::new()
         },

@@ -57,6 +57,9 @@ pub struct TrialRecord {
     pub attempts: usize,
     /// Motion tasks planned.
     pub motion_tasks: usize,
+    /// Motion tasks answered by a path solved earlier in the query (not planned).
+    #[serde(default)]
+    pub reused_motions: usize,
     /// Time computing leads (s).
     pub lead_s: f64,
     /// Time planning motions (s).
@@ -109,6 +112,7 @@ impl TrialRecord {
             solution_length: 0.0,
             attempts: 0,
             motion_tasks: 0,
+            reused_motions: 0,
             lead_s: 0.0,
             motion_s: 0.0,
             update_s: 0.0,
@@ -247,6 +251,7 @@ pub fn run_prepared(
         },
         attempts: result.attempts,
         motion_tasks: result.motion_tasks,
+        reused_motions: result.reused_motions,
         lead_s: result.time.lead_s,
         motion_s: result.time.motion_s,
         update_s: result.time.update_s,

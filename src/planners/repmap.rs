@@ -70,11 +70,11 @@ impl<'a> ExitWatch<'a> {
         crossable: &dyn Fn(usize) -> bool,
         rule: &'a ExitRule<'a>,
     ) -> ExitWatch<'a> {
-        let k = p.graph.k;
-        let in_m = move |n: usize| n / k == here;
+        let nodes = p.graph.manifold_nodes(here);
+        let in_m = |n: usize| nodes.contains(&n);
         let within = ShortestPaths::new(&p.graph, &p.weights, &p.params, s, &in_m, None);
         let mut exits: HashMap<usize, Vec<(usize, usize, f64)>> = HashMap::new();
-        for u in here * k..(here + 1) * k {
+        for u in nodes.clone() {
             let (Some(list), true) = (p.graph.crossings.get(&u), within.dist[u].is_finite()) else {
                 continue;
             };
@@ -156,7 +156,7 @@ pub struct RepMap {
     /// Settle every node in a motion task's goal search instead of stopping at its candidates
     /// ([`ExitWatch`]), without a heuristic; only the tests set it, to compare the two.
     full_search: bool,
-    /// Per manifold index: the manifolds an intersection joins it to.
+    /// Per piece ([`TaskGraph`]): the pieces an intersection or a branch edge joins it to.
     neighbours: Vec<Vec<u32>>,
 }
 
@@ -164,12 +164,18 @@ impl RepMap {
     /// Builds the graph (no per-manifold copy of the roadmap) with all weights 0.
     pub fn new(kind: PlannerKind, problem: &Problem, gmm: &Gmm, params: &RepMapParams) -> RepMap {
         let (name, atlas, dynamic) = (kind.as_str(), kind.atlas(), kind.dynamic());
-        let graph = TaskGraph::new(problem, gmm);
-        let mut neighbours = vec![Vec::new(); graph.len() / graph.k.max(1)];
-        for x in &problem.intersections {
-            let (a, b) = (graph.manifold_index(x.a), graph.manifold_index(x.b));
+        let graph = TaskGraph::new(problem, gmm, params.branch_aware && params.branch_pieces);
+        let mut neighbours = vec![Vec::new(); graph.pieces()];
+        for &(a, b) in &graph.intersection_pieces {
             neighbours[a].push(b as u32);
             neighbours[b].push(a as u32);
+        }
+        // The pieces of one manifold are joined by branch edges.
+        for mi in 0..graph.manifolds {
+            let pieces = graph.first_piece[mi]..graph.first_piece[mi + 1];
+            for a in pieces.clone() {
+                neighbours[a].extend(pieces.clone().filter(|&b| b != a).map(|b| b as u32));
+            }
         }
         for list in &mut neighbours {
             list.sort_unstable();
@@ -198,14 +204,18 @@ impl RepMap {
         }
     }
 
-    /// The goal search's heuristic toward manifold `here` (A*, [`ShortestPaths::toward`]): per
-    /// manifold, the fewest intersections between it and `here` times the cost of crossing one
-    /// (∞ where none leads). Every crossing costs at least that and a move inside a manifold
+    /// The goal search's heuristic toward manifold number `here` (A*, [`ShortestPaths::toward`]):
+    /// per piece, the fewest intersections or branch crossings between it and a piece of `here`
+    /// times the cheaper of their costs (∞ where none leads). Every such step costs at least that
+    /// and a move inside a piece
     /// changes nothing, so it is consistent: the distances stay exact.
     fn hops_toward(&self, here: usize) -> Vec<f64> {
         let mut hops = vec![u32::MAX; self.neighbours.len()];
-        let mut queue = std::collections::VecDeque::from([here]);
-        hops[here] = 0;
+        let pieces = self.graph.first_piece[here]..self.graph.first_piece[here + 1];
+        let mut queue: std::collections::VecDeque<usize> = pieces.clone().collect();
+        for p in pieces {
+            hops[p] = 0;
+        }
         while let Some(a) = queue.pop_front() {
             for &b in &self.neighbours[a] {
                 if hops[b as usize] == u32::MAX {
@@ -214,7 +224,11 @@ impl RepMap {
                 }
             }
         }
-        let c = self.params.intersection_cost.max(0.0);
+        let c = self
+            .params
+            .intersection_cost
+            .min(self.params.branch_cost)
+            .max(0.0);
         hops.iter()
             .map(|&n| {
                 if n == u32::MAX {
@@ -234,6 +248,15 @@ impl RepMap {
     fn endpoint_node(&self, e: &Endpoint) -> usize {
         self.graph
             .node(e.manifold, self.gmm.try_predict(&e.q).map_or(0, |c| c.0))
+    }
+
+    /// The node of `current`, reached through intersection `entry` (its piece of the manifold),
+    /// or the query's start.
+    fn current_node(&self, current: &Endpoint, entry: Option<usize>) -> usize {
+        entry.map_or_else(
+            || self.endpoint_node(current),
+            |x| self.graph.intersection_node(x, current.manifold),
+        )
     }
 
     /// The dynamic sub-roadmap of the query from node `s` to node `t` (kept while they stay).
@@ -260,7 +283,7 @@ impl RepMap {
         }
     }
 
-    /// Distances to goal node `t` over the (dynamic) roadmap, every node of manifold `here` allowed,
+    /// Distances to goal node `t` over the (dynamic) roadmap, every node of manifold number `here` allowed,
     /// crossing only the intersections `crossable` admits; grows the dynamic sub-roadmap while
     /// the current node `s` cannot reach `t`. `None` when it still cannot. With `exits`, the
     /// search ends once they are settled ([`ExitWatch`]): exact for the motion task's cheapest
@@ -274,13 +297,13 @@ impl RepMap {
         crossable: &dyn Fn(usize) -> bool,
         exits: Option<&ExitRule<'_>>,
     ) -> Option<ShortestPaths> {
-        let k = self.graph.k;
         for round in 0..64 {
             if self.expired() {
                 return None;
             }
             let sub = self.sub.as_ref().map(|x| &x.2);
-            let allowed = |n: usize| n / k == here || sub.is_none_or(|r| r.contains(n));
+            let nodes = self.graph.manifold_nodes(here);
+            let allowed = |n: usize| nodes.contains(&n) || sub.is_none_or(|r| r.contains(n));
             let h = if self.full_search {
                 Vec::new()
             } else {
@@ -347,16 +370,16 @@ impl RepMap {
         entry: Option<usize>,
         goal: &Endpoint,
     ) -> Option<MotionTask> {
-        let (s, t) = (self.endpoint_node(current), self.endpoint_node(goal));
+        let (s, t) = (self.current_node(current, entry), self.endpoint_node(goal));
         let m = current.manifold;
         if entry.is_none() {
             self.ensure_sub(s, t);
             self.visited.clear();
         }
         self.visited.push(m);
-        let k = self.graph.k;
         let here = self.graph.manifold_index(m);
-        let in_m = move |n: usize| n / k == here;
+        let nodes_of_m = self.graph.manifold_nodes(here);
+        let in_m = |n: usize| nodes_of_m.contains(&n);
         // Crossable: not the entry, not a dead end, and in this manifold joined to the entry
         // (`Problem::joined_in`; the roadmap's components do not know a thin manifold's pieces).
         // When nothing is reachable that way, every intersection, as the paper.
@@ -427,7 +450,7 @@ impl RepMap {
         }
         // (cost through the edge, near node u, intersection)
         let mut candidates: Vec<(f64, usize, usize)> = Vec::new();
-        for u in here * k..(here + 1) * k {
+        for u in nodes_of_m.clone() {
             if !within.dist[u].is_finite() {
                 continue;
             }
@@ -674,7 +697,9 @@ impl TaskPlanner for RepMap {
             for node in nodes {
                 let has = self.atlases.get(&node).is_some_and(|a| !a.is_empty());
                 if let Some(b) = beta_of(self.counts.get(&node), has) {
-                    self.weights.set_beta(node, b);
+                    for piece_node in self.graph.nodes(m, node % self.graph.k) {
+                        self.weights.set_beta(piece_node, b);
+                    }
                 }
             }
         }

@@ -12,6 +12,7 @@
 //! every motion task (the remaining time caps its limit), so a query ends within its limit plus
 //! one check interval of the motion planner.
 
+use std::collections::HashMap;
 use std::time::{Duration, Instant};
 
 use serde::{Deserialize, Serialize};
@@ -72,6 +73,13 @@ pub struct SolveOptions {
     /// The attempt loop. Default [`LoopKind::Authors`].
     #[serde(rename = "loop")]
     pub loop_kind: LoopKind,
+    /// Reuse solved motions: after a restart, a motion task from an entry this query has already
+    /// left through one of the task's goals takes that earlier path again instead of planning,
+    /// and does not count as an attempt. Default off: the authors' loop, which plans every motion
+    /// task again. Measured on UR5 navigate_maze (50 trials, the six planners side by side, on
+    /// against off): FoliatedRepMap within one or two trials either way, MTG 92 against 90 %,
+    /// ALEF 98 against 94 %.
+    pub reuse_motions: bool,
 }
 
 impl Default for SolveOptions {
@@ -83,6 +91,7 @@ impl Default for SolveOptions {
             seed: 0,
             motion: MotionOptions::default(),
             loop_kind: LoopKind::default(),
+            reuse_motions: false,
         }
     }
 }
@@ -122,6 +131,10 @@ pub struct TrialResult {
     pub attempts: usize,
     /// Motion tasks planned.
     pub motion_tasks: usize,
+    /// Motion tasks answered by a path solved earlier in the query
+    /// ([`SolveOptions::reuse_motions`]); not counted in `motion_tasks`.
+    #[serde(default)]
+    pub reused_motions: usize,
     /// The time split.
     pub time: TimeSplit,
     /// Roadmap nodes in use at the end / in all.
@@ -243,12 +256,14 @@ pub fn solve_with(
         problem,
         opts,
         started,
+        solved: HashMap::new(),
         result: TrialResult {
             success: false,
             planning_time_s: 0.0,
             solution_length: 0.0,
             attempts: 0,
             motion_tasks: 0,
+            reused_motions: 0,
             time: TimeSplit::default(),
             roadmap_used: 0,
             roadmap_total: 0,
@@ -285,12 +300,18 @@ const MIN_MOTION_TIME: f64 = 1e-3;
 /// against 80–97 % with the whole limit.
 pub const MIN_TASK_SHARE: f64 = 0.05;
 
+/// A motion solved in a query: the exit it reached (`None`: the query's goal) and its path.
+type SolvedMotion = (Option<usize>, Vec<Vec<f64>>);
+
 /// The state of one query's attempt loop.
 struct Run<'a> {
     backend: &'a mut dyn MotionBackend,
     problem: &'a Problem,
     opts: &'a SolveOptions,
     started: Instant,
+    /// Paths solved in this query, by (manifold, entry intersection): the exit reached and the
+    /// path ([`SolveOptions::reuse_motions`]).
+    solved: HashMap<(ManifoldId, Option<usize>), Vec<SolvedMotion>>,
     result: TrialResult,
 }
 
@@ -383,7 +404,65 @@ impl Run<'_> {
         });
     }
 
+    /// A path solved earlier in this query for `task` ([`SolveOptions::reuse_motions`]): the
+    /// index of the task's goal it reached and the path. None when reuse is off, or when `chain`
+    /// (the manifolds and entries of the partial solution) already holds the task's: reused paths
+    /// alone could otherwise go round a cycle without planning.
+    fn reusable(
+        &self,
+        task: &MotionTask,
+        chain: &[(ManifoldId, Option<usize>)],
+    ) -> Option<(usize, Vec<Vec<f64>>)> {
+        if !self.opts.reuse_motions || chain.contains(&(task.manifold, task.entry)) {
+            return None;
+        }
+        let paths = self.solved.get(&(task.manifold, task.entry))?;
+        task.goals.iter().enumerate().find_map(|(i, g)| {
+            paths
+                .iter()
+                .find(|(exit, _)| *exit == g.exit)
+                .map(|(_, path)| (i, path.clone()))
+        })
+    }
+
+    /// Answers `task` with a path solved earlier (see [`Run::reusable`]), or plans it.
+    fn reuse_or_plan(
+        &mut self,
+        planner: &mut dyn TaskPlanner,
+        task: &MotionTask,
+        chain: &[(ManifoldId, Option<usize>)],
+        (limit, seed, index): (f64, u64, usize),
+    ) -> (MotionResult, bool) {
+        if let Some((i, path)) = self.reusable(task, chain) {
+            self.result.reused_motions += 1;
+            if std::env::var_os("FOLIATED_TRACE").is_some() {
+                eprintln!(
+                    "reused task {index} {:?} (intersection {:?} -> goal {:?})",
+                    task.manifold, task.entry, task.goals[i].exit
+                );
+            }
+            let r = MotionResult {
+                outcome: Outcome::Solved,
+                path,
+                goal_index: Some(i),
+                ..motion_failure(String::new())
+            };
+            return (r, true);
+        }
+        let r = self.plan(planner, task, limit, seed, index);
+        if r.solved() && self.opts.reuse_motions {
+            if let Some(reached) = r.goal_index.and_then(|i| task.goals.get(i)) {
+                let paths = self.solved.entry((task.manifold, task.entry)).or_default();
+                if !paths.iter().any(|(exit, _)| *exit == reached.exit) {
+                    paths.push((reached.exit, r.path.clone()));
+                }
+            }
+        }
+        (r, false)
+    }
+
     /// [`LoopKind::Authors`]: the solution's segments, or `None` (the failure is in the result).
+    /// An attempt is a motion task planned (or a dead end met); a reused motion is none.
     fn authors(
         &mut self,
         planner: &mut dyn TaskPlanner,
@@ -393,7 +472,9 @@ impl Run<'_> {
         let mut current = start.clone();
         let mut entry: Option<usize> = None;
         let mut segments: Vec<Segment> = Vec::new();
-        for attempt in 0..self.opts.max_attempts {
+        let mut chain: Vec<(ManifoldId, Option<usize>)> = Vec::new();
+        let mut attempt = 0;
+        while attempt < self.opts.max_attempts {
             let Some(limit) = self.motion_limit() else {
                 self.result.failure = Some(self.limit_failure());
                 return None;
@@ -420,6 +501,8 @@ impl Run<'_> {
                 ));
                 (current, entry) = (start.clone(), None);
                 segments.clear();
+                chain.clear();
+                attempt += 1;
                 continue;
             };
             // What is left after computing the task (a roadmap search and its guidance).
@@ -428,11 +511,16 @@ impl Run<'_> {
                 return None;
             };
             let seed = motion_seed(self.opts.seed, attempt, 0);
-            let r = self.plan(planner, &task, limit, seed, segments.len());
+            let (r, reused) =
+                self.reuse_or_plan(planner, &task, &chain, (limit, seed, segments.len()));
+            if !reused {
+                attempt += 1;
+            }
             if !r.solved() {
                 self.failed(&task, &r);
                 (current, entry) = (start.clone(), None);
                 segments.clear();
+                chain.clear();
                 continue;
             }
             let reached = r.goal_index.and_then(|i| task.goals.get(i));
@@ -445,9 +533,11 @@ impl Run<'_> {
                 ));
                 (current, entry) = (start.clone(), None);
                 segments.clear();
+                chain.clear();
                 continue;
             };
             let exit = reached.exit;
+            chain.push((task.manifold, task.entry));
             segments.push(Segment {
                 manifold: task.manifold,
                 constraint: self.problem.constraint(task.manifold),
@@ -497,22 +587,19 @@ impl Run<'_> {
                 return None;
             }
             let mut segments = Vec::new();
+            let mut chain = Vec::new();
             for (i, task) in tasks.iter().enumerate() {
                 let Some(limit) = self.motion_limit() else {
                     self.result.failure = Some(self.limit_failure());
                     return None;
                 };
-                let r = self.plan(
-                    planner,
-                    task,
-                    limit,
-                    motion_seed(self.opts.seed, attempt, i),
-                    i,
-                );
+                let seed = motion_seed(self.opts.seed, attempt, i);
+                let (r, _) = self.reuse_or_plan(planner, task, &chain, (limit, seed, i));
                 if !r.solved() {
                     self.failed(task, &r);
                     break;
                 }
+                chain.push((task.manifold, task.entry));
                 segments.push(Segment {
                     manifold: task.manifold,
                     constraint: self.problem.constraint(task.manifold),

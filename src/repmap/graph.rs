@@ -1,9 +1,15 @@
 //! The FoliatedRepMap graph (paper Sec. V-A.1(b), Fig. 7): one copy of the GMM roadmap per
 //! manifold — implicit, never materialised — joined by the problem's intersections.
 //!
-//! Node ids are dense: `node = manifold × K + component`, with manifolds numbered foliation by
-//! foliation. Component edges are stored once and shared by every manifold; only the
-//! intersection edges are stored per node that has one.
+//! Node ids are dense: `node = piece × K + component`. A **piece** is a manifold, or, with the IK
+//! branches of the intersections used ([`TaskGraph::new`] `split_branches`), the part of a
+//! constrained manifold that one branch of its intersections lies on: intersections on different
+//! branches of a thin manifold are, as the generator found them, in different connected pieces
+//! of it (`Problem::joined_in`), so the roadmap joins them through other manifolds, or across at
+//! a cost ([`Edge::Branch`]). Pieces
+//! are numbered manifold by manifold, manifolds foliation by foliation. Component edges are
+//! stored once and shared by every piece; only the intersection edges are stored per node that
+//! has one.
 
 use std::collections::HashMap;
 
@@ -28,6 +34,12 @@ pub struct TaskGraph {
     pub offsets: Vec<usize>,
     /// Number of manifolds.
     pub manifolds: usize,
+    /// First piece of each manifold (by manifold number), and the number of pieces last.
+    pub first_piece: Vec<usize>,
+    /// The manifold number of each piece.
+    pub piece_manifold: Vec<usize>,
+    /// Per intersection: its piece on side `a` and on side `b`.
+    pub intersection_pieces: Vec<(usize, usize)>,
     /// GMM roadmap: neighbours of each component with ‖μ_i − μ_j‖.
     pub components: Vec<Vec<(usize, f64)>>,
     /// Intersection edges: node → (node on the other side, intersection index).
@@ -37,8 +49,11 @@ pub struct TaskGraph {
 }
 
 impl TaskGraph {
-    /// Builds the graph: O(|intersections| + |GMM edges|), no per-manifold copy.
-    pub fn new(problem: &Problem, gmm: &Gmm) -> TaskGraph {
+    /// Builds the graph: O(|intersections| + |GMM edges|), no per-manifold copy. With
+    /// `split_branches`, a constrained manifold whose intersections all carry an IK branch is one
+    /// piece per branch (module documentation), unless its foliation holds a start or goal of the
+    /// problem's pairs (an endpoint is on no branch); otherwise every manifold is one piece.
+    pub fn new(problem: &Problem, gmm: &Gmm, split_branches: bool) -> TaskGraph {
         let k = gmm.components.len();
         let mut offsets = Vec::with_capacity(problem.foliations.len());
         let mut n = 0;
@@ -51,10 +66,63 @@ impl TaskGraph {
             components[e.a.0].push((e.b.0, e.mean_distance));
             components[e.b.0].push((e.a.0, e.mean_distance));
         }
+        let index = |m: ManifoldId| offsets[m.foliation.0] + m.co_parameter;
+        // The branches of each manifold's intersections (None: not split).
+        let mut branches: Vec<Option<Vec<u32>>> = vec![Some(Vec::new()); n];
+        let endpoint_foliations: Vec<usize> = problem
+            .start_goal
+            .iter()
+            .flat_map(|(s, g)| [s.manifold.foliation.0, g.manifold.foliation.0])
+            .collect();
+        for (fi, f) in problem.foliations.iter().enumerate() {
+            if !split_branches || f.tolerance.is_none() || endpoint_foliations.contains(&fi) {
+                for c in 0..f.len() {
+                    branches[offsets[fi] + c] = None;
+                }
+            }
+        }
+        for x in &problem.intersections {
+            for m in [x.a, x.b] {
+                let slot = &mut branches[index(m)];
+                match (slot.as_mut(), x.branch) {
+                    (Some(list), Some(b)) => list.push(b),
+                    (Some(_), None) => *slot = None,
+                    (None, _) => {}
+                }
+            }
+        }
+        for list in branches.iter_mut().flatten() {
+            list.sort_unstable();
+            list.dedup();
+        }
+        let mut first_piece = Vec::with_capacity(n + 1);
+        let mut piece_manifold = Vec::new();
+        for (mi, b) in branches.iter().enumerate() {
+            first_piece.push(piece_manifold.len());
+            let count = b.as_ref().map_or(1, |l| l.len().max(1));
+            piece_manifold.extend(std::iter::repeat_n(mi, count));
+        }
+        first_piece.push(piece_manifold.len());
+        let piece_of = |m: ManifoldId, branch: Option<u32>| {
+            let mi = index(m);
+            let local = match (&branches[mi], branch) {
+                (Some(list), Some(b)) => list.binary_search(&b).unwrap_or(0),
+                _ => 0,
+            };
+            first_piece[mi] + local
+        };
+        let intersection_pieces: Vec<(usize, usize)> = problem
+            .intersections
+            .iter()
+            .map(|x| (piece_of(x.a, x.branch), piece_of(x.b, x.branch)))
+            .collect();
         let mut g = TaskGraph {
             k,
             offsets,
             manifolds: n,
+            first_piece,
+            piece_manifold,
+            intersection_pieces,
             components,
             crossings: HashMap::new(),
             intersection_component: Vec::new(),
@@ -62,16 +130,45 @@ impl TaskGraph {
         for (i, x) in problem.intersections.iter().enumerate() {
             let d = gmm.try_predict(&x.q).map_or(0, |c| c.0);
             g.intersection_component.push(d);
-            let (a, b) = (g.node(x.a, d), g.node(x.b, d));
+            let (pa, pb) = g.intersection_pieces[i];
+            let (a, b) = (pa * k + d, pb * k + d);
             g.crossings.entry(a).or_default().push((b, i));
             g.crossings.entry(b).or_default().push((a, i));
         }
         g
     }
 
-    /// Number of nodes (manifolds × K).
+    /// Number of nodes (pieces × K).
     pub fn len(&self) -> usize {
-        self.manifolds * self.k
+        self.pieces() * self.k
+    }
+
+    /// Number of pieces (manifolds, or branches of them).
+    pub fn pieces(&self) -> usize {
+        self.piece_manifold.len()
+    }
+
+    /// The pieces of manifold `m`.
+    pub fn pieces_of(&self, m: ManifoldId) -> std::ops::Range<usize> {
+        let mi = self.manifold_index(m);
+        self.first_piece[mi]..self.first_piece[mi + 1]
+    }
+
+    /// The node ⟨m, d⟩ in every piece of `m`.
+    pub fn nodes(&self, m: ManifoldId, d: usize) -> impl Iterator<Item = usize> + '_ {
+        let k = self.k;
+        self.pieces_of(m).map(move |p| p * k + d)
+    }
+
+    /// The node of intersection `x` on its side in manifold `m` (one of its two manifolds).
+    pub fn intersection_node(&self, x: usize, m: ManifoldId) -> usize {
+        let (pa, pb) = self.intersection_pieces[x];
+        let piece = if self.piece_manifold[pa] == self.manifold_index(m) {
+            pa
+        } else {
+            pb
+        };
+        piece * self.k + self.intersection_component[x]
     }
 
     /// Whether the graph has no nodes.
@@ -84,14 +181,15 @@ impl TaskGraph {
         self.offsets[m.foliation.0] + m.co_parameter
     }
 
-    /// Node id of ⟨m, d⟩.
+    /// Node id of ⟨m, d⟩ in the first piece of `m` (its only one unless split): the key under
+    /// which what is learnt of ⟨m, d⟩ for all its pieces is kept (atlases, sample counts).
     pub fn node(&self, m: ManifoldId, d: usize) -> usize {
-        self.manifold_index(m) * self.k + d
+        self.first_piece[self.manifold_index(m)] * self.k + d
     }
 
     /// The key of a node id.
     pub fn key(&self, node: usize) -> NodeKey {
-        let (gm, d) = (node / self.k, node % self.k);
+        let (gm, d) = (self.piece_manifold[node / self.k], node % self.k);
         let f = self.offsets.partition_point(|&o| o <= gm) - 1;
         NodeKey {
             manifold: ManifoldId {
@@ -102,11 +200,31 @@ impl TaskGraph {
         }
     }
 
-    /// Calls `visit(neighbour, edge)` for every neighbour of `node`.
+    /// The nodes of manifold number `mi`, all its pieces (contiguous).
+    pub fn manifold_nodes(&self, mi: usize) -> std::ops::Range<usize> {
+        self.first_piece[mi] * self.k..self.first_piece[mi + 1] * self.k
+    }
+
+    /// The manifold number of a node.
+    pub fn manifold_of(&self, node: usize) -> usize {
+        self.piece_manifold[node / self.k]
+    }
+
+    /// Calls `visit(neighbour, edge)` for every neighbour of `node`: its component's neighbours
+    /// in its piece, the same component in the other pieces of its manifold ([`Edge::Branch`]),
+    /// and the far sides of its intersections.
     pub fn for_each_neighbour(&self, node: usize, mut visit: impl FnMut(usize, Edge)) {
-        let base = node - node % self.k;
-        for &(d2, dist) in &self.components[node % self.k] {
+        let (piece, d) = (node / self.k, node % self.k);
+        let base = node - d;
+        for &(d2, dist) in &self.components[d] {
             visit(base + d2, Edge::Component { distance: dist });
+        }
+        let mi = self.piece_manifold[piece];
+        let (first, end) = (self.first_piece[mi], self.first_piece[mi + 1]);
+        if end - first > 1 {
+            for other in (first..end).filter(|&p| p != piece) {
+                visit(other * self.k + d, Edge::Branch);
+            }
         }
         if let Some(list) = self.crossings.get(&node) {
             for &(other, x) in list {
@@ -124,6 +242,11 @@ pub enum Edge {
         /// ‖μ_i − μ_j‖.
         distance: f64,
     },
+    /// Between two pieces of one manifold (two IK branches of its intersections), same
+    /// component: the generator found no continuation of the arm between them, which is not
+    /// proof that none exists, so the roadmap may still cross, at a cost
+    /// ([`RepMapParams::branch_cost`](crate::repmap::RepMapParams::branch_cost)).
+    Branch,
     /// An intersection between two manifolds (same component on both sides).
     Intersection {
         /// Index into the problem's intersections.

@@ -94,7 +94,7 @@ impl ShortestPaths {
     }
 
     /// [`ShortestPaths::crossing`] settling nodes in the order of distance + `h` (A*), `h` given
-    /// per manifold index (node / k; empty = 0 everywhere; ∞ = never entered). With `h`
+    /// per piece (node / k; empty = 0 everywhere; ∞ = never entered). With `h`
     /// consistent (|h(a) − h(b)| ≤ the cost of every edge a–b), every settled node's distance is
     /// exact, as without it; a node is settled earlier the nearer its manifold to where `h`
     /// points, so a search for one target settles fewer nodes.
@@ -140,6 +140,7 @@ impl ShortestPaths {
                 }
                 let (base, via) = match e {
                     Edge::Component { .. } => (p.within_cost, u32::MAX),
+                    Edge::Branch => (p.branch_cost, u32::MAX),
                     Edge::Intersection { index } if crossable(index) => {
                         (p.intersection_cost + w.crossing(index), index as u32)
                     }
@@ -212,7 +213,7 @@ pub fn distances(g: &TaskGraph, source: usize) -> Vec<f64> {
         g.for_each_neighbour(u, |v, e| {
             let len = match e {
                 Edge::Component { distance } => distance,
-                Edge::Intersection { .. } => 0.0,
+                Edge::Branch | Edge::Intersection { .. } => 0.0,
             };
             if d + len < dist[v] {
                 dist[v] = d + len;

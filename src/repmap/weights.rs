@@ -51,6 +51,22 @@ pub struct RepMapParams {
     /// following them can cycle); and a dead end found is charged as a failed task aimed at its
     /// entry. Default `true`.
     pub branch_aware: bool,
+    /// Extension beyond the paper (`false` = paper-exact), with `branch_aware`: the roadmap is
+    /// split by IK branch, a constrained manifold whose intersections all carry a branch being one
+    /// piece of the roadmap per branch ([`TaskGraph::new`]), so that every distance — not only the
+    /// current manifold's — joins a grasp's intersections only where the arm can follow. Without
+    /// it a grasp manifold looks connected across its branches everywhere but where a task is
+    /// planned, and leads through a thin manifold that rotates or slides the object by a little
+    /// per grasp wander (Fetch open_bottle: 0 → 3 → 0 → 1 → 2 → 1 → 10 in lid placements).
+    /// Default `true`.
+    pub branch_pieces: bool,
+    /// Cost of moving between two branch pieces of one manifold on the roadmap
+    /// ([`branch_pieces`](RepMapParams::branch_pieces)): the generator's branches are where it
+    /// found no continuation of the arm, not proof that the pieces are apart (Fetch pour_water has
+    /// queries whose only roadmap route crosses branches in a place manifold), so a crossing is
+    /// allowed and priced like a failed motion task ([`RepMapParams::failure_penalty`]'s
+    /// default). At least `intersection_cost` (the goal search's heuristic needs it). Default 10.
+    pub branch_cost: f64,
     /// Goals of one multi-goal motion task at most: the candidates of the authors' rule (every
     /// downhill intersection edge) ranked by their route's cost on the roadmap, the cheapest kept.
     /// Extension beyond the paper: default 1, so that the roadmap — which holds what the failed
@@ -106,6 +122,8 @@ impl Default for RepMapParams {
             max_goals: 1,
             failure_penalty: 10.0,
             branch_aware: true,
+            branch_pieces: true,
+            branch_cost: 10.0,
             budget_start: 0.125,
             failure_route: 1.0,
         }
@@ -120,6 +138,7 @@ impl RepMapParams {
         RepMapParams {
             failure_penalty: 0.0,
             branch_aware: false,
+            branch_pieces: false,
             max_goals: 100,
             budget_start: 1.0,
             failure_route: 0.0,
@@ -385,17 +404,20 @@ pub fn apply_update(
             foliation: planned.foliation,
             co_parameter: theta,
         };
+        // Every piece of the manifold learns alike (the samples are not told apart by branch).
         for (d, n) in &before.by_component {
-            let node = graph.node(m, *d);
-            if include(node) {
-                w.before[node] += score(n, s);
+            for node in graph.nodes(m, *d) {
+                if include(node) {
+                    w.before[node] += score(n, s);
+                }
             }
         }
         if w.atlas {
             for (d, n) in &after.by_component {
-                let node = graph.node(m, *d);
-                if include(node) {
-                    w.after[node] += score(n, s);
+                for node in graph.nodes(m, *d) {
+                    if include(node) {
+                        w.after[node] += score(n, s);
+                    }
                 }
             }
         }
@@ -430,11 +452,12 @@ pub fn apply_failure(
             co_parameter: theta,
         };
         for &d in &ds {
-            let node = graph.node(m, d);
-            if include(node) {
-                w.before[node] += p.failure_penalty * s;
-                if w.atlas {
-                    w.after[node] += p.failure_penalty * s;
+            for node in graph.nodes(m, d) {
+                if include(node) {
+                    w.before[node] += p.failure_penalty * s;
+                    if w.atlas {
+                        w.after[node] += p.failure_penalty * s;
+                    }
                 }
             }
         }

@@ -27,6 +27,11 @@ pub(crate) struct LimitArgs {
     /// from the manifold reached) or `lead` (one whole lead of single-goal motion tasks per attempt).
     #[arg(long = "loop", default_value = "authors")]
     pub(crate) loop_kind: String,
+    /// `on`: after a restart, a motion task from an entry the query has already left through one
+    /// of the task's goals takes that solved path again, without planning or counting as an
+    /// attempt; `off`: every motion task is planned, as in the authors' loop.
+    #[arg(long, default_value = "off")]
+    pub(crate) reuse_motions: String,
 }
 
 impl LimitArgs {
@@ -58,8 +63,14 @@ impl LimitArgs {
         let Some(loop_kind) = LoopKind::parse(&self.loop_kind) else {
             bail!("--loop: `{}`, expected authors or lead", self.loop_kind);
         };
+        let reuse_motions = match self.reuse_motions.as_str() {
+            "on" => true,
+            "off" => false,
+            other => bail!("--reuse-motions: `{other}`, expected on or off"),
+        };
         Ok(SolveOptions {
             max_attempts: self.attempts,
+            reuse_motions,
             motion_time: self.motion_time,
             query_time: (self.query_time > 0.0).then_some(self.query_time),
             loop_kind,

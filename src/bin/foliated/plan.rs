@@ -113,6 +113,7 @@ pub(crate) fn plan(args: PlanArgs) -> Result<()> {
         "solution_length": if record.verified { result.solution_length } else { 0.0 },
         "attempts": result.attempts,
         "motion_tasks": result.motion_tasks,
+        "reused_motions": result.reused_motions,
         "time": result.time,
         "roadmap_used": result.roadmap_used,
         "roadmap_total": result.roadmap_total,
@@ -129,7 +130,7 @@ pub(crate) fn plan(args: PlanArgs) -> Result<()> {
     }
     print(args.json, &value, || {
         let mut s = format!(
-            "{} on {} with {} (trial {}): {} in {:.3} s, {} attempt(s), {} motion task(s), length {:.3}\n  time: lead {:.3} s, motion {:.3} s, update {:.3} s; roadmap {}/{} nodes",
+            "{} on {} with {} (trial {}): {} in {:.3} s, {} attempt(s), {} motion task(s) ({} reused), length {:.3}\n  time: lead {:.3} s, motion {:.3} s, update {:.3} s; roadmap {}/{} nodes",
             problem.task,
             robot.name,
             args.planner,
@@ -138,6 +139,7 @@ pub(crate) fn plan(args: PlanArgs) -> Result<()> {
             record.time_s,
             result.attempts,
             result.motion_tasks,
+            result.reused_motions,
             result.solution_length,
             result.time.lead_s,
             result.time.motion_s,
