@@ -53,7 +53,7 @@ pub struct TrialRecord {
     pub roadmap_build_s: f64,
     /// Joint-space length of the solution (rad); 0 on failure.
     pub solution_length: f64,
-    /// Leads tried.
+    /// Attempts made: motion tasks planned (and dead ends met) with the authors' loop, leads with the whole-lead loop.
     pub attempts: usize,
     /// Motion tasks planned.
     pub motion_tasks: usize,

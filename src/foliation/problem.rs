@@ -79,6 +79,15 @@ impl Problem {
         &self.foliations[id.0]
     }
 
+    /// A manifold as users read it, `"<foliation name> #<co-parameter>"` (e.g. `pour-done #110`).
+    pub fn manifold_name(&self, m: ManifoldId) -> String {
+        let name = self
+            .foliations
+            .get(m.foliation.0)
+            .map_or("?", |f| f.name.as_str());
+        format!("{name} #{}", m.co_parameter)
+    }
+
     /// Number of manifolds over all foliations.
     pub fn manifold_count(&self) -> usize {
         self.foliations.iter().map(Foliation::len).sum()

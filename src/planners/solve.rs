@@ -127,7 +127,7 @@ pub struct TrialResult {
     pub planning_time_s: f64,
     /// Sum of joint-space segment lengths (rad), 0 on failure.
     pub solution_length: f64,
-    /// Leads tried.
+    /// Attempts made: motion tasks planned (and dead ends met) with the authors' loop, leads with the whole-lead loop.
     pub attempts: usize,
     /// Motion tasks planned.
     pub motion_tasks: usize,
@@ -397,9 +397,9 @@ impl Run<'_> {
         self.result.failure = Some(match &r.outcome {
             Outcome::PathRejected { reason } => reason.clone(),
             _ => format!(
-                "motion task {} in {:?} timed out",
+                "motion task {} in {} timed out",
                 self.result.motion_tasks - 1,
-                task.manifold
+                self.problem.manifold_name(task.manifold)
             ),
         });
     }
@@ -496,8 +496,8 @@ impl Run<'_> {
                 }
                 // A dead end after an intersection: start over, as after a failed motion.
                 self.result.failure = Some(format!(
-                    "no lead from manifold {:?} to the goal manifold",
-                    current.manifold
+                    "no lead from manifold {} to the goal manifold",
+                    self.problem.manifold_name(current.manifold)
                 ));
                 (current, entry) = (start.clone(), None);
                 segments.clear();
@@ -640,7 +640,10 @@ fn plan_task(
     };
     match plan_in_manifold(world, &request) {
         Ok(r) => r,
-        Err(e) => motion_failure(format!("motion task {index} in {:?}: {e}", task.manifold)),
+        Err(e) => motion_failure(format!(
+            "motion task {index} in {}: {e}",
+            problem.manifold_name(task.manifold)
+        )),
     }
 }
 

@@ -218,11 +218,7 @@ pub fn solution_svg(
     y += 20.0;
     let mut x = 10.0;
     for (i, s) in segments.iter().enumerate() {
-        let label = format!(
-            "{} #{}",
-            problem.foliation(s.manifold.foliation).name,
-            s.manifold.co_parameter
-        );
+        let label = problem.manifold_name(s.manifold);
         svg += &format!(
             "<text x=\"{x}\" y=\"{y}\" fill=\"{}\">{}. {}</text>\n",
             COLOURS[i % COLOURS.len()],

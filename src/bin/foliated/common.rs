@@ -184,10 +184,9 @@ pub(crate) fn stranded_warnings(problem: &foliated::foliation::Problem) -> Vec<S
         .map(|(m, pairs)| {
             let count = problem.intersections_of(m).count();
             format!(
-                "warning: {} #{} (a start or goal of {pairs} of the {} start/goal pairs) cannot be \
+                "warning: {} (a start or goal of {pairs} of the {} start/goal pairs) cannot be \
                  left: {}; those queries most likely have no solution",
-                problem.foliation(m.foliation).name,
-                m.co_parameter,
+                problem.manifold_name(m),
                 problem.start_goal.len(),
                 if count == 0 {
                     "no intersection touches it".to_owned()
