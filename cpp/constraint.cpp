@@ -6,7 +6,9 @@
 #include <ompl/base/spaces/constraint/ConstrainedStateSpace.h>
 
 #include <Eigen/LU>
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <stdexcept>
 #include <string>
@@ -82,6 +84,17 @@ Eigen::Matrix3d inverse_left_jacobian(const Eigen::Vector3d &phi)
     return Eigen::Matrix3d::Identity() - 0.5 * k + c * k * k;
 }
 
+// The cone's tilt and yaw of a relative rotation (unit quaternion with w >= 0): the same formulas as
+// foliated::foliation::constraint::tilt_and_yaw (the Rust model and verifier).
+void tilt_and_yaw(const Eigen::Quaterniond &q, double &tilt, double &yaw)
+{
+    tilt = 2.0 * std::atan2(std::hypot(q.x(), q.y()), std::hypot(q.w(), q.z()));
+    yaw = 2.0 * std::atan2(q.z(), q.w());
+}
+
+// Below this |e_z x z| the tilt axis is taken as e_x (at theta = 0 every horizontal axis is one).
+constexpr double kTiltAxisMin = 1e-12;
+
 }  // namespace
 
 PoseConstraint::PoseConstraint(const Kinematics &kinematics, std::size_t link,
@@ -132,10 +145,10 @@ std::shared_ptr<PoseConstraint> PoseConstraint::from_data(const Kinematics &kine
         std::vector<ConstraintRow> out;
         for (const auto &r : in)
         {
-            if (r.axis > 5 || !std::isfinite(r.band) || r.band < 0.0)
+            if (r.axis >= static_cast<std::uint32_t>(kAxes) || !std::isfinite(r.band) || r.band < 0.0)
                 throw std::invalid_argument(std::string("constraint ") + what + ": axis " +
                                             std::to_string(r.axis) + ", band " + std::to_string(r.band) +
-                                            " (expected an axis 0..5 and a finite band >= 0)");
+                                            " (expected an axis 0..7 and a finite band >= 0)");
             out.push_back(ConstraintRow{static_cast<int>(r.axis), r.band});
         }
         return out;
@@ -161,11 +174,16 @@ void PoseConstraint::object_pose(const double *q) const
     object_ = poses_[link_] * object_in_link_;
 }
 
-void PoseConstraint::errors(const double *q, Eigen::Matrix<double, 6, 1> &out) const
+void PoseConstraint::errors(const double *q, Errors &out) const
 {
     object_pose(q);
+    const Eigen::Matrix3d relative = reference_rt_ * object_.linear();
     out.head<3>() = reference_rt_ * (object_.translation() - reference_.translation());
-    out.tail<3>() = rotation_vector(reference_rt_ * object_.linear());
+    out.segment<3>(3) = rotation_vector(relative);
+    relative_ = Eigen::Quaterniond(relative).normalized();
+    if (relative_.w() < 0.0)
+        relative_.coeffs() *= -1.0;
+    tilt_and_yaw(relative_, out[6], out[7]);
 }
 
 void PoseConstraint::function(const Eigen::Ref<const Eigen::VectorXd> &x,
@@ -186,7 +204,8 @@ void PoseConstraint::jacobian(const Eigen::Ref<const Eigen::VectorXd> &x,
     errors(x.data(), err_);  // also computes poses_ for x
     kin_.jacobian(x.data(), poses_, link_, link_jac_);
     const Eigen::Vector3d r = poses_[link_].linear() * object_in_link_.translation();
-    const Eigen::Matrix3d orient = inverse_left_jacobian(err_.tail<3>()) * reference_rt_;  // Jl^-1 R_ref^T
+    const Eigen::Matrix3d orient =
+        inverse_left_jacobian(err_.segment<3>(3)) * reference_rt_;  // Jl^-1 R_ref^T
     const Eigen::Index n = static_cast<Eigen::Index>(kin_.dof());
     for (std::size_t row = 0; row < rows_.size(); ++row)
     {
@@ -201,8 +220,30 @@ void PoseConstraint::jacobian(const Eigen::Ref<const Eigen::VectorXd> &x,
         }
         else
         {
-            // Row of J_o = Jl^-1(e_o) R_ref^T J_w.
-            const Eigen::RowVector3d m = orient.row(a - 3);
+            Eigen::RowVector3d m;
+            if (a < 6)
+                m = orient.row(a - 3);  // row of J_o = Jl^-1(e_o) R_ref^T J_w
+            else
+            {
+                const double w = relative_.w(), qx = relative_.x(), qy = relative_.y(), qz = relative_.z();
+                Eigen::Vector3d g;
+                if (a == 6)
+                {
+                    // The tilt axis a = (e_z x z) / |e_z x z| with z = R_ref^T R e_z.
+                    const Eigen::Vector3d z = relative_.toRotationMatrix().col(2);
+                    g = Eigen::Vector3d(-z.y(), z.x(), 0.0);
+                    const double s = g.norm();
+                    g = s > kTiltAxisMin ? Eigen::Vector3d(g / s) : Eigen::Vector3d::UnitX();
+                }
+                else
+                {
+                    // d psi / d omega for psi = 2 atan2(z, w), q' = (0, omega) q / 2 (omega in the reference
+                    // frame).
+                    const double d = std::max(w * w + qz * qz, 1e-300);
+                    g = Eigen::Vector3d(w * qy + qx * qz, qy * qz - w * qx, w * w + qz * qz) / d;
+                }
+                m = g.transpose() * reference_rt_;
+            }
             for (Eigen::Index j = 0; j < n; ++j) out(i, j) = m.dot(link_jac_.block<3, 1>(3, j));
         }
     }

@@ -21,7 +21,7 @@ class World;
 /// One constrained row of F(q).
 struct ConstraintRow
 {
-    int axis = 0;       // 0..2 position x, y, z (reference frame); 3..5 rotation-vector x, y, z
+    int axis = 0;  // 0..2 position x, y, z (reference frame); 3..5 rotation-vector x, y, z; 6 tilt; 7 yaw
     double band = 0.0;  // half-width of the dead zone; 0 = equality row
 };
 
@@ -30,6 +30,9 @@ struct ConstraintRow
 /// Errors, in the reference frame:
 ///   e_p = R_ref^T (p(q) - p_ref)                  position of the object frame
 ///   e_o = log(R_ref^T R(q))                       rotation vector
+///   theta = 2 atan2(|(x, y)|, |(w, z)|)           tilt of the object's z axis from the reference's (the
+///   cone) psi = 2 atan2(z, w), w >= 0                   yaw: twist about z of R_ref^T R = R_swing R_z(psi)
+/// with (w, x, y, z) the unit quaternion of R_ref^T R(q) (foliated::foliation::constraint::tilt_and_yaw).
 /// The rows come classified from Rust (src/foliation/constraint.rs, the one definition of the axis rules):
 /// each is an axis and a band t; a row is F = e for t = 0 and a dead-zone row otherwise (F = 0 inside
 /// [-t, t], e -/+ t outside); the co-dimension is the number of rows. Inequalities (the bands of an
@@ -38,6 +41,10 @@ struct ConstraintRow
 /// Jacobian (analytic, from the link's geometric Jacobian [J_v; J_w] at the link origin, root frame):
 ///   J_p = R_ref^T (J_v - [R_link t_obj]x J_w)
 ///   J_o = Jl^-1(e_o) R_ref^T J_w                  Jl^-1: inverse left Jacobian of SO(3)
+///   J_theta = a^T R_ref^T J_w                     a = (e_z x z) / |e_z x z|, z = R_ref^T R e_z (the tilt
+///   axis;
+///                                                 e_x at theta = 0, where every horizontal axis is one)
+///   J_psi = g^T R_ref^T J_w                       g = (wy + xz, yz - wx, w^2 + z^2) / (w^2 + z^2)
 /// Inside a dead band the row of F is locally constant, but jacobian() still returns the row of the un-banded
 /// error e. This is deliberate: OMPL's AtlasChart computes the tangent space as the kernel of the Jacobian
 /// and throws ("Cannot compute full-rank tangent space") when its rank is below the co-dimension, and Newton
@@ -75,8 +82,12 @@ public:
     double distance(const Eigen::Ref<const Eigen::VectorXd> &x) const override;
     bool isSatisfied(const Eigen::Ref<const Eigen::VectorXd> &x) const override;
 
-    /// The six raw errors (e_p, e_o) at q.
-    void errors(const double *q, Eigen::Matrix<double, 6, 1> &out) const;
+    /// Number of quantities a row can bound: e_p (3), e_o (3), tilt, yaw
+    /// (foliated::foliation::constraint::AXES).
+    static constexpr int kAxes = 8;
+    using Errors = Eigen::Matrix<double, kAxes, 1>;
+    /// The raw errors at q: e_p, e_o, then the cone's tilt and yaw.
+    void errors(const double *q, Errors &out) const;
     /// |F(q)|, the distance OMPL compares with the tolerance.
     double violation(const double *q) const;
     /// Smallest singular value of the Jacobian for which full_rank() holds.
@@ -103,7 +114,8 @@ private:
     mutable std::vector<Eigen::Isometry3d> poses_;
     mutable Eigen::Matrix<double, 6, Eigen::Dynamic> link_jac_;
     mutable Eigen::Isometry3d object_;
-    mutable Eigen::Matrix<double, 6, 1> err_;
+    mutable Errors err_;
+    mutable Eigen::Quaterniond relative_;  // R_ref^T R(q) with w >= 0, from errors()
     mutable Eigen::VectorXd f_;
     mutable Eigen::VectorXd step_;
     mutable Eigen::VectorXd tmp_;

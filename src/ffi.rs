@@ -145,7 +145,8 @@ pub(crate) mod bridge {
     // ==== Motion planning in one manifold (owner: src/motion/, cpp/constraint.*, cpp/manifold_planner.*,
     // cpp/guided_sampler.cpp). Paper Sec. III-A, V-A.3, V-B. ====
 
-    /// One row of F: axis 0..2 position, 3..5 rotation vector; band 0 = equality.
+    /// One row of F: axis 0..2 position, 3..5 rotation vector, 6 the cone's tilt, 7 its yaw
+    /// (`foliation::constraint::AXES`); band 0 = equality.
     #[derive(Debug, Clone, Copy, PartialEq)]
     struct RowData {
         axis: u32,

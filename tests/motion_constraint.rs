@@ -33,6 +33,8 @@ fn spec(position: [Option<f64>; 3], orientation: [Option<f64>; 3]) -> Constraint
         reference: Frame::from_isometry(&reference),
         position_tolerance: Some(position),
         orientation_tolerance: Some(orientation),
+        tilt_tolerance: None,
+        yaw_tolerance: None,
     }
 }
 
@@ -324,6 +326,8 @@ fn the_constraint_and_the_verifier_read_rotations_near_pi_alike() {
             reference: Frame::from_isometry(&reference),
             position_tolerance: Some([None; 3]),
             orientation_tolerance: Some([Some(0.0); 3]),
+            tilt_tolerance: None,
+            yaw_tolerance: None,
         };
         for axis in 0..3 {
             for angle in [PI - 1e-6, PI, PI + 1e-6] {
@@ -336,6 +340,7 @@ fn the_constraint_and_the_verifier_read_rotations_near_pi_alike() {
                     reference,
                     position: [None; 3],
                     orientation: [Some(0.0); 3],
+                    cone: None,
                 };
                 let case = format!("reference roll {reference_roll}, axis {axis}, angle {angle}");
                 assert_eq!(f.len(), 3, "{case}");

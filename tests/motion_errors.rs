@@ -220,6 +220,8 @@ fn a_degenerate_chart_at_the_start_is_refused_by_the_atlas() {
         reference: Frame::from_isometry(&pose),
         position_tolerance: Some([Some(0.0), None, None]),
         orientation_tolerance: None,
+        tilt_tolerance: None,
+        yaw_tolerance: None,
     };
     let (_, j) = c.evaluate(&w, &start).unwrap();
     assert!(j.amax() < 1e-12, "the premise: a zero row at the start");

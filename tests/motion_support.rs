@@ -44,6 +44,8 @@ pub fn slide_constraint() -> ConstraintSpec {
         reference: frame(&at(CUP_START)),
         position_tolerance: Some([None, None, Some(0.0008)]),
         orientation_tolerance: Some([Some(0.01); 3]),
+        tilt_tolerance: None,
+        yaw_tolerance: None,
     }
 }
 

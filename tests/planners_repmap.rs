@@ -45,6 +45,7 @@ fn toy_problem() -> Problem {
         reference: Isometry3::identity(),
         position: [None; 3],
         orientation: [None; 3],
+        cone: None,
     };
     let p = Foliation::new(
         "un-grasp".into(),

@@ -10,7 +10,11 @@
 //!   there would be n or more rows ([`PoseTolerance::rows`]): this is what the C++ projection
 //!   (`cpp/constraint.h`) receives, already classified;
 //! - |F|, the excess a state has over the constraint ([`PoseTolerance::excess`]), which problem
-//!   generation, the verifier and the tests evaluate.
+//!   generation, the verifier and the tests evaluate;
+//! - the cone ([`Cone`]): the tilt θ of the object's z axis from the reference's z axis bounded by
+//!   one dead-band row (F = 0 for θ ≤ t, θ − t beyond), whatever the yaw, and optionally the yaw
+//!   (the twist about z of the swing-twist split R_refᵀ R = R_swing · R_z(ψ)) by another
+//!   ([`PoseTolerance::cone_errors`]).
 
 use std::f64::consts::PI;
 
@@ -25,6 +29,27 @@ pub const EQUALITY_BELOW: f64 = 1e-3;
 pub const FREE_POSITION_AT: f64 = 10.0;
 /// Orientation tolerances at or above this (rad) are free.
 pub const FREE_ORIENTATION_AT: f64 = PI;
+/// Number of quantities a constraint can bound ([`PoseTolerance::axes`]): position x, y, z,
+/// rotation-vector x, y, z, the cone's tilt and its yaw.
+pub const AXES: usize = 8;
+/// Axis index of the cone's tilt θ: the angle between the object's and the reference's z axes.
+pub const TILT_AXIS: usize = 6;
+/// Axis index of the cone's yaw ψ: the twist about the object's z axis (swing-twist split).
+pub const YAW_AXIS: usize = 7;
+
+/// A cone on the held object's z axis: the angle θ between it and the reference's z axis stays
+/// within `tilt` (rad), exactly and at every yaw (unlike per-axis bounds on the rotation vector,
+/// which let a tilt about a diagonal reach √2 times the bound); the yaw ψ about the z axis
+/// (twist of the swing-twist split of R_refᵀ R) is free unless `yaw` bounds |ψ|.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Cone {
+    /// Largest tilt θ (rad); 0 is an equality row, at or above π free.
+    pub tilt: f64,
+    /// Largest |yaw| ψ (rad); `None` (or at or above π) = free.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub yaw: Option<f64>,
+}
 
 /// A malformed constraint: the field and what was expected.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -48,10 +73,10 @@ pub enum AxisKind {
 }
 
 /// One row of F: an axis (0..2 position x, y, z in the reference frame; 3..5 rotation-vector x,
-/// y, z) and its dead band (0 = equality).
+/// y, z; 6 the cone's tilt, 7 its yaw) and its dead band (0 = equality).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Row {
-    /// The axis, 0..6.
+    /// The axis, 0..[`AXES`].
     pub axis: usize,
     /// Half-width of the dead band; 0 for an equality row.
     pub band: f64,
@@ -68,7 +93,7 @@ pub struct Rows {
 }
 
 /// Per-axis tolerances of the held object's pose about a reference pose: position in the
-/// reference frame (m), orientation as rotation-vector axes (rad); `None` = free.
+/// reference frame (m), orientation as rotation-vector axes (rad) or as a [`Cone`]; `None` = free.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PoseTolerance {
     /// Reference pose of the object in the robot's root frame.
@@ -77,6 +102,33 @@ pub struct PoseTolerance {
     pub position: [Option<f64>; 3],
     /// Orientation tolerance per axis; `None` = free.
     pub orientation: [Option<f64>; 3],
+    /// A cone on the object's z axis (with every orientation axis free); `None` = no cone.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cone: Option<Cone>,
+}
+
+/// Classifies an angle bound: `None`, NaN or at least [`FREE_ORIENTATION_AT`] free, 0 an
+/// equality row, anything between a band.
+fn angle_kind(t: Option<f64>) -> AxisKind {
+    let o = t.unwrap_or(f64::INFINITY);
+    if o.is_nan() || o >= FREE_ORIENTATION_AT {
+        AxisKind::Free
+    } else if o == 0.0 {
+        AxisKind::Equality
+    } else {
+        AxisKind::Band(o)
+    }
+}
+
+/// The cone's quantities of a relative rotation R_refᵀ R given as a unit quaternion (w, x, y, z):
+/// the tilt θ = 2 atan2(√(x² + y²), √(w² + z²)) ∈ [0, π] (the angle between the z axes) and the
+/// yaw ψ = 2 atan2(z, w) ∈ [−π, π] with w ≥ 0 (the twist about z of R = R_swing · R_z(ψ)). The
+/// same formulas as `cone_errors` in `cpp/constraint.cpp`.
+pub fn tilt_and_yaw(w: f64, x: f64, y: f64, z: f64) -> [f64; 2] {
+    let (w, z) = if w < 0.0 { (-w, -z) } else { (w, z) };
+    let tilt = 2.0 * (x * x + y * y).sqrt().atan2((w * w + z * z).sqrt());
+    let yaw = 2.0 * z.atan2(w);
+    [tilt, yaw]
 }
 
 impl PoseTolerance {
@@ -89,16 +141,30 @@ impl PoseTolerance {
         [ep.x, ep.y, ep.z, eo.x, eo.y, eo.z]
     }
 
-    /// The classification of the six axes: position x, y, z, then rotation x, y, z. A position
-    /// tolerance below [`EQUALITY_BELOW`] is an equality row, one at or above
-    /// [`FREE_POSITION_AT`] (or `None`) is free, anything between a band; an orientation
-    /// tolerance at or above [`FREE_ORIENTATION_AT`] (or `None`) is free, 0 an equality row,
-    /// anything between a band.
-    pub fn axes(&self) -> [AxisKind; 6] {
-        let mut out = [AxisKind::Free; 6];
+    /// The cone's two quantities of an object pose: the tilt θ (rad, ≥ 0) of its z axis from the
+    /// reference's and its yaw ψ about it ([`tilt_and_yaw`] of R_refᵀ R).
+    pub fn cone_errors(&self, object: &Isometry3<f64>) -> [f64; 2] {
+        let q = self.reference.rotation.inverse() * object.rotation;
+        tilt_and_yaw(q.w, q.i, q.j, q.k)
+    }
+
+    /// The errors of every axis of [`PoseTolerance::axes`]: [`PoseTolerance::errors`], then
+    /// [`PoseTolerance::cone_errors`].
+    pub fn all_errors(&self, object: &Isometry3<f64>) -> [f64; AXES] {
+        let e = self.errors(object);
+        let c = self.cone_errors(object);
+        [e[0], e[1], e[2], e[3], e[4], e[5], c[0], c[1]]
+    }
+
+    /// The classification of the [`AXES`] axes: position x, y, z, rotation x, y, z, the cone's
+    /// tilt and yaw. A position tolerance below [`EQUALITY_BELOW`] is an equality row, one at or
+    /// above [`FREE_POSITION_AT`] (or `None`) is free, anything between a band; an angle
+    /// tolerance (orientation, tilt, yaw) at or above [`FREE_ORIENTATION_AT`] (or `None`) is
+    /// free, 0 an equality row, anything between a band.
+    pub fn axes(&self) -> [AxisKind; AXES] {
+        let mut out = [AxisKind::Free; AXES];
         for a in 0..3 {
             let p = self.position[a].unwrap_or(f64::INFINITY);
-            let o = self.orientation[a].unwrap_or(f64::INFINITY);
             out[a] = if p.is_nan() || p >= FREE_POSITION_AT {
                 AxisKind::Free
             } else if p < EQUALITY_BELOW {
@@ -106,13 +172,11 @@ impl PoseTolerance {
             } else {
                 AxisKind::Band(p)
             };
-            out[3 + a] = if o.is_nan() || o >= FREE_ORIENTATION_AT {
-                AxisKind::Free
-            } else if o == 0.0 {
-                AxisKind::Equality
-            } else {
-                AxisKind::Band(o)
-            };
+            out[3 + a] = angle_kind(self.orientation[a]);
+        }
+        if let Some(c) = &self.cone {
+            out[TILT_AXIS] = angle_kind(Some(c.tilt));
+            out[YAW_AXIS] = angle_kind(c.yaw);
         }
         out
     }
@@ -152,7 +216,7 @@ impl PoseTolerance {
     /// The banded errors of every constrained axis, in axis order (the rows of F, and the
     /// inequalities' excess over their bands).
     pub fn row_values(&self, object: &Isometry3<f64>) -> Vec<f64> {
-        let e = self.errors(object);
+        let e = self.all_errors(object);
         self.axes()
             .iter()
             .zip(e)
@@ -180,11 +244,35 @@ impl PoseTolerance {
             .sqrt()
     }
 
-    /// Checks that every tolerance is a non-negative number (or `None`).
+    /// Checks that every tolerance is a non-negative number (or `None`), and that a cone comes
+    /// with every orientation axis free (the cone bounds the orientation on its own).
     ///
     /// # Errors
-    /// [`ConstraintError`] naming `position_tolerance[i]` or `orientation_tolerance[i]`.
+    /// [`ConstraintError`] naming `position_tolerance[i]`, `orientation_tolerance[i]`,
+    /// `tilt_tolerance` or `yaw_tolerance`.
     pub fn validate(&self) -> Result<(), ConstraintError> {
+        if let Some(c) = &self.cone {
+            for (field, v) in [("tilt_tolerance", Some(c.tilt)), ("yaw_tolerance", c.yaw)] {
+                if let Some(v) = v {
+                    if v.is_nan() || v < 0.0 {
+                        return Err(ConstraintError {
+                            field: field.into(),
+                            message: format!(
+                                "{v} is not an angle tolerance (expected a number >= 0, rad)"
+                            ),
+                        });
+                    }
+                }
+            }
+            if let Some(a) = (3..6).find(|a| self.axes()[*a] != AxisKind::Free) {
+                return Err(ConstraintError {
+                    field: format!("orientation_tolerance[{}]", a - 3),
+                    message: "a cone (`tilt_tolerance`) bounds the orientation on its own: \
+                              expected every orientation axis free (null)"
+                        .into(),
+                });
+            }
+        }
         for (field, t) in [
             ("position_tolerance", &self.position),
             ("orientation_tolerance", &self.orientation),
@@ -299,6 +387,13 @@ pub struct ConstraintSpec {
     /// Orientation tolerances (rad) per rotation-vector axis; `null` = free.
     #[serde(default)]
     pub orientation_tolerance: Option<[Option<f64>; 3]>,
+    /// A cone (rad): the object's z axis stays within this angle of the reference's z axis, at
+    /// every yaw ([`Cone`]); `null` (or absent) = no cone. Needs `orientation_tolerance` free.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tilt_tolerance: Option<f64>,
+    /// With a cone: the largest |yaw| (rad) about the object's z axis; `null` = free.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub yaw_tolerance: Option<f64>,
 }
 
 impl ConstraintSpec {
@@ -320,11 +415,21 @@ impl ConstraintSpec {
             reference: self.reference.to_isometry(),
             position: self.position_tolerance.unwrap_or([None; 3]),
             orientation: self.orientation_tolerance.unwrap_or([None; 3]),
+            cone: self.cone(),
         }
     }
 
-    /// The classification of the six axes ([`PoseTolerance::axes`]).
-    pub fn axes(&self) -> [AxisKind; 6] {
+    /// The cone of `tilt_tolerance` and `yaw_tolerance`: `None` without a tilt tolerance. A yaw
+    /// tolerance alone is refused by [`ConstraintSpec::validate_fields`].
+    pub fn cone(&self) -> Option<Cone> {
+        self.tilt_tolerance.map(|tilt| Cone {
+            tilt,
+            yaw: self.yaw_tolerance,
+        })
+    }
+
+    /// The classification of the [`AXES`] axes ([`PoseTolerance::axes`]).
+    pub fn axes(&self) -> [AxisKind; AXES] {
         self.tolerance().axes()
     }
 
@@ -369,6 +474,14 @@ impl ConstraintSpec {
     pub fn validate_fields(&self) -> Result<(), ConstraintError> {
         self.object_in_link.validate("object_in_link")?;
         self.reference.validate("reference")?;
+        if self.yaw_tolerance.is_some() && self.tilt_tolerance.is_none() {
+            return Err(ConstraintError {
+                field: "yaw_tolerance".into(),
+                message: "a yaw tolerance bounds the yaw of a cone: expected `tilt_tolerance` \
+                          too (3.1416 or more leaves the tilt free)"
+                    .into(),
+            });
+        }
         self.tolerance().validate()
     }
 }

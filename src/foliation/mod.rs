@@ -14,7 +14,7 @@ pub mod similarity;
 use nalgebra::Isometry3;
 use serde::{Deserialize, Serialize};
 
-pub use constraint::{ConstraintSpec, Frame, PoseTolerance};
+pub use constraint::{Cone, ConstraintSpec, Frame, PoseTolerance};
 pub use similarity::{Similarity, SimilarityKind};
 
 /// Index of a foliation in its [`Problem`].
@@ -56,6 +56,19 @@ pub struct Foliation {
     pub tolerance: Option<PoseTolerance>,
     /// s(θ, θ') over the co-parameters.
     pub similarity: Similarity,
+    /// Co-parameters of the task file that generation could not use (a placement where the
+    /// object collides, a grasp the gripper cannot make), by index, ascending. They keep their
+    /// place, so every index is the task file's, but no intersection or start/goal uses them.
+    pub dropped: Vec<Dropped>,
+}
+
+/// A co-parameter generation could not use ([`Foliation::dropped`]).
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Dropped {
+    /// Its index in the foliation (the task file's).
+    pub index: usize,
+    /// Why, in a few words.
+    pub reason: String,
 }
 
 impl Foliation {
@@ -67,6 +80,11 @@ impl Foliation {
     /// Whether the foliation has no co-parameters.
     pub fn is_empty(&self) -> bool {
         self.co_parameters.is_empty()
+    }
+
+    /// Whether co-parameter `i` was [dropped](Foliation::dropped) at generation.
+    pub fn is_dropped(&self, i: usize) -> bool {
+        self.dropped.binary_search_by_key(&i, |d| d.index).is_ok()
     }
 }
 
@@ -114,4 +132,4 @@ pub struct Endpoint {
 }
 
 mod problem;
-pub use problem::{GenerationStats, IntersectionStats, ObjectState, Problem};
+pub use problem::{GenerationStats, IntersectionStats, ObjectState, Problem, Unreached};

@@ -40,8 +40,26 @@ pub struct GenerationStats {
     pub intersections: Vec<IntersectionStats>,
     /// Placements dropped because the object collides there.
     pub placements_dropped: usize,
+    /// Grasps dropped by a grasp set's checks (`check_opening`, `check_palm`), over all sets.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub grasps_dropped: usize,
     /// Wall-clock generation time (s).
     pub time_s: f64,
+}
+
+fn is_zero(n: &usize) -> bool {
+    *n == 0
+}
+
+/// A placement no intersection reaches ([`Problem::unreached`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Unreached {
+    /// The placement's manifold.
+    pub manifold: ManifoldId,
+    /// Start/goal pairs whose start is there.
+    pub starts: usize,
+    /// Start/goal pairs whose goal is there.
+    pub goals: usize,
 }
 
 /// A generated problem: everything every planner of a benchmark sees (the paper's fairness rule:
@@ -98,6 +116,8 @@ impl Problem {
             reference: Frame::from_isometry(&tol.reference),
             position_tolerance: axes(&tol.position),
             orientation_tolerance: axes(&tol.orientation),
+            tilt_tolerance: tol.cone.map(|c| c.tilt),
+            yaw_tolerance: tol.cone.and_then(|c| c.yaw),
         })
     }
 
@@ -220,6 +240,49 @@ impl Problem {
         stranded.into_iter().collect()
     }
 
+    /// The placements (not [dropped](Foliation::dropped)) that no intersection touches, with the
+    /// number of start/goal pairs that start or end there: the object can never be picked up
+    /// there (or put down), so a query from or to one has no solution. Reported at generation
+    /// (`task show`, `plan`) naming each; ascending.
+    pub fn unreached(&self) -> Vec<Unreached> {
+        let mut touched = std::collections::HashSet::new();
+        for x in &self.intersections {
+            touched.insert(x.a);
+            touched.insert(x.b);
+        }
+        let mut out = Vec::new();
+        for (fi, f) in self.foliations.iter().enumerate() {
+            if f.kind != FoliationKind::Placement {
+                continue;
+            }
+            for c in 0..f.len() {
+                let m = ManifoldId {
+                    foliation: FoliationId(fi),
+                    co_parameter: c,
+                };
+                if f.is_dropped(c) || touched.contains(&m) {
+                    continue;
+                }
+                let starts = self
+                    .start_goal
+                    .iter()
+                    .filter(|(s, _)| s.manifold == m)
+                    .count();
+                let goals = self
+                    .start_goal
+                    .iter()
+                    .filter(|(_, g)| g.manifold == m)
+                    .count();
+                out.push(Unreached {
+                    manifold: m,
+                    starts,
+                    goals,
+                });
+            }
+        }
+        out
+    }
+
     /// Writes the problem as JSON.
     pub fn to_json(&self) -> String {
         serde_json::to_string(self).unwrap_or_default()
@@ -278,6 +341,19 @@ impl Problem {
                 p.translation.vector.iter().all(|v| v.is_finite())
                     && p.rotation.coords.iter().all(|v| v.is_finite())
             };
+            if let Some(w) = f.dropped.windows(2).find(|w| w[0].index >= w[1].index) {
+                return Err(format!(
+                    "`foliations[{i}].dropped`: indices must ascend ({} then {})",
+                    w[0].index, w[1].index
+                ));
+            }
+            if let Some(d) = f.dropped.iter().find(|d| d.index >= f.co_parameters.len()) {
+                return Err(format!(
+                    "`foliations[{i}].dropped`: {} does not exist ({} co-parameters)",
+                    d.index,
+                    f.co_parameters.len()
+                ));
+            }
             if let Some(k) = f.co_parameters.iter().position(|p| !finite(p)) {
                 return Err(format!("`foliations[{i}].co_parameters[{k}]`: not finite"));
             }
@@ -296,6 +372,8 @@ impl Problem {
                         "`foliations[{i}].tolerance`: {v} is not a tolerance (>= 0 or null)"
                     ));
                 }
+                t.validate()
+                    .map_err(|e| format!("`foliations[{i}].tolerance`: {e}"))?;
             }
         }
         let manifold = |field: String, m: &ManifoldId| -> Result<(), String> {
@@ -325,9 +403,19 @@ impl Problem {
             }
             Ok(())
         };
+        let usable = |field: String, m: &ManifoldId| -> Result<(), String> {
+            manifold(field.clone(), m)?;
+            if self.foliations[m.foliation.0].is_dropped(m.co_parameter) {
+                return Err(format!(
+                    "`{field}.co_parameter`: {} was dropped at generation",
+                    m.co_parameter
+                ));
+            }
+            Ok(())
+        };
         for (i, x) in self.intersections.iter().enumerate() {
-            manifold(format!("intersections[{i}].a"), &x.a)?;
-            manifold(format!("intersections[{i}].b"), &x.b)?;
+            usable(format!("intersections[{i}].a"), &x.a)?;
+            usable(format!("intersections[{i}].b"), &x.b)?;
             if x.a.foliation == x.b.foliation {
                 return Err(format!(
                     "`intersections[{i}]`: both manifolds in foliation {}",
@@ -341,7 +429,7 @@ impl Problem {
         }
         for (i, (s, g)) in self.start_goal.iter().enumerate() {
             for (name, e) in [("start", s), ("goal", g)] {
-                manifold(format!("start_goal[{i}].{name}.manifold"), &e.manifold)?;
+                usable(format!("start_goal[{i}].{name}.manifold"), &e.manifold)?;
                 configuration(format!("start_goal[{i}].{name}.q"), &e.q)?;
             }
         }
@@ -359,6 +447,9 @@ struct FoliationFile {
     /// Custom foliations only: the given similarity, row-major.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     similarity: Option<Vec<f64>>,
+    /// [`Foliation::dropped`].
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    dropped: Vec<super::Dropped>,
 }
 
 impl Foliation {
@@ -383,6 +474,7 @@ impl Foliation {
             co_parameters,
             tolerance,
             similarity,
+            dropped: Vec::new(),
         }
     }
 }
@@ -397,6 +489,7 @@ impl Foliation {
             co_parameters: vec![Isometry3::identity(); similarity.len()],
             tolerance: None,
             similarity,
+            dropped: Vec::new(),
         }
     }
 }
@@ -414,6 +507,7 @@ mod foliations_serde {
                 co_parameters: f.co_parameters.clone(),
                 tolerance: f.tolerance.clone(),
                 similarity: (f.kind == FoliationKind::Custom).then(|| f.similarity.to_matrix()),
+                dropped: f.dropped.clone(),
             })
             .collect();
         files.serialize(s)
@@ -441,7 +535,10 @@ mod foliations_serde {
                         .map(|s| Foliation::custom(f.name, s))
                         .map_err(serde::de::Error::custom)
                 }
-                _ => Ok(Foliation::new(f.name, f.kind, f.co_parameters, f.tolerance)),
+                _ => Ok(Foliation {
+                    dropped: f.dropped,
+                    ..Foliation::new(f.name, f.kind, f.co_parameters, f.tolerance)
+                }),
             })
             .collect()
     }

@@ -8,8 +8,8 @@ use nalgebra::{DMatrix, Isometry3};
 use super::MotionError;
 use crate::ffi;
 pub use crate::foliation::constraint::{
-    AxisKind, ConstraintError, ConstraintSpec, Frame, Row, EQUALITY_BELOW, FREE_ORIENTATION_AT,
-    FREE_POSITION_AT,
+    AxisKind, Cone, ConstraintError, ConstraintSpec, Frame, Row, AXES, EQUALITY_BELOW,
+    FREE_ORIENTATION_AT, FREE_POSITION_AT, TILT_AXIS, YAW_AXIS,
 };
 use crate::world::World;
 

@@ -54,8 +54,8 @@ use std::collections::BTreeMap;
 use serde::{Deserialize, Serialize};
 
 pub use constraint::{
-    AxisKind, ConstraintSpec, Frame, DEFAULT_MAX_ITERATIONS, DEFAULT_TOLERANCE, EQUALITY_BELOW,
-    FREE_ORIENTATION_AT, FREE_POSITION_AT,
+    AxisKind, Cone, ConstraintSpec, Frame, AXES, DEFAULT_MAX_ITERATIONS, DEFAULT_TOLERANCE,
+    EQUALITY_BELOW, FREE_ORIENTATION_AT, FREE_POSITION_AT, TILT_AXIS, YAW_AXIS,
 };
 pub use guidance::{ChartSeed, DrawCounts, GaussianComponent, Guidance, GuidedSampler};
 
@@ -792,6 +792,8 @@ impl ConstraintSpec {
             reference: Frame::identity(),
             position_tolerance: None,
             orientation_tolerance: None,
+            tilt_tolerance: None,
+            yaw_tolerance: None,
         }
     }
 

@@ -8,7 +8,7 @@ use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use serde::Deserialize;
 
 use super::TaskError;
-use crate::foliation::{FoliationKind, PoseTolerance};
+use crate::foliation::{Cone, FoliationKind, PoseTolerance};
 use crate::limits::{self, at_most, LimitError};
 use crate::motion::{FREE_ORIENTATION_AT, FREE_POSITION_AT};
 
@@ -54,14 +54,40 @@ pub(super) struct RawTask {
     robot: Option<toml::Value>,
 }
 
+/// One azimuth interval `[low, high]` or a list of them.
+#[derive(Deserialize, Clone)]
+#[serde(untagged)]
+enum RawAzimuth {
+    One(Vec<f64>),
+    Many(Vec<Vec<f64>>),
+}
+
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawGrasps {
-    generator: String,
+    generator: Option<String>,
     count: Option<usize>,
     shape: Option<String>,
+    azimuth: Option<RawAzimuth>,
     #[serde(default, deserialize_with = "exact")]
-    azimuth: Option<[f64; 2]>,
+    height: Option<[f64; 2]>,
+    #[serde(default, deserialize_with = "exact")]
+    tilt: Option<[f64; 2]>,
+    depth: Option<f64>,
+    flip: Option<bool>,
+    /// Several generators: each entry a table of the keys above (the set's own keys are defaults).
+    generators: Option<Vec<RawGenerator>>,
+    check_opening: Option<bool>,
+    check_palm: Option<bool>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawGenerator {
+    generator: Option<String>,
+    count: Option<usize>,
+    shape: Option<String>,
+    azimuth: Option<RawAzimuth>,
     #[serde(default, deserialize_with = "exact")]
     height: Option<[f64; 2]>,
     #[serde(default, deserialize_with = "exact")]
@@ -127,6 +153,8 @@ struct RawFoliation {
     position_tolerance: Option<[f64; 3]>,
     #[serde(default, deserialize_with = "exact")]
     orientation_tolerance: Option<[f64; 3]>,
+    tilt_tolerance: Option<f64>,
+    yaw_tolerance: Option<f64>,
 }
 
 #[derive(Deserialize)]
@@ -143,9 +171,25 @@ struct RawIntersection {
 #[serde(deny_unknown_fields)]
 struct RawStartGoal {
     foliation: Option<String>,
-    start: Option<Vec<usize>>,
-    goal: Option<Vec<usize>>,
+    start: Option<RawEnd>,
+    goal: Option<RawEnd>,
     pairs: Option<usize>,
+}
+
+/// A start or goal set: placement indices of `[start_goal].foliation`, or a table naming its own
+/// placement foliation.
+#[derive(Deserialize)]
+#[serde(untagged)]
+enum RawEnd {
+    Indices(Vec<usize>),
+    Set(RawEndSet),
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawEndSet {
+    foliation: Option<String>,
+    placements: Option<Vec<usize>>,
 }
 
 #[derive(Deserialize, Default)]
@@ -155,18 +199,19 @@ struct RawGeneration {
     approach: Option<f64>,
 }
 
-/// How grasps (gripper poses in the object frame, gripper x = approach axis, y = closing axis)
-/// are sampled on one of the object's shapes.
+/// One grasp pattern of a set: how grasps (gripper poses in the object frame, gripper x =
+/// approach axis, y = closing axis) are sampled on one of the object's shapes.
 #[derive(Debug, Clone, PartialEq)]
-pub struct GraspSpec {
+pub struct GeneratorSpec {
     /// `around`: approaching the shape's z axis from the side; `top`: along −z from above.
     pub generator: GraspGenerator,
     /// Number of grasps.
     pub count: usize,
     /// Name of the object shape grasped ("" = the first shape).
     pub shape: String,
-    /// Azimuth range of the approach about the shape's z axis (rad).
-    pub azimuth: [f64; 2],
+    /// Azimuth intervals of the approach about the shape's z axis (rad); one is drawn with
+    /// probability proportional to its length (or uniformly when all are single angles).
+    pub azimuth: Vec<[f64; 2]>,
     /// Height range of the grasp point along the shape's z axis, from its centre (m).
     pub height: [f64; 2],
     /// Elevation range of the approach: 0 = horizontal, > 0 = from above (rad; `around` only).
@@ -175,6 +220,27 @@ pub struct GraspSpec {
     pub depth: f64,
     /// Also generate each grasp turned by π about its approach axis.
     pub flip: bool,
+}
+
+/// A named grasp set: its generators' grasps in order (the set's grasp indices), and the checks
+/// that drop grasps the gripper cannot make.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GraspSpec {
+    /// The generators, in file order; at least one.
+    pub generators: Vec<GeneratorSpec>,
+    /// Drop grasps whose object is wider (or narrower) along the closing axis than the
+    /// gripper's opening range (`world::Robot::gripper_opening`). Default false.
+    pub check_opening: bool,
+    /// Drop grasps that put the palm (the links rigidly joined to the end effector, outside the
+    /// SRDF's gripper group) into the object. Default false.
+    pub check_palm: bool,
+}
+
+impl GraspSpec {
+    /// Number of grasps the set generates (before any check drops one).
+    pub fn count(&self) -> usize {
+        self.generators.iter().map(|g| g.count).sum()
+    }
 }
 
 /// Grasp sampling patterns.
@@ -227,15 +293,23 @@ pub enum IntersectionSpec {
     },
 }
 
-/// The start/goal rule: pairs of different placements of one placement foliation.
+/// Where starts (or goals) may be: placements of one placement foliation.
 #[derive(Debug, Clone, PartialEq)]
-pub struct StartGoalSpec {
+pub struct EndSetSpec {
     /// The placement foliation.
     pub foliation: usize,
-    /// Placement indices a start may use.
-    pub start: Vec<usize>,
-    /// Placement indices a goal may use.
-    pub goal: Vec<usize>,
+    /// Its placement indices (file order) the start or goal may use.
+    pub placements: Vec<usize>,
+}
+
+/// The start/goal rule: pairs of a start placement and a different goal placement, each set in
+/// its own placement foliation (the same one in the short form).
+#[derive(Debug, Clone, PartialEq)]
+pub struct StartGoalSpec {
+    /// Where a start may be.
+    pub start: EndSetSpec,
+    /// Where a goal may be.
+    pub goal: EndSetSpec,
     /// Number of pairs (trials).
     pub pairs: usize,
 }
@@ -374,6 +448,128 @@ impl Ctx<'_> {
             out[i] = (*t < free_at).then_some(*t);
         }
         Ok(out)
+    }
+
+    /// One generator of grasp set `set` from its own entry `entry` (keys missing there fall back
+    /// to the set's), or from the set's keys alone.
+    fn generator(
+        &self,
+        field: &str,
+        set: &RawGrasps,
+        entry: Option<&RawGenerator>,
+    ) -> Result<GeneratorSpec, TaskError> {
+        let kind = match entry {
+            Some(e) => e.generator.clone(),
+            None => set.generator.clone(),
+        };
+        let kind =
+            kind.ok_or_else(|| self.missing(format!("{field}.generator"), "around or top"))?;
+        let generator = match kind.as_str() {
+            "around" => GraspGenerator::Around,
+            "top" => GraspGenerator::Top,
+            other => {
+                return Err(self.err(
+                    format!("{field}.generator"),
+                    format!("`{other}` is not a generator (expected around or top)"),
+                ))
+            }
+        };
+        let count = match entry {
+            Some(e) => e.count,
+            None => set.count,
+        }
+        .ok_or_else(|| self.missing(format!("{field}.count"), "the number of grasps"))?;
+        if count == 0 {
+            return Err(self.err(format!("{field}.count"), "expected at least one grasp"));
+        }
+        self.limit(&format!("{field}.count"), count, limits::MAX_GRASPS)?;
+        let depth = entry.and_then(|e| e.depth).or(set.depth).unwrap_or(0.0);
+        self.finite(&format!("{field}.depth"), &[depth])?;
+        let azimuth = entry
+            .and_then(|e| e.azimuth.clone())
+            .or_else(|| set.azimuth.clone());
+        Ok(GeneratorSpec {
+            generator,
+            count,
+            shape: entry
+                .and_then(|e| e.shape.clone())
+                .or_else(|| set.shape.clone())
+                .unwrap_or_default(),
+            azimuth: self.azimuth(&format!("{field}.azimuth"), azimuth)?,
+            height: self.range(
+                &format!("{field}.height"),
+                entry.and_then(|e| e.height).or(set.height),
+                [0.0, 0.0],
+            )?,
+            tilt: self.range(
+                &format!("{field}.tilt"),
+                entry.and_then(|e| e.tilt).or(set.tilt),
+                [0.0, 0.0],
+            )?,
+            depth,
+            flip: entry.and_then(|e| e.flip).or(set.flip).unwrap_or(false),
+        })
+    }
+
+    /// Azimuth intervals: `[low, high]` or `[[low, high], ...]` (default the full turn).
+    fn azimuth(&self, field: &str, v: Option<RawAzimuth>) -> Result<Vec<[f64; 2]>, TaskError> {
+        let list = match v {
+            None => return Ok(vec![[0.0, std::f64::consts::TAU]]),
+            Some(RawAzimuth::One(v)) => vec![v],
+            Some(RawAzimuth::Many(v)) => v,
+        };
+        if list.is_empty() {
+            return Err(self.err(field, "expected [low, high] or a list of them"));
+        }
+        self.limit(field, list.len(), limits::MAX_GRASPS)?;
+        list.iter()
+            .enumerate()
+            .map(|(k, v)| {
+                let at = format!("{field}[{k}]");
+                let pair: [f64; 2] = v.as_slice().try_into().map_err(|_| {
+                    self.err(
+                        &at,
+                        format!("expected [low, high], found {} values", v.len()),
+                    )
+                })?;
+                self.range(&at, Some(pair), [0.0, 0.0])
+            })
+            .collect()
+    }
+
+    /// The cone of a grasp foliation: `tilt_tolerance` (rad, >= 0; `inf` or >= pi free) and an
+    /// optional `yaw_tolerance`, which needs a tilt tolerance.
+    fn cone(
+        &self,
+        field: &str,
+        tilt: Option<f64>,
+        yaw: Option<f64>,
+    ) -> Result<Option<Cone>, TaskError> {
+        let angle = |name: &str, v: f64| -> Result<Option<f64>, TaskError> {
+            if v.is_nan() || v < 0.0 {
+                return Err(self.err(
+                    format!("{field}.{name}"),
+                    format!("expected an angle >= 0 (rad) or inf, got {v}"),
+                ));
+            }
+            Ok((v < FREE_ORIENTATION_AT).then_some(v))
+        };
+        match (tilt, yaw) {
+            (None, None) => Ok(None),
+            (None, Some(_)) => Err(self.err(
+                format!("{field}.yaw_tolerance"),
+                "a yaw tolerance bounds the yaw of a cone: give `tilt_tolerance` too (inf \
+                 leaves the tilt free)",
+            )),
+            (Some(t), y) => {
+                let tilt = angle("tilt_tolerance", t)?.unwrap_or(FREE_ORIENTATION_AT);
+                let yaw = match y {
+                    Some(v) => angle("yaw_tolerance", v)?,
+                    None => None,
+                };
+                Ok(Some(Cone { tilt, yaw }))
+            }
+        }
     }
 
     fn placements(
@@ -650,42 +846,35 @@ impl TaskSpec {
         let mut grasp_sets = BTreeMap::new();
         for (name, g) in &raw.grasps {
             let f = format!("grasps.{name}");
-            let generator = match g.generator.as_str() {
-                "around" => GraspGenerator::Around,
-                "top" => GraspGenerator::Top,
-                other => {
-                    return Err(c.err(
-                        format!("{f}.generator"),
-                        format!("`{other}` is not a generator (expected around or top)"),
-                    ))
+            let generators = match &g.generators {
+                None => vec![c.generator(&f, g, None)?],
+                Some(list) => {
+                    if g.generator.is_some() || g.count.is_some() {
+                        return Err(c.err(
+                            &f,
+                            "give either `generator` and `count`, or a `generators` list",
+                        ));
+                    }
+                    if list.is_empty() {
+                        return Err(c.missing(
+                            format!("{f}.generators"),
+                            "at least one [[grasps.NAME.generators]] entry",
+                        ));
+                    }
+                    c.limit(&format!("{f}.generators"), list.len(), limits::MAX_GRASPS)?;
+                    list.iter()
+                        .enumerate()
+                        .map(|(k, e)| c.generator(&format!("{f}.generators[{k}]"), g, Some(e)))
+                        .collect::<Result<Vec<_>, _>>()?
                 }
             };
-            let count = g
-                .count
-                .ok_or_else(|| c.missing(format!("{f}.count"), "the number of grasps"))?;
-            if count == 0 {
-                return Err(c.err(format!("{f}.count"), "expected at least one grasp"));
-            }
-            c.limit(&format!("{f}.count"), count, limits::MAX_GRASPS)?;
-            let depth = g.depth.unwrap_or(0.0);
-            c.finite(&format!("{f}.depth"), &[depth])?;
-            grasp_sets.insert(
-                name.clone(),
-                GraspSpec {
-                    generator,
-                    count,
-                    shape: g.shape.clone().unwrap_or_default(),
-                    azimuth: c.range(
-                        &format!("{f}.azimuth"),
-                        g.azimuth,
-                        [0.0, std::f64::consts::TAU],
-                    )?,
-                    height: c.range(&format!("{f}.height"), g.height, [0.0, 0.0])?,
-                    tilt: c.range(&format!("{f}.tilt"), g.tilt, [0.0, 0.0])?,
-                    depth,
-                    flip: g.flip.unwrap_or(false),
-                },
-            );
+            let spec = GraspSpec {
+                generators,
+                check_opening: g.check_opening.unwrap_or(false),
+                check_palm: g.check_palm.unwrap_or(false),
+            };
+            c.limit(&format!("{f}.count"), spec.count(), limits::MAX_GRASPS)?;
+            grasp_sets.insert(name.clone(), spec);
         }
 
         if raw.foliation.is_empty() {
@@ -730,6 +919,8 @@ impl TaskSpec {
                         || f.reference.is_some()
                         || f.position_tolerance.is_some()
                         || f.orientation_tolerance.is_some()
+                        || f.tilt_tolerance.is_some()
+                        || f.yaw_tolerance.is_some()
                     {
                         return Err(c.err(&field, "a placement foliation takes only `placements`"));
                     }
@@ -772,6 +963,14 @@ impl TaskSpec {
                             )
                         })?,
                     )?;
+                    let cone = c.cone(&field, f.tilt_tolerance, f.yaw_tolerance)?;
+                    if cone.is_some() && f.orientation_tolerance.is_some() {
+                        return Err(c.err(
+                            format!("{field}.orientation_tolerance"),
+                            "a cone (`tilt_tolerance`) bounds the orientation on its own: give \
+                             either `orientation_tolerance` or `tilt_tolerance`",
+                        ));
+                    }
                     let tolerance = PoseTolerance {
                         reference,
                         position: c.tolerance(
@@ -779,11 +978,15 @@ impl TaskSpec {
                             f.position_tolerance,
                             FREE_POSITION_AT,
                         )?,
-                        orientation: c.tolerance(
-                            &format!("{field}.orientation_tolerance"),
-                            f.orientation_tolerance,
-                            FREE_ORIENTATION_AT,
-                        )?,
+                        orientation: match cone {
+                            Some(_) => [None; 3],
+                            None => c.tolerance(
+                                &format!("{field}.orientation_tolerance"),
+                                f.orientation_tolerance,
+                                FREE_ORIENTATION_AT,
+                            )?,
+                        },
+                        cone,
                     };
                     FoliationSpec {
                         name,
@@ -912,33 +1115,58 @@ impl TaskSpec {
                 "[start_goal] with foliation, start, goal, pairs",
             )
         })?;
-        let sgf = sg
-            .foliation
-            .ok_or_else(|| c.missing("start_goal.foliation", "a placement foliation"))?;
-        let fi = find("start_goal.foliation", &sgf)?;
-        if foliations[fi].kind != FoliationKind::Placement {
-            return Err(c.err(
-                "start_goal.foliation",
-                format!("`{sgf}` is not a placement foliation"),
-            ));
-        }
-        let n = foliations[fi].placements.len();
-        let indices = |field: &str, v: Option<Vec<usize>>| -> Result<Vec<usize>, TaskError> {
-            let v = v.unwrap_or_else(|| (0..n).collect());
-            if v.is_empty() {
-                return Err(c.err(field, "expected at least one placement index"));
-            }
-            if let Some(bad) = v.iter().find(|i| **i >= n) {
+        let default_foliation = sg.foliation.clone();
+        let end = |which: &str, v: Option<RawEnd>| -> Result<EndSetSpec, TaskError> {
+            let field = format!("start_goal.{which}");
+            let (name, name_field, list, list_field) = match v {
+                Some(RawEnd::Set(s)) => (
+                    s.foliation.or_else(|| default_foliation.clone()),
+                    format!("{field}.foliation"),
+                    s.placements,
+                    format!("{field}.placements"),
+                ),
+                Some(RawEnd::Indices(v)) => (
+                    default_foliation.clone(),
+                    "start_goal.foliation".to_owned(),
+                    Some(v),
+                    field.clone(),
+                ),
+                None => (
+                    default_foliation.clone(),
+                    "start_goal.foliation".to_owned(),
+                    None,
+                    field.clone(),
+                ),
+            };
+            let name =
+                name.ok_or_else(|| c.missing(&name_field, "the name of a placement foliation"))?;
+            let fi = find(&name_field, &name)?;
+            if foliations[fi].kind != FoliationKind::Placement {
                 return Err(c.err(
-                    field,
-                    format!("placement {bad} does not exist (`{sgf}` has {n})"),
+                    &name_field,
+                    format!("`{name}` is not a placement foliation"),
                 ));
             }
-            Ok(v)
+            let n = foliations[fi].placements.len();
+            let v = list.unwrap_or_else(|| (0..n).collect());
+            if v.is_empty() {
+                return Err(c.err(&list_field, "expected at least one placement index"));
+            }
+            c.limit(&list_field, v.len(), limits::MAX_CO_PARAMETERS)?;
+            if let Some(bad) = v.iter().find(|i| **i >= n) {
+                return Err(c.err(
+                    &list_field,
+                    format!("placement {bad} does not exist (`{name}` has {n})"),
+                ));
+            }
+            Ok(EndSetSpec {
+                foliation: fi,
+                placements: v,
+            })
         };
-        let start = indices("start_goal.start", sg.start)?;
-        let goal = indices("start_goal.goal", sg.goal)?;
-        if start.len() == 1 && goal == start {
+        let start = end("start", sg.start)?;
+        let goal = end("goal", sg.goal)?;
+        if start.placements.len() == 1 && goal == start {
             return Err(c.err("start_goal.goal", "start and goal must be able to differ"));
         }
         let pairs = c.limit(
@@ -965,12 +1193,7 @@ impl TaskSpec {
             grasp_sets,
             foliations,
             intersections,
-            start_goal: StartGoalSpec {
-                foliation: fi,
-                start,
-                goal,
-                pairs,
-            },
+            start_goal: StartGoalSpec { start, goal, pairs },
             ik_restarts,
             approach,
         })

@@ -12,10 +12,11 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
 use super::format::{IntersectionSpec, TaskSpec};
+use super::gripper::Gripper;
 use super::{grasps, TaskError};
 use crate::foliation::{
-    Action, Endpoint, Foliation, FoliationId, FoliationKind, GenerationStats, Intersection,
-    IntersectionStats, ManifoldId, Problem,
+    Action, Dropped, Endpoint, Foliation, FoliationId, FoliationKind, GenerationStats,
+    Intersection, IntersectionStats, ManifoldId, Problem,
 };
 use crate::world::{IkOptions, Robot, Scene, Validity, World};
 
@@ -72,6 +73,7 @@ pub fn generate(
     key: String,
 ) -> Result<Problem, TaskError> {
     let started = Instant::now();
+    let mut stats = GenerationStats::default();
     let object = scene.object.as_ref().ok_or_else(|| TaskError::Field {
         file: spec.name.clone(),
         field: "scene".into(),
@@ -91,47 +93,95 @@ pub fn generate(
         });
     }
 
-    // Grasp sets.
+    // Grasp sets, and the grasps their checks drop (by index in the set).
+    let gripper = if spec
+        .grasp_sets
+        .values()
+        .any(|g| g.check_opening || g.check_palm)
+    {
+        Some(Gripper::new(robot)?)
+    } else {
+        None
+    };
     let mut sets = BTreeMap::new();
+    let mut set_dropped: BTreeMap<String, Vec<Dropped>> = BTreeMap::new();
     for (k, (name, g)) in spec.grasp_sets.iter().enumerate() {
         let mut rng = rng_for(seed, 1000 + k as u64, 0);
-        let list = grasps::generate(g, object, &mut rng).ok_or_else(|| TaskError::Field {
+        let list = grasps::generate(g, object, &mut rng).map_err(|bad| TaskError::Field {
             file: spec.name.clone(),
-            field: format!("grasps.{name}.shape"),
+            field: if g.generators.len() == 1 {
+                format!("grasps.{name}.shape")
+            } else {
+                format!("grasps.{name}.generators[{bad}].shape")
+            },
             message: format!(
                 "the object `{}` has no shape named `{}`",
-                object.name, g.shape
+                object.name, g.generators[bad].shape
             ),
         })?;
+        let mut dropped = Vec::new();
+        if let Some(gripper) = gripper.as_ref().filter(|_| g.check_opening || g.check_palm) {
+            for (i, grasp) in list.iter().enumerate() {
+                let fault = gripper
+                    .fault(grasp, object, g.check_opening, g.check_palm)
+                    .map_err(|message| TaskError::Field {
+                        file: spec.name.clone(),
+                        field: format!("grasps.{name}"),
+                        message: format!("robot `{}`: {message}", robot.name),
+                    })?;
+                if let Some(f) = fault {
+                    dropped.push(Dropped {
+                        index: i,
+                        reason: f.reason().to_owned(),
+                    });
+                }
+            }
+        }
         // Grasps are made with x the approach and y the closing direction; the robot's tool frame
         // may approach along another axis (MoveIt arms: z).
-        let list = match robot.tool.grasp_to_tool() {
-            Some(m) => list.into_iter().map(|g| g * m).collect(),
-            None => list,
+        let list: Vec<Isometry3<f64>> = match robot.tool.grasp_to_tool() {
+            Some(m) => list.into_iter().map(|g| g.pose * m).collect(),
+            None => list.into_iter().map(|g| g.pose).collect(),
         };
+        if dropped.len() == list.len() {
+            return Err(TaskError::Field {
+                file: spec.name.clone(),
+                field: format!("grasps.{name}"),
+                message: format!(
+                    "robot `{}`: every one of the {} grasps is dropped (first: {}); widen the \
+                     generators or change `depth`",
+                    robot.name,
+                    list.len(),
+                    dropped.first().map_or("", |d| d.reason.as_str())
+                ),
+            });
+        }
+        stats.grasps_dropped += dropped.len();
+        set_dropped.insert(name.clone(), dropped);
         sets.insert(name.clone(), list);
     }
 
-    // Foliations; placements where the object collides with the scene are dropped.
-    let mut stats = GenerationStats::default();
+    // Foliations. Placements where the object collides with the scene are dropped: they keep
+    // their (the file's) index, but nothing uses them.
     let mut foliations = Vec::new();
-    let mut kept: Vec<Vec<usize>> = Vec::new();
     for f in &spec.foliations {
         match f.kind {
             FoliationKind::Placement => {
-                let mut cp = Vec::new();
-                let mut idx = Vec::new();
+                let mut dropped = Vec::new();
                 for (i, p) in f.placements.iter().enumerate() {
                     world.place_object(p);
                     if world.check(&initial)? == Validity::ObjectCollision {
                         stats.placements_dropped += 1;
-                        continue;
+                        dropped.push(Dropped {
+                            index: i,
+                            reason: "the object collides with the scene there".into(),
+                        });
                     }
-                    cp.push(*p);
-                    idx.push(i);
                 }
-                foliations.push(Foliation::new(f.name.clone(), f.kind, cp, None));
-                kept.push(idx);
+                foliations.push(Foliation {
+                    dropped,
+                    ..Foliation::new(f.name.clone(), f.kind, f.placements.clone(), None)
+                });
             }
             FoliationKind::Custom => {
                 return Err(TaskError::Field {
@@ -142,13 +192,10 @@ pub fn generate(
             }
             FoliationKind::Grasp => {
                 let g = sets[&f.grasps].clone();
-                kept.push((0..g.len()).collect());
-                foliations.push(Foliation::new(
-                    f.name.clone(),
-                    f.kind,
-                    g,
-                    f.tolerance.clone(),
-                ));
+                foliations.push(Foliation {
+                    dropped: set_dropped[&f.grasps].clone(),
+                    ..Foliation::new(f.name.clone(), f.kind, g, f.tolerance.clone())
+                });
             }
         }
     }
@@ -165,10 +212,13 @@ pub fn generate(
                 let (pf, gf) = (&foliations[*placement], &foliations[*grasp]);
                 let tol = gf.tolerance.as_ref();
                 for (pi, p) in pf.co_parameters.iter().enumerate() {
-                    if tol.is_some_and(|t| t.excess(p) > 1e-9) {
+                    if pf.is_dropped(pi) || tol.is_some_and(|t| t.excess(p) > 1e-9) {
                         continue;
                     }
                     for (gi, g) in gf.co_parameters.iter().enumerate() {
+                        if gf.is_dropped(gi) {
+                            continue;
+                        }
                         candidates.push(Job {
                             entry: e,
                             attempt: 0,
@@ -192,6 +242,9 @@ pub fn generate(
             } => {
                 for o in object_poses {
                     for (gi, g) in foliations[*a].co_parameters.iter().enumerate() {
+                        if foliations[*a].is_dropped(gi) {
+                            continue;
+                        }
                         candidates.push(Job {
                             entry: e,
                             attempt: 0,
@@ -370,28 +423,28 @@ pub fn generate(
         }
     }
 
-    // Start/goal pairs: different placements, the arm at its initial configuration.
+    // Start/goal pairs: a start placement and a different goal placement (each of its own
+    // placement foliation), the arm at its initial configuration.
     let sg = &spec.start_goal;
-    let remap = |i: usize| kept[sg.foliation].iter().position(|k| *k == i);
-    let starts: Vec<usize> = sg.start.iter().filter_map(|i| remap(*i)).collect();
-    let goals: Vec<usize> = sg.goal.iter().filter_map(|i| remap(*i)).collect();
-    let pf = FoliationId(sg.foliation);
-    let valid_at = |world: &mut World, i: usize| -> Result<bool, TaskError> {
-        world.place_object(&foliations[pf.0].co_parameters[i]);
+    let valid_at = |world: &mut World, m: ManifoldId| -> Result<bool, TaskError> {
+        world.place_object(&foliations[m.foliation.0].co_parameters[m.co_parameter]);
         Ok(world.check(&initial)? == Validity::Valid)
     };
-    let mut ok_starts = Vec::new();
-    for s in starts {
-        if valid_at(&mut world, s)? {
-            ok_starts.push(s);
+    let mut usable = |set: &super::format::EndSetSpec| -> Result<Vec<ManifoldId>, TaskError> {
+        let mut out = Vec::new();
+        for &i in &set.placements {
+            let m = ManifoldId {
+                foliation: FoliationId(set.foliation),
+                co_parameter: i,
+            };
+            if !foliations[set.foliation].is_dropped(i) && valid_at(&mut world, m)? {
+                out.push(m);
+            }
         }
-    }
-    let mut ok_goals = Vec::new();
-    for g in goals {
-        if valid_at(&mut world, g)? {
-            ok_goals.push(g);
-        }
-    }
+        Ok(out)
+    };
+    let ok_starts = usable(&sg.start)?;
+    let ok_goals = usable(&sg.goal)?;
     let mut rng = rng_for(seed, 2000, 0);
     let mut start_goal = Vec::new();
     let possible = ok_starts.iter().any(|s| ok_goals.iter().any(|g| g != s));
@@ -408,11 +461,8 @@ pub fn generate(
         if s == g {
             continue;
         }
-        let end = |i| Endpoint {
-            manifold: ManifoldId {
-                foliation: pf,
-                co_parameter: i,
-            },
+        let end = |manifold| Endpoint {
+            manifold,
             q: initial.clone(),
         };
         start_goal.push((end(s), end(g)));

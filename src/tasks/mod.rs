@@ -10,13 +10,16 @@
 mod format;
 mod generate;
 mod grasps;
+mod gripper;
 
 use std::path::{Path, PathBuf};
 
 pub use format::{
-    FoliationSpec, GraspGenerator, GraspSpec, IntersectionSpec, StartGoalSpec, TaskSpec,
+    EndSetSpec, FoliationSpec, GeneratorSpec, GraspGenerator, GraspSpec, IntersectionSpec,
+    StartGoalSpec, TaskSpec,
 };
 pub use generate::{generate, segment_valid};
+pub use gripper::{GraspFault, Gripper, PALM_ALLOWANCE};
 
 use crate::foliation::Problem;
 use crate::world::{Robot, Scene, WorldError};
@@ -284,6 +287,11 @@ pub fn read_cache_entry(path: &Path, key: &str) -> Result<Option<Problem>, Strin
     let p = Problem::from_json(&path.display().to_string(), body)?;
     if p.key != key {
         return Err(format!("the problem's key {} is not {key}", p.key));
+    }
+    // Written before dropped placements kept the task file's indices (they were removed and the
+    // later ones renumbered): its indices are not the file's.
+    if p.stats.placements_dropped > 0 && p.foliations.iter().all(|f| f.dropped.is_empty()) {
+        return Err("written before dropped placements kept their file indices".into());
     }
     Ok(Some(p))
 }

@@ -25,7 +25,7 @@
 //! # Ok(()) }
 //! ```
 
-mod model;
+pub(crate) mod model;
 mod stl;
 
 use nalgebra::Isometry3;

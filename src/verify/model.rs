@@ -30,6 +30,19 @@ struct Link {
     q_index: Option<usize>,
     /// Value of a movable joint outside the group (SRDF `fixed` state, else 0).
     frozen: f64,
+    /// The joint's `<limit lower upper>`, if it has one.
+    limit: Option<(f64, f64)>,
+}
+
+/// The end effector's parts as the grasp checks of problem generation see them
+/// ([`RobotModel::gripper_parts`]), posed in the end effector's frame.
+pub(crate) struct GripperParts {
+    /// Bodies rigidly joined to the end effector that are not fingers: the palm, the wrist.
+    pub palm: Vec<(Isometry3<f64>, SharedShape)>,
+    /// Bodies of the finger links.
+    pub fingers: Vec<(Isometry3<f64>, SharedShape)>,
+    /// `<limit lower upper>` of each prismatic finger joint (outside the planning group).
+    pub finger_travel: Vec<(f64, f64)>,
 }
 
 /// A collision shape fixed to a link (or, for scene bodies, to the root or the object frame).
@@ -379,6 +392,7 @@ impl RobotModel {
                 motion,
                 q_index: None,
                 frozen: 0.0,
+                limit,
             });
             joint_of_link.push(joint);
             limits.push(limit);
@@ -469,6 +483,50 @@ impl RobotModel {
             }
         }
         pairs
+    }
+
+    /// The parts of the end effector link `ee` (SRDF gripper group `gripper_links`), in its
+    /// frame. Finger links are the gripper-group links below `ee` in the tree or moved by a
+    /// prismatic joint outside the planning group; the palm is every other link that no
+    /// planning-group joint moves relative to `ee` (`ee` itself included). `None` for an unknown
+    /// link.
+    pub fn gripper_parts(&self, ee: &str, gripper_links: &[String]) -> Option<GripperParts> {
+        let e = self.link(ee)?;
+        let q: Vec<f64> = self.bounds.iter().map(|(lo, hi)| 0.5 * (lo + hi)).collect();
+        let mut poses = Vec::new();
+        self.forward(&q, &mut poses);
+        let below_ee = |mut l: usize| loop {
+            match self.links[l].parent {
+                Some(p) if p == e => return true,
+                Some(p) => l = p,
+                None => return false,
+            }
+        };
+        let prismatic = |l: usize| {
+            matches!(self.links[l].motion, Motion::Prismatic(_)) && self.links[l].q_index.is_none()
+        };
+        let finger =
+            |l: usize| gripper_links.contains(&self.links[l].name) && (below_ee(l) || prismatic(l));
+        let rigid =
+            |l: usize| (0..self.joints.len()).all(|j| self.moved_by(l, j) == self.moved_by(e, j));
+        let inv = poses[e].inverse();
+        let mut parts = GripperParts {
+            palm: Vec::new(),
+            fingers: Vec::new(),
+            finger_travel: (0..self.links.len())
+                .filter(|&l| finger(l) && prismatic(l))
+                .filter_map(|l| self.links[l].limit)
+                .collect(),
+        };
+        for b in &self.bodies {
+            let at = inv * poses[b.link] * b.local;
+            if finger(b.link) {
+                parts.fingers.push((at, b.shape.clone()));
+            } else if rigid(b.link) {
+                parts.palm.push((at, b.shape.clone()));
+            }
+        }
+        Some(parts)
     }
 
     /// Index of a link by name.

@@ -165,6 +165,110 @@ pub(crate) fn print(json_out: bool, value: &Value, text: impl FnOnce() -> String
     let _ = writeln!(std::io::stdout(), "{out}");
 }
 
+/// How many indices a dropped or unreached report lists before "...".
+const FIRST_INDICES: usize = 8;
+
+fn first_indices(v: &[usize]) -> String {
+    let mut s = v
+        .iter()
+        .take(FIRST_INDICES)
+        .map(|i| i.to_string())
+        .collect::<Vec<_>>()
+        .join(", ");
+    if v.len() > FIRST_INDICES {
+        s += ", ...";
+    }
+    s
+}
+
+/// Per foliation and reason: the co-parameters generation dropped, as JSON (`task show --json`):
+/// `{"foliation", "kind", "reason", "count", "first": [indices]}`.
+pub(crate) fn dropped_json(problem: &foliated::foliation::Problem) -> Vec<Value> {
+    dropped_groups(problem)
+        .into_iter()
+        .map(|(f, reason, idx)| {
+            json!({
+                "foliation": f.name,
+                "kind": f.kind,
+                "reason": reason,
+                "count": idx.len(),
+                "first": idx.iter().take(FIRST_INDICES).collect::<Vec<_>>(),
+            })
+        })
+        .collect()
+}
+
+fn dropped_groups(
+    problem: &foliated::foliation::Problem,
+) -> Vec<(&foliated::foliation::Foliation, String, Vec<usize>)> {
+    let mut out = Vec::new();
+    for f in &problem.foliations {
+        let mut by_reason: std::collections::BTreeMap<&str, Vec<usize>> = Default::default();
+        for d in &f.dropped {
+            by_reason.entry(&d.reason).or_default().push(d.index);
+        }
+        for (reason, idx) in by_reason {
+            out.push((f, reason.to_owned(), idx));
+        }
+    }
+    out
+}
+
+/// The placements no intersection reaches, as JSON (`task show --json`):
+/// `{"foliation", "co_parameter", "starts", "goals"}`.
+pub(crate) fn unreached_json(problem: &foliated::foliation::Problem) -> Vec<Value> {
+    problem
+        .unreached()
+        .iter()
+        .map(|u| {
+            json!({
+                "foliation": problem.foliation(u.manifold.foliation).name,
+                "co_parameter": u.manifold.co_parameter,
+                "starts": u.starts,
+                "goals": u.goals,
+            })
+        })
+        .collect()
+}
+
+/// Warning lines of generation, for stderr: the co-parameters dropped (count and first indices
+/// per foliation and reason; they keep their indices) and the placements no intersection reaches
+/// (naming each, and whether it is a start or a goal).
+pub(crate) fn generation_warnings(problem: &foliated::foliation::Problem) -> Vec<String> {
+    let mut out = Vec::new();
+    for (f, reason, idx) in dropped_groups(problem) {
+        let what = match f.kind {
+            foliated::foliation::FoliationKind::Grasp => "grasp",
+            _ => "placement",
+        };
+        out.push(format!(
+            "warning: foliation `{}`: {} {what}(s) dropped ({reason}): {}; every index stays the \
+             task file's",
+            f.name,
+            idx.len(),
+            first_indices(&idx)
+        ));
+    }
+    for u in problem.unreached() {
+        let role = match (u.starts > 0, u.goals > 0) {
+            (true, true) => format!(
+                ", the start of {} and the goal of {} pair(s)",
+                u.starts, u.goals
+            ),
+            (true, false) => format!(", the start of {} pair(s)", u.starts),
+            (false, true) => format!(", the goal of {} pair(s)", u.goals),
+            (false, false) => String::new(),
+        };
+        out.push(format!(
+            "warning: placement `{}` #{}{role}: no intersection reaches it (no grasp could be \
+             made there inside a grasp foliation's constraint)",
+            problem.foliation(u.manifold.foliation).name,
+            u.manifold.co_parameter,
+        ));
+    }
+    out
+}
+
 /// One warning line per start or goal manifold no way leaves (`Problem::stranded_endpoints`).
 pub(crate) fn stranded_warnings(problem: &foliated::foliation::Problem) -> Vec<String> {
     problem

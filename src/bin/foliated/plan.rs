@@ -64,7 +64,10 @@ pub(crate) fn plan(args: PlanArgs) -> Result<()> {
             problem.start_goal.len()
         );
     }
-    for line in stranded_warnings(&problem) {
+    for line in generation_warnings(&problem)
+        .into_iter()
+        .chain(stranded_warnings(&problem))
+    {
         eprintln!("{line}");
     }
     let gmm = if kind.needs_gmm() {

@@ -63,6 +63,9 @@ pub(crate) fn task_command(cmd: TaskCommand) -> Result<()> {
         std::fs::write(path, problem.to_json())
             .with_context(|| format!("{}: cannot write", path.display()))?;
     }
+    for line in generation_warnings(&problem) {
+        eprintln!("{line}");
+    }
     let mut pairs: BTreeMap<String, usize> = BTreeMap::new();
     for x in &problem.intersections {
         let (a, b) = (
@@ -88,12 +91,15 @@ pub(crate) fn task_command(cmd: TaskCommand) -> Result<()> {
         "intersections_by_pair": pairs,
         "generation": problem.stats,
         "start_goal_pairs": problem.start_goal.len(),
+        "dropped": dropped_json(&problem),
+        "unreached": unreached_json(&problem),
         "stranded": problem.stranded_endpoints().iter().map(|(m, pairs)| json!({
             "foliation": problem.foliation(m.foliation).name,
             "co_parameter": m.co_parameter,
             "pairs": pairs,
         })).collect::<Vec<_>>(),
         "start_goal": problem.start_goal.iter().map(|(s, g)| [s.manifold.co_parameter, g.manifold.co_parameter]).collect::<Vec<_>>(),
+        "start_goal_foliations": problem.start_goal.first().map(|(s, g)| [&problem.foliation(s.manifold.foliation).name, &problem.foliation(g.manifold.foliation).name]),
         "out": out.map(|p| p.display().to_string()),
     });
     print(arg.json, &value, || {
