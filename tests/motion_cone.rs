@@ -24,8 +24,18 @@ fn world(name: &str) -> World {
 /// The angle between the z axes of two poses, read from their rotation matrices
 /// (atan2(|a × b|, a · b), accurate near 0).
 fn tilt_between(reference: &Isometry3<f64>, object: &Isometry3<f64>) -> f64 {
-    let a = reference.rotation.to_rotation_matrix().matrix().column(2).into_owned();
-    let b = object.rotation.to_rotation_matrix().matrix().column(2).into_owned();
+    let a = reference
+        .rotation
+        .to_rotation_matrix()
+        .matrix()
+        .column(2)
+        .into_owned();
+    let b = object
+        .rotation
+        .to_rotation_matrix()
+        .matrix()
+        .column(2)
+        .into_owned();
     a.cross(&b).norm().atan2(a.dot(&b))
 }
 
@@ -62,10 +72,7 @@ fn the_cone_bounds_the_tilt_exactly_at_every_yaw() {
             reference,
             position: [None; 3],
             orientation: [None; 3],
-            cone: Some(Cone {
-                tilt: t,
-                yaw: None,
-            }),
+            cone: Some(Cone { tilt: t, yaw: None }),
         };
         let per_axis = PoseTolerance {
             cone: None,
@@ -91,7 +98,10 @@ fn the_cone_bounds_the_tilt_exactly_at_every_yaw() {
                         * UnitQuaternion::from_euler_angles(0.0, 0.0, yaw);
                     let object = Isometry3::from_parts(Translation3::new(0.9, -0.4, 1.2), rot);
                     let tilt = tilt_between(&reference, &object);
-                    assert!((tilt - theta).abs() < 1e-9, "the premise: {tilt} vs {theta}");
+                    assert!(
+                        (tilt - theta).abs() < 1e-9,
+                        "the premise: {tilt} vs {theta}"
+                    );
                     let excess = cone.excess(&object);
                     if theta <= t {
                         assert!(excess == 0.0, "tilt {theta} within {t}: excess {excess}");
@@ -138,7 +148,10 @@ fn the_yaw_tolerance_bounds_the_twist_about_the_axis() {
             * UnitQuaternion::from_euler_angles(0.0, 0.0, yaw);
         let object = Isometry3::from_parts(Translation3::new(0.5, 0.0, 0.8), rot);
         let [t, y] = tol.cone_errors(&object);
-        assert!((t - tilt).abs() < 1e-12 && (y - yaw).abs() < 1e-12, "{t} {y}");
+        assert!(
+            (t - tilt).abs() < 1e-12 && (y - yaw).abs() < 1e-12,
+            "{t} {y}"
+        );
         assert_eq!(tol.excess(&object) == 0.0, inside, "tilt {tilt} yaw {yaw}");
     }
 }
@@ -149,8 +162,8 @@ fn the_spec_json_takes_the_cone_and_refuses_mixed_or_bad_ones() {
         "object_in_link": {"translation": [0,0,0], "rotation": [[1,0,0],[0,1,0],[0,0,1]]},
         "reference": {"translation": [0.6,0,0.8], "rotation": [[1,0,0],[0,1,0],[0,0,1]]},
         "position_tolerance": [null, null, 0.0005]"#;
-    let c = ConstraintSpec::from_json("c.json", &format!("{base}, \"tilt_tolerance\": 0.1}}"))
-        .unwrap();
+    let c =
+        ConstraintSpec::from_json("c.json", &format!("{base}, \"tilt_tolerance\": 0.1}}")).unwrap();
     c.validate_fields().unwrap();
     assert_eq!(
         c.tolerance().cone,
@@ -172,7 +185,10 @@ fn the_spec_json_takes_the_cone_and_refuses_mixed_or_bad_ones() {
         ),
         (r#", "yaw_tolerance": 0.1}"#, "yaw_tolerance"),
         (r#", "tilt_tolerance": -0.1}"#, "tilt_tolerance"),
-        (r#", "tilt_tolerance": 0.1, "yaw_tolerance": -1}"#, "yaw_tolerance"),
+        (
+            r#", "tilt_tolerance": 0.1, "yaw_tolerance": -1}"#,
+            "yaw_tolerance",
+        ),
     ] {
         let c = ConstraintSpec::from_json("bad.json", &format!("{base}{extra}")).unwrap();
         let e = c.validate_fields().unwrap_err();
@@ -309,7 +325,10 @@ fn both_constrained_spaces_plan_inside_the_cone() {
         assert_eq!(r.outcome, Outcome::Solved, "{space:?}");
         let tilt = worst_tilt(&mut w, &c, &r.path, 20);
         assert!(tilt <= t + 1e-3, "{space:?}: tilt {tilt} beyond {t}");
-        eprintln!("{space:?}: {} waypoints, worst tilt {tilt:.4}", r.path.len());
+        eprintln!(
+            "{space:?}: {} waypoints, worst tilt {tilt:.4}",
+            r.path.len()
+        );
     }
 }
 
