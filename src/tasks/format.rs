@@ -229,10 +229,10 @@ pub struct GraspSpec {
     /// The generators, in file order; at least one.
     pub generators: Vec<GeneratorSpec>,
     /// Drop grasps whose object is wider (or narrower) along the closing axis than the
-    /// gripper's opening range (`world::Robot::gripper_opening`). Default false.
+    /// gripper's opening range ([`super::Gripper`]). Default false.
     pub check_opening: bool,
-    /// Drop grasps that put the palm (the links rigidly joined to the end effector, outside the
-    /// SRDF's gripper group) into the object. Default false.
+    /// Drop grasps that put the palm (the links no planning-group joint moves relative to the
+    /// end effector, other than the fingers; [`super::Gripper`]) into the object. Default false.
     pub check_palm: bool,
 }
 

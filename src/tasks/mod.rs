@@ -19,6 +19,7 @@ pub use format::{
     StartGoalSpec, TaskSpec,
 };
 pub use generate::{generate, segment_valid};
+pub use grasps::Grasp;
 pub use gripper::{GraspFault, Gripper, PALM_ALLOWANCE};
 
 use crate::foliation::Problem;

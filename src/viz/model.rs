@@ -222,9 +222,11 @@ pub fn view_model(
         .enumerate()
         .filter(|(_, f)| f.kind == FoliationKind::Placement)
         .flat_map(|(i, f)| {
+            // A dropped placement (the object collides there) is no place the object can be.
             f.co_parameters
                 .iter()
                 .enumerate()
+                .filter(move |(k, _)| !f.is_dropped(*k))
                 .map(move |(k, p)| json!({"foliation": i, "index": k, "pose": pose(p)}))
         })
         .collect();

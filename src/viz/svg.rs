@@ -189,8 +189,11 @@ pub fn solution_svg(
             .iter()
             .filter(|f| f.kind == FoliationKind::Placement)
         {
-            for p in &f.co_parameters {
-                items.push(Item::Dot(flat(&p.translation.vector), 3.0, "#444"));
+            for (k, p) in f.co_parameters.iter().enumerate() {
+                // A dropped placement (the object collides there) is no place the object can be.
+                if !f.is_dropped(k) {
+                    items.push(Item::Dot(flat(&p.translation.vector), 3.0, "#444"));
+                }
             }
         }
         for (i, s) in segments.iter().enumerate() {
