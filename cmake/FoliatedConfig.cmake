@@ -48,7 +48,9 @@ endmacro()
 
 # ---- our headers and libraries ------------------------------------------------------------------------
 get_filename_component(_foliated_here "${CMAKE_CURRENT_LIST_DIR}" REALPATH)
+set(_foliated_source_tree FALSE)
 if(EXISTS "${_foliated_here}/../Cargo.toml" AND EXISTS "${_foliated_here}/../include/foliated")
+    set(_foliated_source_tree TRUE)
     get_filename_component(_foliated_root "${_foliated_here}/.." ABSOLUTE)
     set(_foliated_include_dir "${_foliated_root}/include")
     set(_foliated_lib_dir "${_foliated_root}/target/release")
@@ -77,6 +79,20 @@ foreach(_foliated_lib IN ITEMS Foliated_SHARED_LIBRARY Foliated_STATIC_LIBRARY)
         set(${_foliated_lib} "${_foliated_lib}-NOTFOUND")
     endif()
 endforeach()
+# The static library exports the C ABI only (FoliatedStatic.cmake): install.cmake installs it so; in the source
+# tree, the archive cargo wrote is localized into this build's directory now, and again at the next configure
+# after cargo rewrote it (the build re-runs the configuration when it changes).
+if(Foliated_STATIC_LIBRARY AND _foliated_source_tree)
+    set(_foliated_raw_archive "${Foliated_STATIC_LIBRARY}")
+    set(Foliated_STATIC_LIBRARY "${CMAKE_BINARY_DIR}/foliated-static/libfoliated.a")
+    if(NOT EXISTS "${Foliated_STATIC_LIBRARY}" OR "${_foliated_raw_archive}" IS_NEWER_THAN
+                                                   "${Foliated_STATIC_LIBRARY}")
+        include("${_foliated_here}/FoliatedStatic.cmake")
+        _foliated_localize_archive("${_foliated_raw_archive}" "${Foliated_STATIC_LIBRARY}")
+    endif()
+    set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS "${_foliated_raw_archive}")
+endif()
+
 if(FOLIATED_USE_STATIC AND NOT Foliated_STATIC_LIBRARY)
     _foliated_fail("FOLIATED_USE_STATIC is ON but ${_foliated_lib_dir}/libfoliated.a is missing "
                    "(${_foliated_build_hint})")
@@ -158,12 +174,8 @@ if(Foliated_STATIC_LIBRARY)
         INTERFACE_LINK_LIBRARIES "${_foliated_static_deps}")
     # The archive's own copies of template code (Eigen's JacobiSVD, OMPL's and boost's inline functions) must
     # stay inside the application: exported from an executable, they would replace libompl's instantiations,
-    # built with other flags, and OMPL aborts in Constraint::project. The shim is compiled with hidden
-    # visibility for that; this keeps any other symbol of the archive out of the dynamic symbol table too.
-    if(NOT APPLE AND NOT WIN32)
-        set_property(TARGET Foliated::foliated_static PROPERTY INTERFACE_LINK_OPTIONS
-                     "LINKER:--exclude-libs,libfoliated.a")
-    endif()
+    # built with other flags, and OMPL aborts in Constraint::project. The archive needs no link option for
+    # that: every symbol of it but the C ABI is local (FoliatedStatic.cmake).
 endif()
 
 add_library(Foliated::foliated INTERFACE IMPORTED)

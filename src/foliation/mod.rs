@@ -56,6 +56,12 @@ pub struct Foliation {
     pub tolerance: Option<PoseTolerance>,
     /// s(θ, θ') over the co-parameters.
     pub similarity: Similarity,
+    /// Whether the manifolds of this foliation are thin, as declared by the application
+    /// (`foliated_problem_set_thin`); `None` derives it from [`Foliation::tolerance`] (constrained,
+    /// every constrained axis an equality or a narrow band). The Atlas variants of FoliatedRepMap
+    /// plan a thin manifold on an atlas. A custom (C ABI) foliation describes no constraint, so
+    /// only a declaration makes it thin.
+    pub thin: Option<bool>,
 }
 
 impl Foliation {

@@ -359,6 +359,9 @@ struct FoliationFile {
     /// Custom foliations only: the given similarity, row-major.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     similarity: Option<Vec<f64>>,
+    /// Declared thinness ([`Foliation::thin`]); absent when derived.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    thin: Option<bool>,
 }
 
 impl Foliation {
@@ -383,6 +386,7 @@ impl Foliation {
             co_parameters,
             tolerance,
             similarity,
+            thin: None,
         }
     }
 }
@@ -397,6 +401,7 @@ impl Foliation {
             co_parameters: vec![Isometry3::identity(); similarity.len()],
             tolerance: None,
             similarity,
+            thin: None,
         }
     }
 }
@@ -414,6 +419,7 @@ mod foliations_serde {
                 co_parameters: f.co_parameters.clone(),
                 tolerance: f.tolerance.clone(),
                 similarity: (f.kind == FoliationKind::Custom).then(|| f.similarity.to_matrix()),
+                thin: f.thin,
             })
             .collect();
         files.serialize(s)
@@ -435,13 +441,20 @@ mod foliations_serde {
         }
         files
             .into_iter()
-            .map(|f| match (f.kind, f.similarity) {
-                (FoliationKind::Custom, Some(m)) => {
-                    Similarity::from_matrix(f.co_parameters.len(), &m)
-                        .map(|s| Foliation::custom(f.name, s))
-                        .map_err(serde::de::Error::custom)
+            .map(|f| {
+                let thin = f.thin;
+                match (f.kind, f.similarity) {
+                    (FoliationKind::Custom, Some(m)) => {
+                        Similarity::from_matrix(f.co_parameters.len(), &m)
+                            .map(|s| Foliation::custom(f.name, s))
+                            .map_err(serde::de::Error::custom)
+                    }
+                    _ => Ok(Foliation::new(f.name, f.kind, f.co_parameters, f.tolerance)),
                 }
-                _ => Ok(Foliation::new(f.name, f.kind, f.co_parameters, f.tolerance)),
+                .map(|mut foliation| {
+                    foliation.thin = thin;
+                    foliation
+                })
             })
             .collect()
     }
