@@ -14,7 +14,8 @@
 # Boost) and link OMPL, which the C++ headers (GuidedStateSampler.h, FoliatedPlanner.h) use.
 #
 # Variables set: Foliated_FOUND, Foliated_VERSION, Foliated_INCLUDE_DIRS, Foliated_SHARED_LIBRARY,
-# Foliated_STATIC_LIBRARY.
+# Foliated_STATIC_LIBRARY (the archive the static target links: in the source tree, a copy of
+# target/release/libfoliated.a localized to the C ABI in <build>/foliated-static/, see FoliatedStatic.cmake).
 #
 # Two layouts are recognised, relative to this file's own directory (no absolute path is written here):
 #   source tree  <repo>/cmake/FoliatedConfig.cmake: headers in <repo>/include, libraries in
