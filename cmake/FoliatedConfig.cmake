@@ -8,7 +8,8 @@
 #   Foliated::foliated         the library behind include/foliated.h and include/foliated/*.h: the shared
 #                              one (libfoliated.so) by default, the static one when FOLIATED_USE_STATIC is ON
 #   Foliated::foliated_shared  libfoliated.so, when present
-#   Foliated::foliated_static  libfoliated.a, when present, with every native library it needs
+#   Foliated::foliated_static  libfoliated.a, when present (in the source tree: when FOLIATED_USE_STATIC is ON),
+#                              with every native library it needs
 #
 # Both carry the include directories of our headers and of the headers they include (OMPL 1.5, Eigen 3,
 # Boost) and link OMPL, which the C++ headers (GuidedStateSampler.h, FoliatedPlanner.h) use.
@@ -83,7 +84,10 @@ endforeach()
 # The static library exports the C ABI only (FoliatedStatic.cmake): install.cmake installs it so; in the source
 # tree, the archive cargo wrote is localized into this build's directory now, and again at the next configure
 # after cargo rewrote it (the build re-runs the configuration when it changes).
-if(Foliated_STATIC_LIBRARY AND _foliated_source_tree)
+if(Foliated_STATIC_LIBRARY AND _foliated_source_tree AND NOT FOLIATED_USE_STATIC)
+    # Localizing takes a few seconds (a partial link of the whole archive): only for a build that links it.
+    set(Foliated_STATIC_LIBRARY "Foliated_STATIC_LIBRARY-NOTFOUND")
+elseif(Foliated_STATIC_LIBRARY AND _foliated_source_tree)
     set(_foliated_raw_archive "${Foliated_STATIC_LIBRARY}")
     set(Foliated_STATIC_LIBRARY "${CMAKE_BINARY_DIR}/foliated-static/libfoliated.a")
     if(NOT EXISTS "${Foliated_STATIC_LIBRARY}" OR "${_foliated_raw_archive}" IS_NEWER_THAN
