@@ -222,6 +222,8 @@ PlanReply plan(World &world, const PlanRequest &req, GuidedSampler &sampler)
         const double k = static_cast<double>(n - constraint->getCoDimension());
         s.chartRadius = req.atlas.rho / std::pow(1.0 - req.atlas.exploration, 1.0 / k);
         s.violation = [c = constraint.get()](const double *q) { return c->violation(q); };
+        // The constraint's own test (the one the binary always used), with its SVD work buffers.
+        s.fullRank = [c = constraint.get()](const double *q) { return c->full_rank(q); };
     }
     s.describe = [&world](const double *q)
     {

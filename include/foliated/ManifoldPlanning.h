@@ -179,14 +179,16 @@ public:
     smallest singular value above \a minSingular (m or rad per rad). An atlas chart can be made there.
 
     AtlasChart's constructor only asks FullPivLU whether J is surjective, with a threshold relative to J's
-    largest pivot, so a Jacobian that is zero up to rounding passes it; this test asks both. */
+    largest pivot, so a Jacobian that is zero up to rounding passes it; this test asks both. The singular
+   values come from a JacobiSVD with a full-pivoting QR preconditioner: not the JacobiSVD<MatrixXd> that
+   libompl instantiates itself, whose out-of-line code an application's copy would replace inside OMPL (issue
+   13: libompl's Constraint::project then aborts in SVDBase::solve). */
 inline bool fullRank(const ompl::base::Constraint &constraint, const Eigen::Ref<const Eigen::VectorXd> &x,
                      double minSingular = 1e-6)
 {
     Eigen::MatrixXd j(constraint.getCoDimension(), constraint.getAmbientDimension());
     constraint.jacobian(x, j);
-    Eigen::JacobiSVD<Eigen::MatrixXd> svd;
-    svd.compute(j);
+    const Eigen::JacobiSVD<Eigen::MatrixXd, Eigen::FullPivHouseholderQRPreconditioner> svd(j);
     const auto &s = svd.singularValues();
     return j.fullPivLu().isSurjective() &&
            s.size() == static_cast<Eigen::Index>(constraint.getCoDimension()) && s.minCoeff() > minSingular;
@@ -198,7 +200,8 @@ inline bool fullRank(const ompl::base::Constraint &constraint, const Eigen::Ref<
     cannot be made (projection failed, Jacobian rank deficient, atlas refused it) has a NaN origin and a zero
     basis. Without a constraint every chart is unusable (the joint space needs none). */
 inline TangentChart makeTangentChart(const ompl::base::Constraint *constraint, Eigen::VectorXd origin,
-                                     ompl::base::AtlasStateSpace *atlas = nullptr)
+                                     ompl::base::AtlasStateSpace *atlas = nullptr,
+                                     const std::function<bool(const double *)> &rank = {})
 {
     const auto n = origin.size();
     const auto k = constraint != nullptr ? n - static_cast<Eigen::Index>(constraint->getCoDimension()) : n;
@@ -209,7 +212,7 @@ inline TangentChart makeTangentChart(const ompl::base::Constraint *constraint, E
         return chart;
     if (!constraint->isSatisfied(origin) && !constraint->project(origin))
         return chart;  // cannot put the origin on the manifold
-    if (!fullRank(*constraint, origin))
+    if (!(rank ? rank(origin.data()) : fullRank(*constraint, origin)))
         return chart;  // degenerate
     Eigen::MatrixXd j(constraint->getCoDimension(), n);
     constraint->jacobian(origin, j);
@@ -423,6 +426,8 @@ struct ManifoldPlanningSettings
     std::function<std::string(const double *)> describe;
     /** \brief |F| at a configuration, for messages and the reply (default the constraint's distance()). */
     std::function<double(const double *)> violation;
+    /** \brief Whether an atlas chart can be made at a configuration (default fullRank()). */
+    std::function<bool(const double *)> fullRank;
 };
 
 /** \brief What became of one motion task of ManifoldPlanning. */
@@ -648,7 +653,7 @@ public:
         r.chartsUsable.assign(chartOrigins.size(), 0);
         for (std::size_t i = 0; i < chartOrigins.size(); ++i)
         {
-            charts.push_back(makeTangentChart(constraint_.get(), chartOrigins[i], atlas_));
+            charts.push_back(makeTangentChart(constraint_.get(), chartOrigins[i], atlas_, s_.fullRank));
             r.chartsUsable[i] = charts.back().origin.allFinite() ? 1 : 0;
         }
         const double radius = !constraint_ ? 0.0 : (atlas_ != nullptr ? atlas_->getRho_s() : s_.chartRadius);
@@ -833,7 +838,7 @@ private:
             const Eigen::VectorXd &q = i == 0 ? start : goals_[i - 1];
             const std::string who = i == 0 ? std::string("start") : "goal " + std::to_string(i - 1);
             r.index = i == 0 ? 0 : i - 1;
-            if (!fullRank(*constraint_, q))
+            if (!(s_.fullRank ? s_.fullRank(q.data()) : fullRank(*constraint_, q)))
             {
                 fail(r, Status::DegenerateChart,
                      "the constraint Jacobian is rank deficient at the " + who +
