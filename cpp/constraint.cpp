@@ -110,7 +110,9 @@ PoseConstraint::PoseConstraint(const Kinematics &kinematics, std::size_t link,
       reference_rt_(reference.linear().transpose()),
       rows_(rows),
       inequalities_(std::move(inequalities)),
+      chain_(kinematics.chain(link)),
       poses_(kinematics.num_links()),
+      errors_q_(kinematics.dof()),
       link_jac_(6, kinematics.dof()),
       f_(rows.size()),
       step_(kinematics.dof()),
@@ -170,13 +172,19 @@ std::shared_ptr<PoseConstraint> PoseConstraint::from_data(const Kinematics &kine
 
 void PoseConstraint::object_pose(const double *q) const
 {
-    kin_.forward(q, poses_);
+    kin_.forward_chain(q, chain_, poses_);
     object_ = poses_[link_] * object_in_link_;
 }
 
 void PoseConstraint::errors(const double *q, Errors &out) const
 {
+    const std::size_t n = kin_.dof();
+    if (&out == &err_ && errors_known_ && std::equal(q, q + n, errors_q_.begin()))
+        return;  // err_ and the poses are those of q already
     object_pose(q);
+    errors_known_ = &out == &err_;
+    if (errors_known_)
+        std::copy(q, q + n, errors_q_.begin());
     const Eigen::Matrix3d relative = reference_rt_ * object_.linear();
     out.head<3>() = reference_rt_ * (object_.translation() - reference_.translation());
     out.segment<3>(3) = rotation_vector(relative);

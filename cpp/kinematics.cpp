@@ -2,6 +2,7 @@
 
 #include <urdf_model/model.h>
 
+#include <algorithm>
 #include <cmath>
 #include <deque>
 #include <stdexcept>
@@ -157,6 +158,31 @@ void Kinematics::forward(const double *q, std::vector<Eigen::Isometry3d> &out) c
     {
         const KinLink &k = links_[i];
         if (k.q_index < 0)
+            out[i] = out[k.parent] * k.origin;
+        else
+            out[i] = out[k.parent] * k.origin * joint_motion(k.kind, k.axis, q[k.q_index]);
+    }
+}
+
+std::vector<std::size_t> Kinematics::chain(std::size_t l) const
+{
+    std::vector<std::size_t> c;
+    for (int i = static_cast<int>(l); i >= 0; i = links_[static_cast<std::size_t>(i)].parent)
+        c.push_back(static_cast<std::size_t>(i));
+    std::reverse(c.begin(), c.end());
+    return c;
+}
+
+void Kinematics::forward_chain(const double *q, const std::vector<std::size_t> &chain,
+                               std::vector<Eigen::Isometry3d> &out) const
+{
+    out.resize(links_.size());
+    for (const std::size_t i : chain)
+    {
+        const KinLink &k = links_[i];
+        if (k.parent < 0)
+            out[i].setIdentity();
+        else if (k.q_index < 0)
             out[i] = out[k.parent] * k.origin;
         else
             out[i] = out[k.parent] * k.origin * joint_motion(k.kind, k.axis, q[k.q_index]);

@@ -59,6 +59,13 @@ public:
 
     /// Computes the pose of every link in the root frame into `out` (size num_links()). Allocation free.
     void forward(const double *q, std::vector<Eigen::Isometry3d> &out) const;
+    /// The links from the root to link `l` (both included), parents first: what forward_chain() computes.
+    std::vector<std::size_t> chain(std::size_t l) const;
+    /// forward() for the links of `chain` (from chain(l)) only: their poses into `out` (size num_links()),
+    /// the same values as forward() gives them; the other entries are left as they are. Enough for the pose
+    /// and the Jacobian of link l. Allocation free once `out` is sized.
+    void forward_chain(const double *q, const std::vector<std::size_t> &chain,
+                       std::vector<Eigen::Isometry3d> &out) const;
     /// Geometric Jacobian (6 x dof, rows: linear velocity of the link origin, then angular velocity, both in
     /// the root frame) of link `l`, from link poses computed by forward() for the same q.
     void jacobian(const double *q, const std::vector<Eigen::Isometry3d> &poses, std::size_t l,

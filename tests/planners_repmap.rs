@@ -740,7 +740,11 @@ fn a_motion_tasks_budget_starts_short_and_doubles_with_timeouts_in_its_manifold_
     let (problem, gmm) = (toy_problem(), chain_gmm());
     let (start, goal, timeout) = toy_query();
     let rejected = foliated::planners::motion_failure("a chord grazes an obstacle".into());
-    let params = RepMapParams::default();
+    // An eighth first (the default is a quarter), so that three doublings stay below the limit.
+    let params = RepMapParams {
+        budget_start: 0.125,
+        ..RepMapParams::default()
+    };
     let mut p = by_name("repmap", &problem, Some(&gmm), &params).unwrap();
     p.reset(&problem);
     let first = p.next_task(&start, None, &goal).unwrap();
@@ -766,6 +770,18 @@ fn a_motion_tasks_budget_starts_short_and_doubles_with_timeouts_in_its_manifold_
         q: vec![0.0],
     };
     assert_eq!(p.next_task(&g0, Some(0), &goal).unwrap().budget, 0.125);
+    // With budget_foliation_step 0 only a manifold's own timeouts double its share.
+    let own = RepMapParams {
+        budget_foliation_step: 0,
+        ..params.clone()
+    };
+    let mut q = by_name("repmap", &problem, Some(&gmm), &own).unwrap();
+    q.reset(&problem);
+    let t = q.next_task(&start, None, &goal).unwrap();
+    for _ in 0..3 {
+        q.update(&t, &timeout);
+    }
+    assert_eq!(q.next_task(&goal, Some(1), &goal).unwrap().budget, 0.125);
     // A new query starts over; paper-exact gives every task the whole limit.
     p.reset(&problem);
     assert_eq!(p.next_task(&start, None, &goal).unwrap().budget, 0.125);

@@ -552,11 +552,13 @@ impl RepMap {
     }
 
     /// The share of the motion-time limit of the next motion task in `m`: `budget_start`, doubled
-    /// by each timeout in `m` and by every second timeout in its foliation so far, at most 1.
+    /// by each timeout in `m` and by every `budget_foliation_step`-th timeout in its foliation so
+    /// far, at most 1.
     fn budget(&self, m: ManifoldId) -> f64 {
         let here = self.timeouts_in.get(&m).copied().unwrap_or(0);
         let foliation = self.timeouts_of.get(&m.foliation).copied().unwrap_or(0);
-        let n = (here + foliation / 2).min(64);
+        let step = u32::try_from(self.params.budget_foliation_step).unwrap_or(u32::MAX);
+        let n = (here + foliation.checked_div(step).unwrap_or(0)).min(64);
         (self.params.budget_start * 2f64.powi(n as i32)).min(1.0)
     }
 }

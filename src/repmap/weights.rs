@@ -91,9 +91,17 @@ pub struct RepMapParams {
     /// manifolds share the constraint): with the default 0.125, at most six short timeouts per
     /// foliation. A share is never below [`MIN_TASK_SHARE`](crate::planners::MIN_TASK_SHARE)
     /// (50 ms). Measured on Fetch (20 trials, 1 s limit): pour_water repmap 2.70 → 0.66 s
-    /// (counted per manifold alone, 0.65 s but rearrange_shelf 80–90 %: the short tries used up
-    /// the 50 motion tasks). Default 0.125.
+    /// from 1 to 0.125 (counted per manifold alone, 0.65 s but rearrange_shelf 80–90 %: the short
+    /// tries used up the 50 motion tasks). From 0.125 to 0.25 (30 trials per cell, the two run side
+    /// by side; repmap, repmap-atlas-dynamic): Fetch rearrange_shelf 96.7 → 100 % and 1.43 → 0.84 s,
+    /// 1.23 → 0.77 s (its transports need 0.13–0.32 s where they have a path); pour_water 0.94 →
+    /// 1.17 s, 0.93 → 1.06 s (most transports have none); 0.5 and 1 make pour_water 2–3.5× slower.
+    /// Default 0.25.
     pub budget_start: f64,
+    /// Timeouts in a foliation per doubling of the share of all its manifolds
+    /// ([`RepMapParams::budget_start`]); 0: only a manifold's own timeouts double its share.
+    /// Default 2.
+    pub budget_foliation_step: usize,
     /// Extension beyond the paper (0 = paper-exact): a failed motion task adds this share of the
     /// cost its route had on the roadmap when it was chosen (from the task's start to the goal
     /// node through its goal intersection) to the cost of crossing that intersection; with 1 the
@@ -124,7 +132,8 @@ impl Default for RepMapParams {
             branch_aware: true,
             branch_pieces: true,
             branch_cost: 10.0,
-            budget_start: 0.125,
+            budget_start: 0.25,
+            budget_foliation_step: 2,
             failure_route: 1.0,
         }
     }
