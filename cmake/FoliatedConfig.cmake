@@ -8,13 +8,15 @@
 #   Foliated::foliated         the library behind include/foliated.h and include/foliated/*.h: the shared
 #                              one (libfoliated.so) by default, the static one when FOLIATED_USE_STATIC is ON
 #   Foliated::foliated_shared  libfoliated.so, when present
-#   Foliated::foliated_static  libfoliated.a, when present, with every native library it needs
+#   Foliated::foliated_static  libfoliated.a, when present (in the source tree: when FOLIATED_USE_STATIC is ON),
+#                              with every native library it needs
 #
 # Both carry the include directories of our headers and of the headers they include (OMPL 1.5, Eigen 3,
 # Boost) and link OMPL, which the C++ headers (GuidedStateSampler.h, FoliatedPlanner.h) use.
 #
 # Variables set: Foliated_FOUND, Foliated_VERSION, Foliated_INCLUDE_DIRS, Foliated_SHARED_LIBRARY,
-# Foliated_STATIC_LIBRARY.
+# Foliated_STATIC_LIBRARY (the archive the static target links: in the source tree, a copy of
+# target/release/libfoliated.a localized to the C ABI in <build>/foliated-static/, see FoliatedStatic.cmake).
 #
 # Two layouts are recognised, relative to this file's own directory (no absolute path is written here):
 #   source tree  <repo>/cmake/FoliatedConfig.cmake: headers in <repo>/include, libraries in
@@ -48,7 +50,9 @@ endmacro()
 
 # ---- our headers and libraries ------------------------------------------------------------------------
 get_filename_component(_foliated_here "${CMAKE_CURRENT_LIST_DIR}" REALPATH)
+set(_foliated_source_tree FALSE)
 if(EXISTS "${_foliated_here}/../Cargo.toml" AND EXISTS "${_foliated_here}/../include/foliated")
+    set(_foliated_source_tree TRUE)
     get_filename_component(_foliated_root "${_foliated_here}/.." ABSOLUTE)
     set(_foliated_include_dir "${_foliated_root}/include")
     set(_foliated_lib_dir "${_foliated_root}/target/release")
@@ -77,6 +81,23 @@ foreach(_foliated_lib IN ITEMS Foliated_SHARED_LIBRARY Foliated_STATIC_LIBRARY)
         set(${_foliated_lib} "${_foliated_lib}-NOTFOUND")
     endif()
 endforeach()
+# The static library exports the C ABI only (FoliatedStatic.cmake): install.cmake installs it so; in the source
+# tree, the archive cargo wrote is localized into this build's directory now, and again at the next configure
+# after cargo rewrote it (the build re-runs the configuration when it changes).
+if(Foliated_STATIC_LIBRARY AND _foliated_source_tree AND NOT FOLIATED_USE_STATIC)
+    # Localizing takes a few seconds (a partial link of the whole archive): only for a build that links it.
+    set(Foliated_STATIC_LIBRARY "Foliated_STATIC_LIBRARY-NOTFOUND")
+elseif(Foliated_STATIC_LIBRARY AND _foliated_source_tree)
+    set(_foliated_raw_archive "${Foliated_STATIC_LIBRARY}")
+    set(Foliated_STATIC_LIBRARY "${CMAKE_BINARY_DIR}/foliated-static/libfoliated.a")
+    if(NOT EXISTS "${Foliated_STATIC_LIBRARY}" OR "${_foliated_raw_archive}" IS_NEWER_THAN
+                                                   "${Foliated_STATIC_LIBRARY}")
+        include("${_foliated_here}/FoliatedStatic.cmake")
+        _foliated_localize_archive("${_foliated_raw_archive}" "${Foliated_STATIC_LIBRARY}")
+    endif()
+    set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS "${_foliated_raw_archive}")
+endif()
+
 if(FOLIATED_USE_STATIC AND NOT Foliated_STATIC_LIBRARY)
     _foliated_fail("FOLIATED_USE_STATIC is ON but ${_foliated_lib_dir}/libfoliated.a is missing "
                    "(${_foliated_build_hint})")
@@ -158,12 +179,8 @@ if(Foliated_STATIC_LIBRARY)
         INTERFACE_LINK_LIBRARIES "${_foliated_static_deps}")
     # The archive's own copies of template code (Eigen's JacobiSVD, OMPL's and boost's inline functions) must
     # stay inside the application: exported from an executable, they would replace libompl's instantiations,
-    # built with other flags, and OMPL aborts in Constraint::project. The shim is compiled with hidden
-    # visibility for that; this keeps any other symbol of the archive out of the dynamic symbol table too.
-    if(NOT APPLE AND NOT WIN32)
-        set_property(TARGET Foliated::foliated_static PROPERTY INTERFACE_LINK_OPTIONS
-                     "LINKER:--exclude-libs,libfoliated.a")
-    endif()
+    # built with other flags, and OMPL aborts in Constraint::project. The archive needs no link option for
+    # that: every symbol of it but the C ABI is local (FoliatedStatic.cmake).
 endif()
 
 add_library(Foliated::foliated INTERFACE IMPORTED)

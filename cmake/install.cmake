@@ -37,7 +37,11 @@ file(GLOB _cxx_headers "${_root}/include/foliated/*.h" "${_root}/include/foliate
 
 file(INSTALL ${_c_headers} DESTINATION "${_prefix}/include")
 file(INSTALL ${_cxx_headers} DESTINATION "${_prefix}/include/foliated")
-file(INSTALL ${_libraries} DESTINATION "${_prefix}/lib")
+# The shared library as cargo wrote it (build.rs exports the C ABI only); the static one localized so that it
+# exports the C ABI only too (FoliatedStatic.cmake).
+file(INSTALL "${_lib_dir}/libfoliated.so" DESTINATION "${_prefix}/lib")
+include("${CMAKE_CURRENT_LIST_DIR}/FoliatedStatic.cmake")
+_foliated_localize_archive("${_lib_dir}/libfoliated.a" "${_prefix}/lib/libfoliated.a")
 file(INSTALL "${_root}/cmake/FoliatedConfig.cmake" "${_root}/cmake/FoliatedConfigVersion.cmake"
      DESTINATION "${_prefix}/lib/cmake/Foliated")
 message(STATUS "Installed foliated into ${_prefix}: find_package(Foliated) with CMAKE_PREFIX_PATH=${_prefix}")

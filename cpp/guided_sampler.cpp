@@ -3,6 +3,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <vector>
 
 #include "foliated/GuidedStateSampler.h"
 #include "foliated/src/ffi.rs.h"
@@ -26,6 +27,11 @@ public:
         if (r >= 0)
             return GuidedDraw{GuidedDraw::Kind::ChartPoint, static_cast<std::size_t>(r)};
         return GuidedDraw{GuidedDraw::Kind::Failed, 0};
+    }
+
+    void setCharts(const std::vector<std::uint8_t> &usable, double radius) override
+    {
+        sampler_.set_charts(rust::Slice<const std::uint8_t>(usable.data(), usable.size()), radius);
     }
 
 private:

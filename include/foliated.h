@@ -129,6 +129,18 @@ extern "C"
                                                    size_t co_parameters, const double *similarity,
                                                    size_t similarity_len, size_t *foliation);
 
+    /** Declares whether the manifolds of foliation `foliation` are thin: `thin` 1 (thin), 0 (not thin) or -1
+       (derived, the default: a loaded task's foliation is thin when it is constrained and every constrained
+       axis is an equality or a band of at most 0.05; a foliation added by foliated_problem_add_foliation
+       describes no constraint and is never thin). The Atlas variants (`repmap-atlas`,
+       `repmap-atlas-dynamic`) plan the motion tasks of a thin manifold on an atlas: foliated_motion_task_info's
+       `use_atlas` is 1 for them (ManifoldMotion then plans on an ompl::base::AtlasStateSpace). Declare a
+       foliation thin when its manifolds are equality constraints (or narrow bands) of low dimension, where an
+       atlas covers the manifold better than projection; the other planners ignore it. Any problem, before the
+       planner is created (a planner copies the problem).  Thread safety: no other call on the same handle at
+       the same time. */
+    foliated_status foliated_problem_set_thin(foliated_problem *problem, size_t foliation, int thin);
+
     /** Adds an intersection: configuration `q` (dof values) valid in manifolds `a` and `b` of different
      * foliations.  Thread safety: no other call on the same handle at the same time. */
     foliated_status foliated_problem_add_intersection(foliated_problem *problem, foliated_manifold a,

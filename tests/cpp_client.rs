@@ -4,7 +4,8 @@
 //! LeakSanitizer (and the C misuse program `capi_misuse.c` under UndefinedBehaviorSanitizer too),
 //! the installed package (`cmake -DPREFIX=... -P cmake/install.cmake`), and OMPL's benchmark
 //! database holding both `foliated bench`'s and `atlas_guided`'s experiments, and the examples'
-//! benchmark. Also the dynamic symbols of `libfoliated.so`: the C ABI and nothing else.
+//! benchmark. Also the symbols of `libfoliated.so` (dynamic) and of the package's `libfoliated.a`
+//! (global): the C ABI and nothing else.
 //!
 //! They link `target/release/libfoliated.{so,a}`, which `cargo test` does not build: run
 //! `cargo build --release --lib` first (`./run test` does). Work directories live under
@@ -362,6 +363,77 @@ fn dynamic_symbols(file: &Path) -> Vec<String> {
         .collect()
 }
 
+/// The global symbols an object or archive defines (`readelf --syms`: GLOBAL or WEAK, not UND),
+/// one name each. readelf rather than `nm`: the Rust objects carry embedded LLVM bitcode, which
+/// `nm` hands to an installed LLVM plugin that aborts on it.
+fn global_symbols(file: &Path) -> Vec<String> {
+    check(Command::new("readelf").args(["--syms", "--wide"]).arg(file))
+        .stdout
+        .lines()
+        .filter_map(|l| {
+            let f: Vec<&str> = l.split_whitespace().collect();
+            (f.len() >= 8 && (f[4] == "GLOBAL" || f[4] == "WEAK") && f[6] != "UND")
+                .then(|| f[7].to_owned())
+        })
+        .collect()
+}
+
+/// Panics unless `symbols` (of `what`) are the C ABI and nothing else.
+fn only_the_c_abi(symbols: &[String], what: &str) {
+    let c_abi = symbols
+        .iter()
+        .filter(|s| s.starts_with("foliated_"))
+        .count();
+    assert!(c_abi >= 50, "{what} defines {c_abi} foliated_* symbols");
+    let other: Vec<&String> = symbols
+        .iter()
+        .filter(|s| !s.starts_with("foliated_"))
+        .collect();
+    assert!(
+        other.is_empty(),
+        "{what} has {} global symbols outside the C ABI (foliated_*), e.g. {:?}",
+        other.len(),
+        &other[..other.len().min(20)]
+    );
+}
+
+#[test]
+fn static_library_exports_only_the_c_abi() {
+    require_libraries();
+    // The archive cargo writes: every symbol of the crate, its dependencies and std, the C++ shim's
+    // and cxx's helpers among them (what an application linking it could bind to).
+    let raw = global_symbols(&repo().join("target/release/libfoliated.a"));
+    let foreign = raw.iter().filter(|s| !s.starts_with("foliated_")).count();
+    assert!(
+        foreign > 1000 && raw.iter().any(|s| s.contains("cxxbridge1$")),
+        "cargo's libfoliated.a was expected to hold the crate's internals ({foreign} other globals)"
+    );
+    // The package's archive (cmake/FoliatedStatic.cmake, as FoliatedConfig.cmake and install.cmake
+    // make it): the C ABI alone.
+    let dir = fresh("localized");
+    let out = dir.join("libfoliated.a");
+    check(
+        Command::new("cmake")
+            .arg(format!(
+                "-DIN={}",
+                repo().join("target/release/libfoliated.a").display()
+            ))
+            .arg(format!("-DOUT={}", out.display()))
+            .arg("-P")
+            .arg(repo().join("cmake/FoliatedStatic.cmake")),
+    );
+    only_the_c_abi(&global_symbols(&out), "the localized libfoliated.a");
+    // The same C ABI as the shared library.
+    let mut a: Vec<String> = global_symbols(&out);
+    let mut so = dynamic_symbols(&repo().join("target/release/libfoliated.so"));
+    a.sort();
+    so.sort();
+    assert_eq!(
+        a, so,
+        "libfoliated.a and libfoliated.so export different C ABIs"
+    );
+}
+
 #[test]
 fn static_library_links_without_replacing_libompl_code() {
     require_libraries();
@@ -388,6 +460,19 @@ fn static_library_links_without_replacing_libompl_code() {
             .arg("-DFOLIATED_USE_STATIC=ON"),
     );
     build_target(&build, "static_projection");
+    // The package links its localized archive (in the build directory), with no extra link option.
+    let link = std::fs::read_to_string(build.join("CMakeFiles/static_projection.dir/link.txt"))
+        .unwrap_or_default();
+    let localized = build.join("foliated-static/libfoliated.a");
+    assert!(
+        link.contains(&localized.display().to_string()) && !link.contains("exclude-libs"),
+        "FOLIATED_USE_STATIC=ON should link {} and nothing else:\n{link}",
+        localized.display()
+    );
+    only_the_c_abi(
+        &global_symbols(&localized),
+        "the source-tree package's libfoliated.a",
+    );
     let exe = build.join("static_projection");
     let eigen: Vec<String> = dynamic_symbols(&exe)
         .into_iter()
@@ -510,6 +595,10 @@ fn installed_package_builds_and_runs() {
     assert!(
         link.contains(&prefix.join("lib/libfoliated.a").display().to_string()),
         "FOLIATED_USE_STATIC=ON should link the installed libfoliated.a:\n{link}"
+    );
+    only_the_c_abi(
+        &global_symbols(&prefix.join("lib/libfoliated.a")),
+        "the installed libfoliated.a",
     );
     check(&mut Command::new(build.join("atlas_guided")));
 }

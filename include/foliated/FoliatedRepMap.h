@@ -165,14 +165,18 @@ public:
     }
 
     /** \brief The state space of every constrained motion task: the variant's choice (default; see
-        ManifoldMotion::Space::Variant: a problem built in C++ gets a ProjectedStateSpace from every variant),
-        or Projected or Atlas for every task of every variant. */
+        ManifoldMotion::Space::Variant: the Atlas variants plan the manifolds of a foliation declared thin,
+        Problem::setThin, on an AtlasStateSpace, every other on a ProjectedStateSpace), or Projected or Atlas
+        for every task of every variant. */
     void setMotionSpace(ManifoldMotion::Space space) { motion_.setSpace(space); }
     ManifoldMotion::Space getMotionSpace() const { return motion_.getSpace(); }
 
     /** \brief Guided draws of every motion task since construction, by sampler call (sampleUniform,
         sampleUniformNear, sampleGaussian): the guidance reaches whichever of them the motion planner uses. */
     ManifoldMotion::GuidedSamples guidedSamples() const { return motion_.guidedSamples(); }
+
+    /** \brief Motion tasks planned on an AtlasStateSpace since construction. */
+    std::size_t atlasMotionTasks() const { return motion_.atlasTasks(); }
 
     void setMotionTime(double t)
     {

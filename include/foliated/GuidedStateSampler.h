@@ -18,6 +18,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
+#include <cstdint>
 #include <functional>
 #include <memory>
 #include <utility>
@@ -61,6 +62,16 @@ public:
     /** \brief Draws one raw sample: either \a n joint values into \a q, or a point of the \a k-dimensional
         tangent space of one chart into \a u. Must not throw. */
     virtual GuidedDraw draw(double *q, std::size_t n, double *u, std::size_t k) = 0;
+
+    /** \brief Which of the guidance's chart seeds became charts (\a usable, one entry per seed, 1 = usable),
+       and the radius of their tangent balls (0 when there are none: an unconstrained task). Called once per
+        motion task by ManifoldPlanning, before the first draw; the source must not draw a chart point from
+        an unusable chart. The default ignores it (a source without charts). */
+    virtual void setCharts(const std::vector<std::uint8_t> &usable, double radius)
+    {
+        (void)usable;
+        (void)radius;
+    }
 };
 
 /** \brief A local parameterisation of the constraint manifold at a configuration: x = origin + basis * u.

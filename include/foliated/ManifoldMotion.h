@@ -5,40 +5,29 @@
 #define FOLIATED_MANIFOLD_MOTION_
 
 #include <foliated.h>
-#include <ompl/base/ConstrainedSpaceInformation.h>
 #include <ompl/base/Constraint.h>
-#include <ompl/base/MotionValidator.h>
 #include <ompl/base/Planner.h>
 #include <ompl/base/PlannerTerminationCondition.h>
-#include <ompl/base/ProblemDefinition.h>
 #include <ompl/base/SpaceInformation.h>
 #include <ompl/base/StateValidityChecker.h>
-#include <ompl/base/goals/GoalStates.h>
 #include <ompl/base/spaces/RealVectorStateSpace.h>
-#include <ompl/base/spaces/constraint/AtlasStateSpace.h>
 #include <ompl/base/spaces/constraint/ConstrainedStateSpace.h>
-#include <ompl/base/spaces/constraint/ProjectedStateSpace.h>
-#include <ompl/geometric/PathGeometric.h>
-#include <ompl/geometric/planners/rrt/RRTConnect.h>
 #include <ompl/util/Exception.h>
 
 #include <Eigen/Core>
-#include <Eigen/LU>
-#include <Eigen/QR>
 #include <algorithm>
 #include <atomic>
-#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <exception>
 #include <functional>
-#include <limits>
 #include <memory>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include "foliated/GuidedStateSampler.h"
+#include "foliated/ManifoldPlanning.h"
 #include "foliated/foliated.hpp"
 
 namespace foliated
@@ -56,10 +45,15 @@ public:
         sampler_.reset(raw);
     }
 
-    /** \brief Tells the guidance which chart seeds became charts and their tangent balls' radius. */
-    void setCharts(const std::vector<std::uint8_t> &usable, double radius)
+    /** \brief Tells the guidance which chart seeds became charts and their tangent balls' radius
+        (foliated_sampler_set_charts; nothing to tell for a task without chart seeds, and no radius to give
+        when none became a chart). Throws foliated::Error when the call fails. */
+    void setCharts(const std::vector<std::uint8_t> &usable, double radius) override
     {
-        check(foliated_sampler_set_charts(sampler_.get(), usable.data(), usable.size(), radius));
+        if (usable.empty())
+            return;
+        const bool any = std::find(usable.begin(), usable.end(), 1) != usable.end();
+        check(foliated_sampler_set_charts(sampler_.get(), usable.data(), usable.size(), any ? radius : 1.0));
     }
 
     GuidedDraw draw(double *q, std::size_t n, double *u, std::size_t k) override
@@ -86,13 +80,14 @@ private:
 };
 
 /** \brief Reports every sample of a motion task with its status (paper Sec. V-A.3) into its
-    foliated_motion_result: a sample the checker rejects is an environment collision, a valid one off the
-    manifold (before projection) a constraint violation, a failed projection a projection failure.
+    foliated_motion_result, with the statuses of SampleRecorder: a sample the checker rejects is an
+    environment collision, a valid one off the manifold (before projection) a constraint violation, a failed
+    projection (or one that ends outside the bounds) a projection failure.
 
     Holds neither the space information nor the checker (no ownership cycle through the space's sampler
     allocator): both must outlive the recorder's use, i.e. the motion task. Usable by an application's own
     motion callback. */
-class TaskRecorder : public SampleObserver
+class TaskRecorder : public SampleRecorder
 {
 public:
     /** \brief Records into \a result; states of \a si (its ambient dimension \a n) are checked with
@@ -108,31 +103,23 @@ public:
     TaskRecorder(const TaskRecorder &) = delete;
     TaskRecorder &operator=(const TaskRecorder &) = delete;
 
-    void raw(const double *q, bool onManifold) override
-    {
-        const bool valid = isValid(q);
-        const int status = !valid
-                               ? FOLIATED_SAMPLE_ENV_COLLISION
-                               : (onManifold ? FOLIATED_SAMPLE_VALID : FOLIATED_SAMPLE_CONSTRAINT_VIOLATED);
-        foliated_motion_result_add_sample(r_, q, n_, FOLIATED_STAGE_BEFORE, status);
-    }
-
-    void projected(const double *q, bool converged) override
-    {
-        const int status = !converged ? FOLIATED_SAMPLE_PROJECTION_FAILED
-                                      : (isValid(q) ? FOLIATED_SAMPLE_VALID : FOLIATED_SAMPLE_ENV_COLLISION);
-        foliated_motion_result_add_sample(r_, q, n_, FOLIATED_STAGE_AFTER, status);
-    }
-
-private:
-    bool isValid(const double *q)
+    StateClass classify(const double *q) override
     {
         double *x = constrained_ ? state_->as<ompl::base::ConstrainedStateSpace::StateType>()->data()
                                  : state_->as<ompl::base::RealVectorStateSpace::StateType>()->values;
         std::copy(q, q + n_, x);
-        return checker_ != nullptr ? checker_->isValid(state_) : si_->isValid(state_);
+        if (!si_->satisfiesBounds(state_))
+            return StateClass::OutOfBounds;
+        const bool valid = checker_ != nullptr ? checker_->isValid(state_) : si_->isValid(state_);
+        return valid ? StateClass::Valid : StateClass::Invalid;
     }
 
+    void record(const double *q, int stage, int status) override
+    {
+        foliated_motion_result_add_sample(r_, q, n_, stage, status);
+    }
+
+private:
     foliated_motion_result *r_;
     const ompl::base::SpaceInformation *si_;
     const ompl::base::StateValidityChecker *checker_;
@@ -169,78 +156,6 @@ private:
 
 namespace detail
 {
-/** The application's checker, refusing every state once the search's termination condition holds: OMPL
-    1.5's RRT-Connect connect loop (`while (gsc == ADVANCED)`) never looks at the condition, and on a
-    constrained space it can advance for minutes; with every state invalid each extension is trapped and the
-    search returns within one extension. */
-class SearchGuard : public ompl::base::StateValidityChecker
-{
-public:
-    SearchGuard(const ompl::base::SpaceInformationPtr &si, ompl::base::StateValidityCheckerPtr inner)
-        : ompl::base::StateValidityChecker(si), inner_(std::move(inner))
-    {
-    }
-
-    bool isValid(const ompl::base::State *state) const override
-    {
-        if (stop_ != nullptr && (*stop_)())
-            return false;
-        return inner_->isValid(state);
-    }
-
-    /** During the search only: nullptr lifts the guard. */
-    void setSearch(const ompl::base::PlannerTerminationCondition *stop) { stop_ = stop; }
-    const ompl::base::StateValidityChecker *inner() const { return inner_.get(); }
-
-private:
-    ompl::base::StateValidityCheckerPtr inner_;
-    const ompl::base::PlannerTerminationCondition *stop_{nullptr};
-};
-
-/** The constrained motion validator, refusing during the search a motion of zero length (an extension the
-    projection could not move counts as trapped, instead of adding the same state forever) and every motion
-    once the termination condition holds. */
-class GuardedMotionValidator : public ompl::base::MotionValidator
-{
-public:
-    explicit GuardedMotionValidator(const ompl::base::SpaceInformationPtr &si)
-        : ompl::base::MotionValidator(si),
-          inner_(std::make_shared<ompl::base::ConstrainedMotionValidator>(si))
-    {
-    }
-
-    bool checkMotion(const ompl::base::State *s1, const ompl::base::State *s2) const override
-    {
-        if (refuse(s1, s2))
-            return false;
-        return inner_->checkMotion(s1, s2);
-    }
-
-    bool checkMotion(const ompl::base::State *s1, const ompl::base::State *s2,
-                     std::pair<ompl::base::State *, double> &last) const override
-    {
-        if (refuse(s1, s2))
-        {
-            if (last.first != nullptr)
-                si_->copyState(last.first, s1);
-            last.second = 0.0;
-            return false;
-        }
-        return inner_->checkMotion(s1, s2, last);
-    }
-
-    void setSearch(const ompl::base::PlannerTerminationCondition *stop) { stop_ = stop; }
-
-private:
-    bool refuse(const ompl::base::State *s1, const ompl::base::State *s2) const
-    {
-        return stop_ != nullptr && ((*stop_)() || si_->distance(s1, s2) <= 0.0);
-    }
-
-    std::shared_ptr<ompl::base::ConstrainedMotionValidator> inner_;
-    const ompl::base::PlannerTerminationCondition *stop_{nullptr};
-};
-
 inline std::string manifoldName(const foliated_manifold &m)
 {
     return "<" + std::to_string(m.foliation) + ", " + std::to_string(m.co_parameter) + ">";
@@ -251,14 +166,16 @@ inline std::string manifoldName(const foliated_manifold &m)
     validity checkers: the C++ side of foliated_planner_solve_with, shared by FoliatedPlanner and
     FoliatedRepMap.
 
-    Each task is planned in a ProjectedStateSpace, or an AtlasStateSpace when the task planner asks for an
-    atlas (setSpace() overrides the choice), over the joint bounds; or in the joint space itself for a
-    manifold declared free. The motion planner is RRT-Connect unless setPlannerAllocator() gives another OMPL
-    planner (KPIECE1, BiTRRT, PRM, ...). It samples through GuidedStateSampler from the task's guidance
-    (TaskGuidance), whichever of sampleUniform, sampleUniformNear and sampleGaussian it calls, and through a
-    GuidedValidStateSampler when it asks for valid samples; every sample is reported with its status
-    (TaskRecorder). Paths are interpolated and every state re-checked (validity and constraint) before they
-    are reported.
+    Each task is planned by ManifoldPlanning (ManifoldPlanning.h), the one implementation of one-manifold
+    planning that the `foliated` binary uses too: on a ProjectedStateSpace, or an AtlasStateSpace when the
+   task planner asks for an atlas (setSpace() overrides the choice), over the joint bounds; or in the joint
+   space itself for a manifold declared free. The motion planner is RRT-Connect unless setPlannerAllocator()
+   gives another OMPL planner (KPIECE1, BiTRRT, PRM, ...). It samples through GuidedStateSampler from the
+   task's guidance (TaskGuidance), whichever of sampleUniform, sampleUniformNear and sampleGaussian it calls,
+   and through a GuidedValidStateSampler when it asks for valid samples; every sample is reported with its
+   status (TaskRecorder). The endpoints are checked first; the search is guarded by the task's time limit and
+   the termination condition; the path is shortcut, densified and re-checked (validity and constraint) on the
+    grid of ManifoldPlanningSettings::checkStep before it is reported (settings() holds these tunables).
 
     Misuse (a constraint of the wrong ambient dimension, a missing factory result, bounds of the wrong length)
     throws ompl::Exception out of solve(); a failed search is a failed motion task, not an error. */
@@ -275,10 +192,11 @@ public:
     enum class Space
     {
         /** \brief The task planner's choice per task (default). The `repmap-atlas*` variants ask for an
-            AtlasStateSpace in a manifold whose constraint the problem describes as thin (every constrained
-            axis an equality or a band of at most 0.05; the shipped tasks); a problem built through the C ABI
-            describes no constraint, so its tasks get a ProjectedStateSpace; the other variants always ask for
-            one. */
+            AtlasStateSpace in a thin manifold: one whose constraint the problem describes as thin (every
+            constrained axis an equality or a band of at most 0.05; the shipped tasks), or one of a foliation
+            declared thin (Problem::setThin, foliated_problem_set_thin). A problem built through the C ABI
+            describes no constraint, so without a declaration its tasks get a ProjectedStateSpace; the other
+            variants always ask for one. */
         Variant,
         /** \brief A ProjectedStateSpace for every task. */
         Projected,
@@ -342,6 +260,9 @@ public:
 
     /** \brief Motion tasks planned so far. */
     std::size_t motionTasks() const { return tasks_; }
+
+    /** \brief Motion tasks planned on an AtlasStateSpace so far. */
+    std::size_t atlasTasks() const { return atlasTasks_; }
 
     /** \brief Guided draws of every motion task planned so far. */
     GuidedSamples guidedSamples() const { return {uniform_.load(), near_.load(), gaussian_.load()}; }
@@ -409,220 +330,58 @@ public:
                                       std::to_string(n - 1));
         }
 
-        auto ambient = std::make_shared<ob::RealVectorStateSpace>(static_cast<unsigned int>(n));
-        ob::RealVectorBounds bounds(static_cast<unsigned int>(n));
-        bounds.low = lower_;
-        bounds.high = upper_;
-        ambient->setBounds(bounds);
-
-        ob::StateSpacePtr space;
-        ob::SpaceInformationPtr si;
-        SamplerAllocatorHook *hook = nullptr;
-        ob::AtlasStateSpace *atlas = nullptr;
-        if (constraint)
-        {
-            if (space_ == Space::Atlas || (space_ == Space::Variant && info.use_atlas != 0))
-            {
-                auto s = std::make_shared<WithStateSampler<ob::AtlasStateSpace>>(ambient, constraint);
-                atlas = s.get();
-                hook = s.get();
-                space = s;
-            }
-            else
-            {
-                auto s = std::make_shared<WithStateSampler<ob::ProjectedStateSpace>>(ambient, constraint);
-                hook = s.get();
-                space = s;
-            }
-            si = std::make_shared<ob::ConstrainedSpaceInformation>(space);
-        }
-        else
-        {
-            auto s =
-                std::make_shared<WithStateSampler<ob::RealVectorStateSpace>>(static_cast<unsigned int>(n));
-            s->setBounds(bounds);
-            hook = s.get();
-            space = s;
-            si = std::make_shared<ob::SpaceInformation>(space);
-        }
+        ManifoldPlanningSettings settings = settings_;
+        settings.space = (space_ == Space::Atlas || (space_ == Space::Variant && info.use_atlas != 0))
+                             ? ManifoldPlanningSettings::Space::Atlas
+                             : ManifoldPlanningSettings::Space::Projected;
+        settings.timeLimit = info.time_limit;
+        settings.seed = info.seed;
+        settings.range = range_;
+        settings.chartRadius = rho_;
+        settings.planner = allocator_;
+        if (constraint && settings.space == ManifoldPlanningSettings::Space::Atlas)
+            ++atlasTasks_;
+        ManifoldPlanning planning(lower_, upper_, constraint, std::move(settings));
+        const ob::SpaceInformationPtr &si = planning.getSpaceInformation();
         ob::StateValidityCheckerPtr inner = validity_(si, info.manifold);
         if (!inner)
             throw ompl::Exception("foliated: the validity factory returned nullptr for manifold " +
                                   detail::manifoldName(info.manifold));
-        auto guard = std::make_shared<detail::SearchGuard>(si, inner);
-        si->setStateValidityChecker(guard);
-        std::shared_ptr<detail::GuardedMotionValidator> motion_validator;
-        if (constraint)
-        {
-            motion_validator = std::make_shared<detail::GuardedMotionValidator>(si);
-            si->setMotionValidator(motion_validator);
-        }
-        si->setup();
+        planning.setValidityChecker(inner);
 
-        const auto values = [constrained = constraint != nullptr](ob::State *s) -> double *
+        std::vector<Eigen::VectorXd> origins(info.charts, Eigen::VectorXd(N));
+        for (std::size_t c = 0; c < info.charts; ++c)
         {
-            return constrained ? s->as<ob::ConstrainedStateSpace::StateType>()->data()
-                               : s->as<ob::RealVectorStateSpace::StateType>()->values;
-        };
-        const auto make_state = [&](const Eigen::VectorXd &q)
-        {
-            auto st = std::make_unique<ob::ScopedState<>>(space);
-            std::copy(q.data(), q.data() + n, values(st->get()));
-            return st;
-        };
-
-        // Charts at the guidance's chart seeds: the origin projected, the tangent space the Jacobian's kernel
-        // (or the atlas chart anchored there).
-        auto source = std::make_shared<TaskGuidance>(task);
-        std::vector<TangentChart> charts;
-        std::vector<std::uint8_t> usable(info.charts, 0);
-        if (constraint)
-        {
-            if (atlas != nullptr)
-            {
-                // The endpoints anchor the atlas, as OMPL's constrained demos do.
-                try
-                {
-                    atlas->anchorChart(make_state(start)->get());
-                    for (const auto &g : goals) atlas->anchorChart(make_state(g)->get());
-                }
-                catch (const ompl::Exception &e)
-                {
-                    foliated_motion_result_set_failure(
-                        result, (std::string("atlas chart at an endpoint: ") + e.what()).c_str());
-                    return FOLIATED_OK;
-                }
-            }
-            const auto k = static_cast<Eigen::Index>(n - constraint->getCoDimension());
-            for (std::size_t c = 0; c < info.charts; ++c)
-            {
-                Eigen::VectorXd origin(N);
-                double weight = 0.0;
-                check(foliated_motion_task_chart(task, c, origin.data(), n, &weight));
-                TangentChart chart;
-                chart.origin = Eigen::VectorXd::Constant(N, std::numeric_limits<double>::quiet_NaN());
-                chart.basis = Eigen::MatrixXd::Zero(N, k);
-                if (constraint->project(origin))
-                {
-                    Eigen::MatrixXd jac(constraint->getCoDimension(), N);
-                    constraint->jacobian(origin, jac);
-                    Eigen::FullPivLU<Eigen::MatrixXd> lu(jac);
-                    const Eigen::MatrixXd kernel = lu.kernel();
-                    if (kernel.cols() == k)
-                    {
-                        Eigen::HouseholderQR<Eigen::MatrixXd> qr(kernel);
-                        chart.basis = qr.householderQ() * Eigen::MatrixXd::Identity(N, k);
-                        chart.origin = origin;
-                        if (atlas != nullptr)
-                            chart.origin = anchor(atlas, make_state(origin)->get(), chart, n, k);
-                        usable[c] = chart.origin.allFinite() ? 1 : 0;
-                    }
-                }
-                charts.push_back(std::move(chart));
-            }
+            double weight = 0.0;
+            check(foliated_motion_task_chart(task, c, origins[c].data(), n, &weight));
         }
-        if (info.charts > 0)
-            source->setCharts(usable, atlas != nullptr ? atlas->getRho_s() : rho_);
-        auto recorder = std::make_shared<TaskRecorder>(result, si.get(), n, guard->inner());
-        auto samplers = std::make_shared<std::vector<std::shared_ptr<GuidedStateSampler>>>();
-        hook->setSamplerAllocator(
-            [source, charts, recorder, samplers](const ob::StateSpace *s)
-            {
-                auto sampler = std::make_shared<GuidedStateSampler>(s, source, charts, recorder);
-                samplers->push_back(sampler);
-                return sampler;
-            });
-        si->setValidStateSamplerAllocator([](const ob::SpaceInformation *s)
-                                          { return std::make_shared<GuidedValidStateSampler>(s); });
-        // Whatever happens below, the space forgets the allocator (and with it the recorder) on the way out,
-        // and the draws of its samplers are counted.
-        struct Unhook
+        auto recorder = std::make_shared<TaskRecorder>(result, si.get(), n, inner.get());
+        const ManifoldPlanningResult r =
+            planning.solve(start, goals, std::make_shared<TaskGuidance>(task), origins, recorder, &stop);
+        uniform_ += planning.uniformDraws();
+        near_ += planning.nearDraws();
+        gaussian_ += planning.gaussianDraws();
+        switch (r.status)
         {
-            SamplerAllocatorHook *hook;
-            const std::vector<std::shared_ptr<GuidedStateSampler>> &samplers;
-            ManifoldMotion &self;
-            ~Unhook()
-            {
-                for (const auto &s : samplers)
-                {
-                    self.uniform_ += s->getSampleCount();
-                    self.near_ += s->getNearSampleCount();
-                    self.gaussian_ += s->getGaussianSampleCount();
-                }
-                hook->setSamplerAllocator({});
-            }
-        } unhook{hook, *samplers, *this};
-
-        auto pdef = std::make_shared<ob::ProblemDefinition>(si);
-        pdef->addStartState(*make_state(start));
-        auto goal_states = std::make_shared<ob::GoalStates>(si);
-        for (const Eigen::VectorXd &g : goals) goal_states->addState(*make_state(g));
-        pdef->setGoal(goal_states);
-        ob::PlannerPtr planner;
-        if (allocator_)
-            planner = allocator_(si);
-        else
-        {
-            auto rrt = std::make_shared<ompl::geometric::RRTConnect>(si);
-            if (range_ > 0.0)
-                rrt->setRange(range_);
-            planner = rrt;
-        }
-        if (!planner)
-            throw ompl::Exception("foliated: the motion planner allocator returned nullptr");
-        planner->setProblemDefinition(pdef);
-        planner->setup();
-
-        const ob::PlannerTerminationCondition search =
-            ob::plannerOrTerminationCondition(stop, ob::timedPlannerTerminationCondition(info.time_limit));
-        guard->setSearch(&search);
-        if (motion_validator)
-            motion_validator->setSearch(&search);
-        const ob::PlannerStatus status = planner->solve(search);
-        guard->setSearch(nullptr);
-        if (motion_validator)
-            motion_validator->setSearch(nullptr);
-        if (stop())
-            return FOLIATED_STOPPED;
-        if (status != ob::PlannerStatus::EXACT_SOLUTION)
-        {
-            if (status != ob::PlannerStatus::TIMEOUT && status != ob::PlannerStatus::APPROXIMATE_SOLUTION)
-                foliated_motion_result_set_failure(result, status.asString().c_str());
-            return FOLIATED_OK;  // no path: a timeout
-        }
-        ompl::geometric::PathGeometric path(*pdef->getSolutionPath()->as<ompl::geometric::PathGeometric>());
-        // The goal reached: the nearest of the task's goals to the path's last state.
-        const Eigen::Map<const Eigen::VectorXd> end(values(path.getState(path.getStateCount() - 1)), N);
-        std::size_t reached = 0;
-        for (std::size_t g = 1; g < goals.size(); ++g)
-            if ((goals[g] - end).squaredNorm() < (goals[reached] - end).squaredNorm())
-                reached = g;
-        const Eigen::VectorXd &goal = goals[reached];
-        path.interpolate();
-        std::vector<double> flat;
-        flat.reserve(path.getStateCount() * n);
-        for (std::size_t i = 0; i < path.getStateCount(); ++i)
-        {
-            const double *x = values(path.getState(i));
-            if (!inner->isValid(path.getState(i)))
-            {
-                foliated_motion_result_set_failure(result, "an interpolated state of the path is invalid");
+            case ManifoldPlanningResult::Status::Stopped:
+                return FOLIATED_STOPPED;
+            case ManifoldPlanningResult::Status::Solved:
+                check(
+                    foliated_motion_result_set_path(result, r.path.data(), r.path.size() / n, r.path.size()));
                 return FOLIATED_OK;
-            }
-            if (constraint && !constraint->isSatisfied(Eigen::Map<const Eigen::VectorXd>(x, N)))
-            {
-                foliated_motion_result_set_failure(result,
-                                                   "an interpolated state of the path is off the manifold");
+            case ManifoldPlanningResult::Status::Timeout:
+                return FOLIATED_OK;  // no path: a timeout
+            default:
+                foliated_motion_result_set_failure(result, r.message.c_str());
                 return FOLIATED_OK;
-            }
-            flat.insert(flat.end(), x, x + n);
         }
-        // The path runs from the start state to the goal state; write them exactly.
-        std::copy(start.data(), start.data() + n, flat.begin());
-        std::copy(goal.data(), goal.data() + n, flat.end() - static_cast<std::ptrdiff_t>(n));
-        check(foliated_motion_result_set_path(result, flat.data(), flat.size() / n, flat.size()));
-        return FOLIATED_OK;
     }
+
+    /** \brief The tunables of every motion task besides those set above (space, time limit, seed, range,
+        chart radius and planner come from the task and this object): the geodesic step, the waypoint and
+        re-check steps, shortcutting, the atlas's parameters, messages. */
+    ManifoldPlanningSettings &settings() { return settings_; }
+    const ManifoldPlanningSettings &settings() const { return settings_; }
 
 private:
     static foliated_status callback(void *self, const foliated_motion_task *task,
@@ -648,36 +407,6 @@ private:
         return allFree_ || std::find(free_.begin(), free_.end(), m) != free_.end();
     }
 
-    /** Anchors an atlas chart at \a s; its origin (NaN when it cannot be made), with \a chart's basis and
-        atlas set so that phi here agrees with the chart's psi. */
-    static Eigen::VectorXd anchor(ompl::base::AtlasStateSpace *atlas, const ompl::base::State *s,
-                                  TangentChart &chart, std::size_t n, Eigen::Index k)
-    {
-        const auto N = static_cast<Eigen::Index>(n);
-        Eigen::VectorXd x = Eigen::VectorXd::Constant(N, std::numeric_limits<double>::quiet_NaN());
-        try
-        {
-            chart.atlas = atlas->anchorChart(s);
-        }
-        catch (const ompl::Exception &)
-        {
-            chart.atlas = nullptr;
-        }
-        if (chart.atlas == nullptr)
-            return x;
-        Eigen::VectorXd u = Eigen::VectorXd::Zero(k);
-        Eigen::VectorXd col(N);
-        chart.atlas->phi(u, x);
-        for (Eigen::Index c = 0; c < k; ++c)
-        {
-            u.setZero();
-            u[c] = 1.0;
-            chart.atlas->phi(u, col);
-            chart.basis.col(c) = col - x;
-        }
-        return x;
-    }
-
     ConstraintFactory constraints_;
     ValidityFactory validity_;
     std::vector<double> lower_, upper_;
@@ -687,7 +416,9 @@ private:
     double range_{0.0};
     double rho_{0.4};
     Space space_{Space::Variant};
+    ManifoldPlanningSettings settings_;
     std::atomic<std::size_t> tasks_{0};
+    std::atomic<std::size_t> atlasTasks_{0};
     std::atomic<std::size_t> uniform_{0}, near_{0}, gaussian_{0};
     const ompl::base::PlannerTerminationCondition *stop_{nullptr};
     std::exception_ptr error_;

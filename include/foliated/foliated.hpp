@@ -89,6 +89,13 @@ public:
         return id;
     }
 
+    /** \brief Declares the manifolds of foliation \a foliation thin (or not): the Atlas variants then plan
+        their motion tasks on an AtlasStateSpace (foliated_problem_set_thin). */
+    void setThin(std::size_t foliation, bool thin = true)
+    {
+        check(foliated_problem_set_thin(handle_.get(), foliation, thin ? 1 : 0));
+    }
+
     /** \brief Adds an intersection of manifolds \a a and \a b at \a q. */
     void addIntersection(foliated_manifold a, foliated_manifold b, const std::vector<double> &q)
     {

@@ -308,6 +308,37 @@ pub unsafe extern "C" fn foliated_problem_add_foliation(
     })
 }
 
+/// `foliated_problem_set_thin`.
+#[no_mangle]
+pub unsafe extern "C" fn foliated_problem_set_thin(
+    problem: *mut foliated_problem,
+    foliation: usize,
+    thin: i32,
+) -> i32 {
+    call("foliated_problem_set_thin", || -> Done {
+        // SAFETY: pointers as the header documents.
+        let p = unsafe { handle_mut(problem, "problem")? };
+        let declared = match thin {
+            0 => Some(false),
+            1 => Some(true),
+            -1 => None,
+            _ => {
+                return Err(Fail::invalid(format!(
+                    "`thin` is {thin}, expected 1 (thin), 0 (not thin) or -1 (derived)"
+                )))
+            }
+        };
+        let count = p.problem.foliations.len();
+        let f = p.problem.foliations.get_mut(foliation).ok_or_else(|| {
+            Fail::invalid(format!(
+                "`foliation` is {foliation}, but the problem has {count} foliation(s)"
+            ))
+        })?;
+        f.thin = declared;
+        Ok(())
+    })
+}
+
 /// `foliated_problem_add_intersection`.
 #[no_mangle]
 pub unsafe extern "C" fn foliated_problem_add_intersection(

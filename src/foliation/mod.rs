@@ -60,6 +60,12 @@ pub struct Foliation {
     /// object collides, a grasp the gripper cannot make), by index, ascending. They keep their
     /// place, so every index is the task file's, but no intersection or start/goal uses them.
     pub dropped: Vec<Dropped>,
+    /// Whether the manifolds of this foliation are thin, as declared by the application
+    /// (`foliated_problem_set_thin`); `None` derives it from [`Foliation::tolerance`] (constrained,
+    /// every constrained axis an equality or a narrow band). The Atlas variants of FoliatedRepMap
+    /// plan a thin manifold on an atlas. A custom (C ABI) foliation describes no constraint, so
+    /// only a declaration makes it thin.
+    pub thin: Option<bool>,
 }
 
 /// A co-parameter generation could not use ([`Foliation::dropped`]).

@@ -459,6 +459,9 @@ struct FoliationFile {
     /// [`Foliation::dropped`].
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     dropped: Vec<super::Dropped>,
+    /// Declared thinness ([`Foliation::thin`]); absent when derived.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    thin: Option<bool>,
 }
 
 impl Foliation {
@@ -484,6 +487,7 @@ impl Foliation {
             tolerance,
             similarity,
             dropped: Vec::new(),
+            thin: None,
         }
     }
 }
@@ -499,6 +503,7 @@ impl Foliation {
             tolerance: None,
             similarity,
             dropped: Vec::new(),
+            thin: None,
         }
     }
 }
@@ -517,6 +522,7 @@ mod foliations_serde {
                 tolerance: f.tolerance.clone(),
                 similarity: (f.kind == FoliationKind::Custom).then(|| f.similarity.to_matrix()),
                 dropped: f.dropped.clone(),
+                thin: f.thin,
             })
             .collect();
         files.serialize(s)
@@ -538,16 +544,23 @@ mod foliations_serde {
         }
         files
             .into_iter()
-            .map(|f| match (f.kind, f.similarity) {
-                (FoliationKind::Custom, Some(m)) => {
-                    Similarity::from_matrix(f.co_parameters.len(), &m)
-                        .map(|s| Foliation::custom(f.name, s))
-                        .map_err(serde::de::Error::custom)
+            .map(|f| {
+                let thin = f.thin;
+                match (f.kind, f.similarity) {
+                    (FoliationKind::Custom, Some(m)) => {
+                        Similarity::from_matrix(f.co_parameters.len(), &m)
+                            .map(|s| Foliation::custom(f.name, s))
+                            .map_err(serde::de::Error::custom)
+                    }
+                    _ => Ok(Foliation {
+                        dropped: f.dropped,
+                        ..Foliation::new(f.name, f.kind, f.co_parameters, f.tolerance)
+                    }),
                 }
-                _ => Ok(Foliation {
-                    dropped: f.dropped,
-                    ..Foliation::new(f.name, f.kind, f.co_parameters, f.tolerance)
-                }),
+                .map(|mut foliation| {
+                    foliation.thin = thin;
+                    foliation
+                })
             })
             .collect()
     }

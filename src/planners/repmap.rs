@@ -22,6 +22,11 @@ pub const ATLAS_MAX_BAND: f64 = 0.05;
 /// atlas cannot move across the band; those manifolds are planned with projection.
 fn thin(problem: &Problem, m: crate::foliation::ManifoldId) -> bool {
     use crate::motion::AxisKind;
+    // Declared by the application (C ABI: foliated_problem_set_thin), whose constraints the
+    // problem does not describe.
+    if let Some(declared) = problem.foliation(m.foliation).thin {
+        return declared;
+    }
     problem.constraint(m).is_some_and(|c| {
         let axes = c.axes();
         axes.iter().any(|a| *a != AxisKind::Free)

@@ -110,6 +110,12 @@ static foliated_problem *problems(void)
     OK(foliated_problem_add_foliation(p, "a", 1, NULL, 0, &f));
     TRUE(f == 0);
     OK(foliated_problem_add_foliation(p, "b", 1, NULL, 0, NULL));
+    REJECTS(foliated_problem_set_thin(NULL, 0, 1), FOLIATED_ERROR_NULL, "problem");
+    REJECTS(foliated_problem_set_thin(p, 2, 1), FOLIATED_ERROR_INVALID, "2 foliation");
+    REJECTS(foliated_problem_set_thin(p, SIZE_MAX, 0), FOLIATED_ERROR_INVALID, "foliation");
+    REJECTS(foliated_problem_set_thin(p, 0, 2), FOLIATED_ERROR_INVALID, "thin");
+    OK(foliated_problem_set_thin(p, 0, 1));
+    OK(foliated_problem_set_thin(p, 0, -1));
 
     const double origin[2] = {0.0, 0.0};
     const double outside[2] = {0.0, 1.5};

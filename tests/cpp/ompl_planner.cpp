@@ -11,7 +11,9 @@
 //      and RSS grows by less than 5 MB over 1,000 FoliatedRepMap solves after 100 to warm up;
 //   5. another motion planner (KPIECE1) through setMotionPlannerAllocator, guided through sampleUniformNear
 //      (the only sampling call KPIECE1 makes);
-//   6. ompl::tools::Benchmark::addPlanner with two variants, writing the log named by argv[1] (if any) that
+//   6. the Atlas variants plan on an AtlasStateSpace in the foliations declared thin (Problem::setThin), and
+//      only there;
+//   7. ompl::tools::Benchmark::addPlanner with two variants, writing the log named by argv[1] (if any) that
 //      ompl_benchmark_statistics reads (tests/cpp_client.rs loads it).
 //
 // Exits non-zero on a failed check.
@@ -329,6 +331,47 @@ void another_motion_planner(const Spheres &p)
     }
 }
 
+// A problem built in C++ describes no constraint: the Atlas variants plan on an atlas only in the foliations
+// the application declares thin (Problem::setThin), and only those variants do.
+void thin_foliations_are_planned_on_an_atlas(const Spheres &plain)
+{
+    Spheres thin = make_spheres();
+    thin.problem.setThin(0);
+    thin.problem.setThin(1);
+    struct Case
+    {
+        const Spheres *problem;
+        std::string variant;
+        bool atlas;
+    };
+    for (const Case &c : {Case{&thin, "repmap-atlas", true}, Case{&thin, "repmap-atlas-dynamic", true},
+                          Case{&thin, "repmap", false}, Case{&plain, "repmap-atlas", false}})
+    {
+        auto ss = simple_setup();
+        auto planner = make_planner(ss, *c.problem, c.variant);
+        ss->setPlanner(planner);
+        const ob::PlannerStatus status = ss->solve(20.0);
+        const std::size_t tasks =
+            std::stoul(planner->getPlannerProgressProperties().at("motion tasks INTEGER")());
+        const std::string name =
+            c.variant + (c.problem == &thin ? " (foliations declared thin)" : " (nothing declared)");
+        std::printf("%s: %s, %zu motion task(s), %zu on an atlas\n", name.c_str(), status.asString().c_str(),
+                    tasks, planner->atlasMotionTasks());
+        expect(status == ob::PlannerStatus::EXACT_SOLUTION, name + ": no exact solution");
+        expect(tasks > 0, name + ": no motion task");
+        // Every manifold of the problem is constrained, so every task of a thin problem is on an atlas.
+        expect(planner->atlasMotionTasks() == (c.atlas ? tasks : 0),
+               name + ": " + std::to_string(planner->atlasMotionTasks()) + " of " + std::to_string(tasks) +
+                   " motion tasks on an atlas, expected " + (c.atlas ? "all" : "none"));
+        if (status == ob::PlannerStatus::EXACT_SOLUTION)
+        {
+            std::vector<foliated::Segment> segments;
+            for (const auto &s : planner->segments()) segments.push_back({s.manifold, s.waypoints});
+            check_segments(segments, c.problem->intersections, name);
+        }
+    }
+}
+
 void benchmark(const Spheres &p, const char *log)
 {
     auto ss = simple_setup();
@@ -370,6 +413,7 @@ int main(int argc, char **argv)
             no_growth_over_many_solves(p);
             bounded_memory_over_1000_solves(p);
             another_motion_planner(p);
+            thin_foliations_are_planned_on_an_atlas(p);
             benchmark(p, argc > 1 ? argv[1] : nullptr);
         });
 }
