@@ -15,28 +15,10 @@ use foliated::motion::{
     DEFAULT_MAX_ITERATIONS, DEFAULT_TOLERANCE,
 };
 use foliated::world::{Robot, Validity, World};
-use nalgebra::{DMatrix, Isometry3, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 
 fn world(name: &str) -> World {
     World::new(&Robot::resolve(name, None).unwrap()).unwrap()
-}
-
-/// The angle between the z axes of two poses, read from their rotation matrices
-/// (atan2(|a × b|, a · b), accurate near 0).
-fn tilt_between(reference: &Isometry3<f64>, object: &Isometry3<f64>) -> f64 {
-    let a = reference
-        .rotation
-        .to_rotation_matrix()
-        .matrix()
-        .column(2)
-        .into_owned();
-    let b = object
-        .rotation
-        .to_rotation_matrix()
-        .matrix()
-        .column(2)
-        .into_owned();
-    a.cross(&b).norm().atan2(a.dot(&b))
 }
 
 /// A cone about a tilted, turned reference, held with an offset grasp.
@@ -97,7 +79,7 @@ fn the_cone_bounds_the_tilt_exactly_at_every_yaw() {
                         * UnitQuaternion::from_axis_angle(&axis, theta)
                         * UnitQuaternion::from_euler_angles(0.0, 0.0, yaw);
                     let object = Isometry3::from_parts(Translation3::new(0.9, -0.4, 1.2), rot);
-                    let tilt = tilt_between(&reference, &object);
+                    let tilt = common::tilt_between(&reference, &object);
                     assert!(
                         (tilt - theta).abs() < 1e-9,
                         "the premise: {tilt} vs {theta}"
@@ -196,23 +178,6 @@ fn the_spec_json_takes_the_cone_and_refuses_mixed_or_bad_ones() {
     }
 }
 
-fn finite_difference(w: &World, c: &ConstraintSpec, q: &[f64], h: f64) -> DMatrix<f64> {
-    let rows = c.codimension(q.len());
-    let mut j = DMatrix::zeros(rows, q.len());
-    for k in 0..q.len() {
-        let mut qp = q.to_vec();
-        let mut qm = q.to_vec();
-        qp[k] += h;
-        qm[k] -= h;
-        let (fp, _) = c.evaluate(w, &qp).unwrap();
-        let (fm, _) = c.evaluate(w, &qm).unwrap();
-        for r in 0..rows {
-            j[(r, k)] = (fp[r] - fm[r]) / (2.0 * h);
-        }
-    }
-    j
-}
-
 #[test]
 fn cone_rows_have_the_analytic_jacobian_and_the_rust_values() {
     // Tilt and yaw as equality rows (F = theta, F = psi): smooth away from theta = 0, theta = pi
@@ -228,7 +193,7 @@ fn cone_rows_have_the_analytic_jacobian_and_the_rust_values() {
             let pose = c.object_pose(&mut w, &q).unwrap();
             let [tilt, yaw] = c.tolerance().cone_errors(&pose);
             let reference = c.reference.to_isometry();
-            assert!((tilt - tilt_between(&reference, &pose)).abs() < 1e-9);
+            assert!((tilt - common::tilt_between(&reference, &pose)).abs() < 1e-9);
             // F from C++ equals the Rust model's rows.
             let (f, j) = c.evaluate(&w, &q).unwrap();
             let r = c.row_values(&pose);
@@ -239,7 +204,7 @@ fn cone_rows_have_the_analytic_jacobian_and_the_rust_values() {
                 continue;
             }
             tried += 1;
-            let fd = finite_difference(&w, &c, &q, 1e-6);
+            let fd = common::constraint_jacobian_fd(&w, &c, &q, 1e-6);
             worst = worst.max((j - fd).amax());
         }
         assert!(tried > 20, "{name}: {tried} configurations tried");
@@ -265,7 +230,7 @@ fn projection_lands_inside_the_cone() {
                 continue;
             }
             converged += 1;
-            let tilt = tilt_between(&reference, &c.object_pose(&mut w, &q).unwrap());
+            let tilt = common::tilt_between(&reference, &c.object_pose(&mut w, &q).unwrap());
             assert!(tilt <= t + DEFAULT_TOLERANCE, "{name}: tilt {tilt} > {t}");
         }
         assert!(converged > 50, "{name}: {converged} of 100 converged");
@@ -284,11 +249,17 @@ fn worst_tilt(w: &mut World, c: &ConstraintSpec, path: &[Vec<f64>], sub: usize) 
                 .zip(&seg[1])
                 .map(|(a, b)| a + s * (b - a))
                 .collect();
-            worst = worst.max(tilt_between(&reference, &c.object_pose(w, &q).unwrap()));
+            worst = worst.max(common::tilt_between(
+                &reference,
+                &c.object_pose(w, &q).unwrap(),
+            ));
         }
     }
     let last = path.last().unwrap();
-    worst.max(tilt_between(&reference, &c.object_pose(w, last).unwrap()))
+    worst.max(common::tilt_between(
+        &reference,
+        &c.object_pose(w, last).unwrap(),
+    ))
 }
 
 #[test]

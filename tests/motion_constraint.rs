@@ -11,7 +11,7 @@ use foliated::motion::{
     AxisKind, ConstraintSpec, Frame, DEFAULT_MAX_ITERATIONS, DEFAULT_TOLERANCE,
 };
 use foliated::world::{Robot, World};
-use nalgebra::{DMatrix, Isometry3, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 
 fn world(name: &str) -> World {
     World::new(&Robot::resolve(name, None).unwrap()).unwrap()
@@ -38,23 +38,6 @@ fn spec(position: [Option<f64>; 3], orientation: [Option<f64>; 3]) -> Constraint
     }
 }
 
-fn finite_difference(w: &World, c: &ConstraintSpec, q: &[f64], h: f64) -> DMatrix<f64> {
-    let rows = c.rows();
-    let mut j = DMatrix::zeros(rows, q.len());
-    for k in 0..q.len() {
-        let mut qp = q.to_vec();
-        let mut qm = q.to_vec();
-        qp[k] += h;
-        qm[k] -= h;
-        let (fp, _) = c.evaluate(w, &qp).unwrap();
-        let (fm, _) = c.evaluate(w, &qm).unwrap();
-        for r in 0..rows {
-            j[(r, k)] = (fp[r] - fm[r]) / (2.0 * h);
-        }
-    }
-    j
-}
-
 #[test]
 fn jacobian_matches_central_differences_on_both_robots() {
     // All six rows as equalities: F = e everywhere, so F is smooth and J must equal dF/dq.
@@ -77,7 +60,7 @@ fn jacobian_matches_central_differences_on_both_robots() {
                 continue; // near a rotation of pi the rotation vector is not differentiable
             }
             let (_, j) = c.evaluate(&w, &q).unwrap();
-            let fd = finite_difference(&w, &c, &q, 1e-6);
+            let fd = common::constraint_jacobian_fd(&w, &c, &q, 1e-6);
             worst = worst.max((j - fd).amax());
         }
         assert!(worst < 1e-6, "{name}: |J - J_fd| = {worst}");
@@ -121,7 +104,7 @@ fn dead_band_rows_keep_the_unbanded_jacobian_and_are_zero_inside() {
             .iter()
             .all(|&(r, t)| e[r].abs() > t + 1e-3)
         {
-            let fd = finite_difference(&w, &banded, &q, 1e-7);
+            let fd = common::constraint_jacobian_fd(&w, &banded, &q, 1e-7);
             assert!((&j - fd).amax() < 1e-5);
         }
     }

@@ -227,10 +227,22 @@ fn a_query_returns_within_its_limit() {
     assert!(limited >= 12, "only {limited} queries reached the limit");
 }
 
-/// The motion backend of our world, recording each task's share and the limit it was given.
+/// The motion backend of our world: it records each task's share and the limit it was given,
+/// and fails the `fail_at`-th task it is asked for (0-based), if any.
 struct Recording<'a> {
     inner: foliated::planners::WorldMotion<'a>,
     seen: Vec<(f64, f64)>,
+    fail_at: Option<usize>,
+}
+
+impl<'a> Recording<'a> {
+    fn new(world: &'a mut World, fail_at: Option<usize>) -> Self {
+        Recording {
+            inner: foliated::planners::WorldMotion(world),
+            seen: Vec::new(),
+            fail_at,
+        }
+    }
 }
 
 impl foliated::planners::MotionBackend for Recording<'_> {
@@ -243,6 +255,9 @@ impl foliated::planners::MotionBackend for Recording<'_> {
         index: usize,
     ) -> foliated::motion::MotionResult {
         self.seen.push((task.budget, opts.motion_time));
+        if self.fail_at == Some(self.seen.len() - 1) {
+            return foliated::planners::motion_failure("failed on purpose".into());
+        }
         self.inner.plan(problem, task, opts, seed, index)
     }
 }
@@ -259,10 +274,7 @@ fn each_motion_task_gets_the_share_of_the_motion_limit_its_planner_gave_it() {
             motion_time,
             ..Default::default()
         };
-        let mut backend = Recording {
-            inner: foliated::planners::WorldMotion(&mut world),
-            seen: Vec::new(),
-        };
+        let mut backend = Recording::new(&mut world, None);
         foliated::planners::solve_with(
             &mut backend,
             &problem,
@@ -291,31 +303,6 @@ fn each_motion_task_gets_the_share_of_the_motion_limit_its_planner_gave_it() {
     }
 }
 
-/// The motion backend of our world that fails the `fail_at`-th motion task it is asked for
-/// (0-based), and counts the tasks it is asked for.
-struct FailingOnce<'a> {
-    inner: foliated::planners::WorldMotion<'a>,
-    fail_at: usize,
-    calls: usize,
-}
-
-impl foliated::planners::MotionBackend for FailingOnce<'_> {
-    fn plan(
-        &mut self,
-        problem: &Problem,
-        task: &foliated::planners::MotionTask,
-        opts: &SolveOptions,
-        seed: u64,
-        index: usize,
-    ) -> foliated::motion::MotionResult {
-        self.calls += 1;
-        if self.calls - 1 == self.fail_at {
-            return foliated::planners::motion_failure("failed on purpose".into());
-        }
-        self.inner.plan(problem, task, opts, seed, index)
-    }
-}
-
 /// After a failure restarts the query, `reuse_motions` answers the tasks solved before it from
 /// their paths (not planned, not counted); off, every task is planned again. Either way the
 /// solution holds (verified).
@@ -331,11 +318,7 @@ fn reused_motions_replay_the_solved_tasks_after_a_restart_and_are_not_counted() 
             reuse_motions,
             ..Default::default()
         };
-        let mut backend = FailingOnce {
-            inner: foliated::planners::WorldMotion(&mut world),
-            fail_at: 3,
-            calls: 0,
-        };
+        let mut backend = Recording::new(&mut world, Some(3));
         let r = foliated::planners::solve_with(
             &mut backend,
             &problem,
@@ -347,7 +330,10 @@ fn reused_motions_replay_the_solved_tasks_after_a_restart_and_are_not_counted() 
         );
         assert!(r.success, "reuse {reuse_motions}: {:?}", r.failure);
         // Motion tasks are the backend's calls, and the goals met at a task's start.
-        assert!(r.motion_tasks >= backend.calls, "reuse {reuse_motions}");
+        assert!(
+            r.motion_tasks >= backend.seen.len(),
+            "reuse {reuse_motions}"
+        );
         common::verify_segments(
             &robot,
             "pour_water",

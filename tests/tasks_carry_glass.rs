@@ -7,10 +7,10 @@
 
 use std::path::PathBuf;
 
+mod common;
+
 use foliated::foliation::{FoliationKind, Problem};
-use foliated::planners::{PlannerKind, SolveOptions};
-use foliated::query::{run_query, Query};
-use foliated::repmap::RepMapParams;
+use foliated::planners::PlannerKind;
 use foliated::tasks::{
     load_problem, Grasp, GraspFault, GraspGenerator, Gripper, TaskSource, TaskSpec,
 };
@@ -359,23 +359,6 @@ fn dropped_placements_and_grasps_keep_the_file_indices_and_are_reported() {
     );
 }
 
-/// The angle between the z axes of two poses (atan2(|a × b|, a · b)).
-fn tilt_between(reference: &Isometry3<f64>, object: &Isometry3<f64>) -> f64 {
-    let a = reference
-        .rotation
-        .to_rotation_matrix()
-        .matrix()
-        .column(2)
-        .into_owned();
-    let b = object
-        .rotation
-        .to_rotation_matrix()
-        .matrix()
-        .column(2)
-        .into_owned();
-    a.cross(&b).norm().atan2(a.dot(&b))
-}
-
 #[test]
 fn the_glass_is_carried_upright_on_both_robots_with_verified_solutions() {
     for name in ["fetch", "ur5"] {
@@ -387,32 +370,8 @@ fn the_glass_is_carried_upright_on_both_robots_with_verified_solutions() {
         world.set_scene(&scene).unwrap();
         let (counter, hutch) = (foliation(&problem, "counter"), foliation(&problem, "hutch"));
         for (planner, trial) in [(PlannerKind::Mtg, 0), (PlannerKind::RepMap, 1)] {
-            let gmm = planner
-                .needs_gmm()
-                .then(|| foliated::data::load_gmm(&robot.name, None).unwrap());
-            let params = RepMapParams::for_robot(&robot.name);
-            let opts = SolveOptions {
-                seed: 7,
-                query_time: Some(30.0),
-                ..Default::default()
-            };
-            let record = run_query(
-                &Query {
-                    robot: &robot,
-                    scene: &scene,
-                    problem: &problem,
-                    planner,
-                    gmm: gmm.as_ref(),
-                    params: &params,
-                    trial,
-                    opts: &opts,
-                },
-                &mut world,
-            )
-            .unwrap();
-            assert!(record.verified, "{name} {planner}: {:?}", record.failure);
-            let report = record.report.unwrap();
-            assert!(report.valid && report.worst_constraint_excess <= report.tolerance);
+            let record =
+                common::verified_query(&robot, &scene, &problem, planner, (trial, 7), &mut world);
             let segs = &record.result.segments;
             assert_eq!(segs.first().unwrap().manifold.foliation.0, counter);
             assert_eq!(segs.last().unwrap().manifold.foliation.0, hutch);
@@ -431,7 +390,7 @@ fn the_glass_is_carried_upright_on_both_robots_with_verified_solutions() {
                             .map(|(a, b)| a + t * (b - a))
                             .collect();
                         let object = c.object_pose(&mut world, &q).unwrap();
-                        worst = worst.max(tilt_between(&reference, &object));
+                        worst = worst.max(common::tilt_between(&reference, &object));
                         yaws.push(c.tolerance().cone_errors(&object)[1]);
                         carried += 1;
                     }

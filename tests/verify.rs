@@ -5,9 +5,7 @@
 mod common;
 
 use foliated::foliation::{FoliationKind, Problem};
-use foliated::planners::{PlannerKind, Segment, SolveOptions};
-use foliated::query::{run_query, Query};
-use foliated::repmap::RepMapParams;
+use foliated::planners::{PlannerKind, Segment};
 use foliated::tasks::{load_problem, TaskSource};
 use foliated::verify::{Failure, Place, Verifier, VerifyOptions};
 use foliated::world::{Robot, Scene, Validity, World};
@@ -109,37 +107,9 @@ fn solved(
     trial: usize,
 ) -> (Robot, Scene, Problem, World, Vec<Segment>) {
     let (robot, scene, problem, mut world) = setup(robot, task);
-    let gmm = planner
-        .needs_gmm()
-        .then(|| foliated::data::load_gmm(&robot.name, None).unwrap());
-    let params = RepMapParams::for_robot(&robot.name);
-    let opts = SolveOptions {
-        seed: 5,
-        query_time: Some(30.0),
-        ..Default::default()
-    };
-    let record = run_query(
-        &Query {
-            robot: &robot,
-            scene: &scene,
-            problem: &problem,
-            planner,
-            gmm: gmm.as_ref(),
-            params: &params,
-            trial,
-            opts: &opts,
-        },
-        &mut world,
-    )
-    .unwrap();
-    assert!(
-        record.verified,
-        "{} {task} {planner}: {:?}",
-        robot.name, record.failure
-    );
+    let record = common::verified_query(&robot, &scene, &problem, planner, (trial, 5), &mut world);
     let report = record.report.unwrap();
-    assert!(report.valid && report.states_checked > 0);
-    assert!(report.worst_constraint_excess <= report.tolerance);
+    assert!(report.states_checked > 0);
     assert!(report.min_clearance.is_some_and(|c| c >= 0.0));
     eprintln!(
         "{} {task}: {} states, worst excess {:.1e}, min clearance {:?}, {} disagreement(s)",

@@ -234,3 +234,89 @@ pub fn verify_segments(
         None => Ok(report),
     }
 }
+
+/// Query `trial` of `problem` planned by `planner` (the robot's shipped GMM and parameters,
+/// `seed`, a 30 s query limit) and independently verified: the record, after asserting that the
+/// verifier accepted it and that its worst constraint excess is within the tolerance.
+pub fn verified_query(
+    robot: &foliated::world::Robot,
+    scene: &foliated::world::Scene,
+    problem: &foliated::foliation::Problem,
+    planner: foliated::planners::PlannerKind,
+    (trial, seed): (usize, u64),
+    world: &mut foliated::world::World,
+) -> foliated::query::QueryRecord {
+    use foliated::query::{run_query, Query};
+    let gmm = planner
+        .needs_gmm()
+        .then(|| foliated::data::load_gmm(&robot.name, None).unwrap());
+    let params = foliated::repmap::RepMapParams::for_robot(&robot.name);
+    let opts = foliated::planners::SolveOptions {
+        seed,
+        query_time: Some(30.0),
+        ..Default::default()
+    };
+    let record = run_query(
+        &Query {
+            robot,
+            scene,
+            problem,
+            planner,
+            gmm: gmm.as_ref(),
+            params: &params,
+            trial,
+            opts: &opts,
+        },
+        world,
+    )
+    .unwrap();
+    assert!(
+        record.verified,
+        "{} {planner} trial {trial}: {:?}",
+        robot.name, record.failure
+    );
+    let report = record.report.as_ref().unwrap();
+    assert!(report.valid && report.worst_constraint_excess <= report.tolerance);
+    record
+}
+
+/// dF/dq of constraint `c` at `q` by central differences of step `h` (one row per row of F).
+pub fn constraint_jacobian_fd(
+    w: &foliated::world::World,
+    c: &foliated::motion::ConstraintSpec,
+    q: &[f64],
+    h: f64,
+) -> nalgebra::DMatrix<f64> {
+    let rows = c.evaluate(w, q).unwrap().0.len();
+    let mut j = nalgebra::DMatrix::zeros(rows, q.len());
+    for k in 0..q.len() {
+        let mut qp = q.to_vec();
+        let mut qm = q.to_vec();
+        qp[k] += h;
+        qm[k] -= h;
+        let (fp, _) = c.evaluate(w, &qp).unwrap();
+        let (fm, _) = c.evaluate(w, &qm).unwrap();
+        for r in 0..rows {
+            j[(r, k)] = (fp[r] - fm[r]) / (2.0 * h);
+        }
+    }
+    j
+}
+
+/// The angle between the z axes of two poses, read from their rotation matrices
+/// (atan2(|a × b|, a · b), accurate near 0).
+pub fn tilt_between(reference: &Isometry3<f64>, object: &Isometry3<f64>) -> f64 {
+    let a = reference
+        .rotation
+        .to_rotation_matrix()
+        .matrix()
+        .column(2)
+        .into_owned();
+    let b = object
+        .rotation
+        .to_rotation_matrix()
+        .matrix()
+        .column(2)
+        .into_owned();
+    a.cross(&b).norm().atan2(a.dot(&b))
+}
