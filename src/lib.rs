@@ -14,6 +14,8 @@
 //! - [`viz`]: pictures of a scene and a solution: a 2-D SVG, a 3-D HTML page (three.js).
 //! - [`tasks`]: task files and problem generation (the seven paper tasks).
 //! - [`repmap`]: the FoliatedRepMap graph, weights (Eq. 1), leads, guidance (Alg. 1), dynamic roadmap.
+//! - [`search`]: the one shortest-path search (Dijkstra / A*, petgraph's visit traits) of the
+//!   planners.
 //! - [`planners`]: the six task planners and the shared attempt loop.
 //! - [`motion`]: planning inside one manifold (pose constraints, guided sampling, sample records).
 //! - [`bench`]: the Table I harness: trial runner, metrics, reports (markdown, SVG, OMPL log).
@@ -36,6 +38,7 @@ pub mod motion;
 pub mod planners;
 pub mod query;
 pub mod repmap;
+pub mod search;
 pub mod tasks;
 pub mod verify;
 pub mod viz;

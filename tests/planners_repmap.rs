@@ -293,6 +293,50 @@ fn branches_decide_which_intersections_a_grasp_manifold_joins() {
     assert!(u.dead_ends().iter().all(|d| !d));
 }
 
+/// The task graph is a graph petgraph walks (its visit traits): petgraph's own Dijkstra gives the
+/// distances of the leads' search on the split roadmap (branch edges, charged crossings), and its
+/// edge list holds every edge in both directions.
+#[test]
+fn petgraph_dijkstra_on_the_task_graph_agrees_with_the_lead_search() {
+    use foliated::repmap::graph::Edge as TaskEdgeKind;
+    use foliated::repmap::leads::ShortestPaths;
+    use petgraph::visit::{EdgeRef, IntoEdgeReferences, IntoEdges};
+    let (problem, gmm) = (branched_problem(true), chain_gmm());
+    let g = TaskGraph::new(&problem, &gmm, true);
+    let mut w = NodeWeights::new(g.len(), false);
+    for x in 0..problem.intersections.len() {
+        w.charge_crossing(x, 0.3 * x as f64);
+    }
+    let p = RepMapParams::default();
+    let base = |e: &TaskEdgeKind| match *e {
+        TaskEdgeKind::Component { .. } => p.within_cost,
+        TaskEdgeKind::Branch => p.branch_cost,
+        TaskEdgeKind::Intersection { index } => p.intersection_cost + w.crossing(index),
+    };
+    for source in [0, g.len() / 2, g.len() - 1] {
+        let ours = ShortestPaths::new(&g, &w, &p, source, &|_| true, None);
+        let theirs = petgraph::algo::dijkstra(&g, source, None, |e| {
+            w.get(e.source()) + w.get(e.target()) + base(e.weight())
+        });
+        let reached = ours.dist.iter().filter(|d| d.is_finite()).count();
+        assert_eq!(reached, theirs.len(), "from {source}");
+        for (n, d) in theirs {
+            assert!((ours.dist[n] - d).abs() < 1e-9, "node {n}: {} vs {d}", ours.dist[n]);
+        }
+    }
+    let edges: Vec<_> = g.edge_references().collect();
+    let degrees: usize = (0..g.len()).map(|n| g.edges(n).count()).sum();
+    assert_eq!(edges.len(), degrees);
+    assert!(edges.iter().any(|e| matches!(e.edge, TaskEdgeKind::Branch)));
+    for e in &edges {
+        assert!(
+            g.edges(e.target)
+                .any(|r| r.target == e.source && r.edge == e.edge),
+            "{e:?} has no reverse"
+        );
+    }
+}
+
 /// The roadmap joins intersections of one grasp manifold only on one IK branch: a grasp manifold
 /// with two branches is two pieces, and the cheapest lead changes branch only through another
 /// manifold (a re-grasp at placement 2); without the split (paper-exact) it goes across.

@@ -3,8 +3,11 @@
 //! intersections) plus MTG's penalties, and experience from successful motions in similar
 //! manifolds guiding the sampler toward their waypoints.
 
-use std::collections::{BinaryHeap, HashMap};
+use std::collections::HashMap;
 
+use petgraph::visit::{
+    Data, EdgeRef, GraphBase, IntoEdgeReferences, IntoEdges, IntoNeighbors, NodeIndexable,
+};
 use serde::{Deserialize, Serialize};
 
 use super::mtg::{first_task, transition, ManifoldGraph};
@@ -12,7 +15,7 @@ use super::{tasks_from_route, MotionTask, TaskPlanner};
 use crate::foliation::{Endpoint, ManifoldId, Problem};
 use crate::joint_space::distance;
 use crate::motion::{GaussianComponent, Guidance, MotionResult};
-use crate::repmap::leads::Item;
+use crate::search::{shortest_paths, Stop};
 
 /// ALEF's tunables (the reference code's values by default).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -118,65 +121,30 @@ impl Alef {
         start: &Endpoint,
         goal: &Endpoint,
     ) -> Option<Vec<(ManifoldId, Option<usize>)>> {
-        // States: 0 = start, 1 + 2x + side = at intersection x, now in its `side` manifold.
-        let p = &self.problem;
-        let xs = &p.intersections;
-        let n = 1 + 2 * xs.len();
-        let state = |s: usize| -> (usize, &[f64]) {
-            if s == 0 {
-                (self.graph.index(start.manifold), &start.q)
-            } else {
-                let x = (s - 1) / 2;
-                let m = if (s - 1) % 2 == 0 { xs[x].a } else { xs[x].b };
-                (self.graph.index(m), &xs[x].q)
-            }
+        let states = States {
+            graph: &self.graph,
+            problem: &self.problem,
+            start,
+            goal,
+            goal_manifold: self.graph.index(goal.manifold),
         };
-        let goal_m = self.graph.index(goal.manifold);
-        let mut best = vec![f64::INFINITY; n];
-        let mut prev = vec![usize::MAX; n];
-        let mut heap = BinaryHeap::from([Item(0.0, 0)]);
-        best[0] = 0.0;
-        let (mut done, mut done_cost) = (usize::MAX, f64::INFINITY);
-        while let Some(Item(d, u)) = heap.pop() {
-            if d > best[u] || d >= done_cost {
-                continue;
-            }
-            let (m, q) = state(u);
-            if m == goal_m {
-                let c = d + distance(q, &goal.q);
-                if c < done_cost {
-                    done_cost = c;
-                    done = u;
+        let relax = |d: f64, e: Step| {
+            let q = states.state(e.source).1;
+            Some(match e.x {
+                Some(x) => {
+                    d + distance(q, &states.problem.intersections[x].q) + states.graph.weights[x]
                 }
-            }
-            for &(other, x) in &self.graph.adjacency[m] {
-                let side = if self.graph.index(xs[x].a) == other {
-                    0
-                } else {
-                    1
-                };
-                let v = 1 + 2 * x + side;
-                let nd = d + distance(q, &xs[x].q) + self.graph.weights[x];
-                if nd < best[v] {
-                    best[v] = nd;
-                    prev[v] = u;
-                    heap.push(Item(nd, v));
-                }
-            }
-        }
-        if done == usize::MAX {
-            return None;
-        }
-        let mut route = Vec::new();
-        let mut s = done;
-        while s != 0 {
-            let x = (s - 1) / 2;
-            let m = if (s - 1) % 2 == 0 { xs[x].a } else { xs[x].b };
-            route.push((m, Some(x)));
-            s = prev[s];
-        }
-        route.push((start.manifold, None));
-        route.reverse();
+                None => d + distance(q, &goal.q),
+            })
+        };
+        let end = states.goal_node();
+        let paths = shortest_paths(&states, 0, relax, &|_| 0.0, Stop::At(end));
+        let route: Vec<(ManifoldId, Option<usize>)> = paths
+            .path_to(end)?
+            .into_iter()
+            .filter(|&(s, _)| s != end)
+            .map(|(s, x)| (states.manifold(s), x.flatten()))
+            .collect();
         for (_, x) in route.iter().skip(1) {
             if let Some(x) = x {
                 self.graph
@@ -184,6 +152,164 @@ impl Alef {
             }
         }
         Some(route)
+    }
+}
+
+/// ALEF's search graph over intersections (implicit): node 0 is the start, node 1 + 2x + side
+/// is intersection x reached into its `side` manifold (0: `a`, 1: `b`), and the last node is the
+/// goal, joined to the start and to every intersection in the goal's manifold. An edge is weighed
+/// by the intersection it crosses (`None` into the goal); its cost, the joint-space distance
+/// between the two configurations plus the intersection's penalty, is [`Alef::route`]'s closure.
+struct States<'a> {
+    graph: &'a ManifoldGraph,
+    problem: &'a Problem,
+    start: &'a Endpoint,
+    goal: &'a Endpoint,
+    goal_manifold: usize,
+}
+
+impl States<'_> {
+    fn goal_node(&self) -> usize {
+        1 + 2 * self.problem.intersections.len()
+    }
+
+    /// The manifold number and configuration of a node other than the goal.
+    fn state(&self, s: usize) -> (usize, &[f64]) {
+        if s == 0 {
+            (self.graph.index(self.start.manifold), &self.start.q)
+        } else {
+            let i = &self.problem.intersections[(s - 1) / 2];
+            let m = if (s - 1) % 2 == 0 { i.a } else { i.b };
+            (self.graph.index(m), &i.q)
+        }
+    }
+
+    fn manifold(&self, s: usize) -> ManifoldId {
+        self.graph.manifold(self.state(s).0)
+    }
+}
+
+/// An edge of [`States`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Step {
+    source: usize,
+    target: usize,
+    /// The intersection crossed; `None` into the goal.
+    x: Option<usize>,
+}
+
+impl EdgeRef for Step {
+    type NodeId = usize;
+    type EdgeId = (usize, usize);
+    type Weight = Option<usize>;
+    fn source(&self) -> usize {
+        self.source
+    }
+    fn target(&self) -> usize {
+        self.target
+    }
+    fn weight(&self) -> &Option<usize> {
+        &self.x
+    }
+    fn id(&self) -> (usize, usize) {
+        (self.source, self.target)
+    }
+}
+
+/// The edges of one node of [`States`]: into the goal first (from its manifold), then across
+/// the intersections of its manifold in the order of the adjacency.
+struct Steps<'a> {
+    states: &'a States<'a>,
+    source: usize,
+    to_goal: bool,
+    list: std::slice::Iter<'a, (usize, usize)>,
+}
+
+impl Iterator for Steps<'_> {
+    type Item = Step;
+    fn next(&mut self) -> Option<Step> {
+        let source = self.source;
+        if std::mem::take(&mut self.to_goal) {
+            return Some(Step {
+                source,
+                target: self.states.goal_node(),
+                x: None,
+            });
+        }
+        let &(other, x) = self.list.next()?;
+        let side = usize::from(
+            self.states
+                .graph
+                .index(self.states.problem.intersections[x].a)
+                != other,
+        );
+        Some(Step {
+            source,
+            target: 1 + 2 * x + side,
+            x: Some(x),
+        })
+    }
+}
+
+impl GraphBase for States<'_> {
+    type NodeId = usize;
+    type EdgeId = (usize, usize);
+}
+
+impl Data for States<'_> {
+    type NodeWeight = ();
+    type EdgeWeight = Option<usize>;
+}
+
+impl NodeIndexable for States<'_> {
+    fn node_bound(&self) -> usize {
+        self.goal_node() + 1
+    }
+    fn to_index(&self, a: usize) -> usize {
+        a
+    }
+    fn from_index(&self, i: usize) -> usize {
+        i
+    }
+}
+
+impl<'a> IntoNeighbors for &'a States<'a> {
+    type Neighbors = std::iter::Map<Steps<'a>, fn(Step) -> usize>;
+    fn neighbors(self, a: usize) -> Self::Neighbors {
+        self.edges(a).map(|e| e.target)
+    }
+}
+
+impl<'a> IntoEdgeReferences for &'a States<'a> {
+    type EdgeRef = Step;
+    type EdgeReferences = std::iter::FlatMap<
+        std::ops::Range<usize>,
+        Steps<'a>,
+        Box<dyn FnMut(usize) -> Steps<'a> + 'a>,
+    >;
+    fn edge_references(self) -> Self::EdgeReferences {
+        (0..self.node_bound()).flat_map(Box::new(move |u| self.edges(u)))
+    }
+}
+
+impl<'a> IntoEdges for &'a States<'a> {
+    type Edges = Steps<'a>;
+    fn edges(self, a: usize) -> Steps<'a> {
+        if a == self.goal_node() {
+            return Steps {
+                states: self,
+                source: a,
+                to_goal: false,
+                list: [].iter(),
+            };
+        }
+        let m = self.state(a).0;
+        Steps {
+            states: self,
+            source: a,
+            to_goal: m == self.goal_manifold,
+            list: self.graph.adjacency[m].iter(),
+        }
     }
 }
 

@@ -2,14 +2,18 @@
 //! manifolds joined by intersections, Dijkstra leads, and edge penalties spread by similarity to
 //! every edge between the same two foliations (`reference/implementation-facts.md`, "MTG").
 
-use std::collections::{BinaryHeap, HashMap};
+use std::collections::{HashMap, HashSet};
 
+use petgraph::visit::{
+    Data, EdgeRef, GraphBase, IntoEdgeReferences, IntoEdges, IntoNeighbors, NodeIndexable,
+    Visitable,
+};
 use serde::{Deserialize, Serialize};
 
 use super::{tasks_from_route, MotionTask, TaskGoal, TaskPlanner};
 use crate::foliation::{Endpoint, FoliationId, ManifoldId, Problem};
 use crate::motion::{Guidance, MotionResult, SpaceKind};
-use crate::repmap::leads::Item;
+use crate::search::{shortest_paths, Stop};
 
 /// MTG's tunables (the reference code's values by default).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -122,6 +126,113 @@ impl ManifoldGraph {
     }
 }
 
+/// An edge of the [`ManifoldGraph`]: intersection `x` from manifold number `source` to `target`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Crossing {
+    source: usize,
+    target: usize,
+    x: usize,
+}
+
+impl EdgeRef for Crossing {
+    type NodeId = usize;
+    type EdgeId = (usize, usize);
+    type Weight = usize;
+    fn source(&self) -> usize {
+        self.source
+    }
+    fn target(&self) -> usize {
+        self.target
+    }
+    fn weight(&self) -> &usize {
+        &self.x
+    }
+    fn id(&self) -> (usize, usize) {
+        (self.source, self.x)
+    }
+}
+
+/// The crossings of one manifold, in the order of its adjacency.
+pub(crate) struct Crossings<'a> {
+    source: usize,
+    list: std::slice::Iter<'a, (usize, usize)>,
+}
+
+impl Iterator for Crossings<'_> {
+    type Item = Crossing;
+    fn next(&mut self) -> Option<Crossing> {
+        let &(target, x) = self.list.next()?;
+        Some(Crossing {
+            source: self.source,
+            target,
+            x,
+        })
+    }
+}
+
+// petgraph's visit traits: manifolds by number, an edge per intersection in each direction, the
+// intersection its weight.
+impl GraphBase for ManifoldGraph {
+    type NodeId = usize;
+    type EdgeId = (usize, usize);
+}
+
+impl Data for ManifoldGraph {
+    type NodeWeight = ();
+    type EdgeWeight = usize;
+}
+
+impl NodeIndexable for ManifoldGraph {
+    fn node_bound(&self) -> usize {
+        self.len()
+    }
+    fn to_index(&self, a: usize) -> usize {
+        a
+    }
+    fn from_index(&self, i: usize) -> usize {
+        i
+    }
+}
+
+impl Visitable for ManifoldGraph {
+    type Map = HashSet<usize>;
+    fn visit_map(&self) -> HashSet<usize> {
+        HashSet::new()
+    }
+    fn reset_map(&self, map: &mut HashSet<usize>) {
+        map.clear();
+    }
+}
+
+impl<'a> IntoNeighbors for &'a ManifoldGraph {
+    type Neighbors = std::iter::Map<Crossings<'a>, fn(Crossing) -> usize>;
+    fn neighbors(self, a: usize) -> Self::Neighbors {
+        self.edges(a).map(|e| e.target)
+    }
+}
+
+impl<'a> IntoEdgeReferences for &'a ManifoldGraph {
+    type EdgeRef = Crossing;
+    type EdgeReferences = std::iter::FlatMap<
+        std::ops::Range<usize>,
+        Crossings<'a>,
+        Box<dyn FnMut(usize) -> Crossings<'a> + 'a>,
+    >;
+    fn edge_references(self) -> Self::EdgeReferences {
+        (0..self.len()).flat_map(Box::new(move |u| self.edges(u)))
+    }
+}
+
+impl<'a> IntoEdges for &'a ManifoldGraph {
+    type Edges = Crossings<'a>;
+    fn edges(self, a: usize) -> Crossings<'a> {
+        Crossings {
+            source: a,
+            list: self.adjacency[a].iter(),
+        }
+    }
+}
+
 /// The MTG planner.
 pub struct Mtg {
     problem: Problem,
@@ -150,38 +261,19 @@ impl Mtg {
     ) -> Option<Vec<(ManifoldId, Option<usize>)>> {
         let g = &self.graph;
         let (s, t) = (g.index(from), g.index(to));
-        let mut dist = vec![f64::INFINITY; g.len()];
-        let mut prev = vec![(usize::MAX, usize::MAX); g.len()];
-        let mut heap = BinaryHeap::from([Item(0.0, s)]);
-        dist[s] = 0.0;
-        while let Some(Item(d, u)) = heap.pop() {
-            if u == t {
-                break;
-            }
-            if d > dist[u] {
-                continue;
-            }
-            for &(v, x) in &g.adjacency[u] {
-                let nd = d + self.params.base_cost + g.weights[x];
-                if nd < dist[v] {
-                    dist[v] = nd;
-                    prev[v] = (u, x);
-                    heap.push(Item(nd, v));
-                }
-            }
-        }
-        if !dist[t].is_finite() {
-            return None;
-        }
-        let mut route = Vec::new();
-        let mut v = t;
-        while v != s {
-            let (u, x) = prev[v];
-            route.push((g.manifold(v), Some(x)));
-            v = u;
-        }
-        route.push((from, None));
-        route.reverse();
+        let base = self.params.base_cost;
+        let paths = shortest_paths(
+            g,
+            s,
+            |d, e: Crossing| Some(d + base + g.weights[e.x]),
+            &|_| 0.0,
+            Stop::At(t),
+        );
+        let route: Vec<(ManifoldId, Option<usize>)> = paths
+            .path_to(t)?
+            .into_iter()
+            .map(|(v, x)| (g.manifold(v), x))
+            .collect();
         for (_, x) in route.iter().skip(1) {
             if let Some(x) = x {
                 self.graph

@@ -10,9 +10,10 @@ use crate::gmm::Gmm;
 use crate::motion::{MotionResult, Outcome, SampleStatus, SpaceKind, Stage};
 use crate::repmap::dynamic::SubRoadmap;
 use crate::repmap::guidance::{build_guidance, Atlases};
-use crate::repmap::leads::{shortest_lead, Item, ShortestPaths, Stop};
+use crate::repmap::leads::{shortest_lead, ShortestPaths};
 use crate::repmap::weights::{apply_failure, apply_update, beta_of, count_samples};
 use crate::repmap::{NodeWeights, RepMapParams, TaskGraph};
+use crate::search::{Item, Stop};
 
 /// Widest dead band (m or rad) of a manifold that the Atlas variant still plans on an atlas.
 pub const ATLAS_MAX_BAND: f64 = 0.05;

@@ -11,7 +11,12 @@
 //! stored once and shared by every piece; only the intersection edges are stored per node that
 //! has one.
 
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
+
+use petgraph::visit::{
+    Data, EdgeRef, GraphBase, IntoEdgeReferences, IntoEdges, IntoNeighbors, NodeCount,
+    NodeIndexable, Visitable,
+};
 
 use crate::foliation::{FoliationId, ManifoldId, Problem};
 use crate::gmm::Gmm;
@@ -210,27 +215,181 @@ impl TaskGraph {
         self.piece_manifold[node / self.k]
     }
 
-    /// Calls `visit(neighbour, edge)` for every neighbour of `node`: its component's neighbours
-    /// in its piece, the same component in the other pieces of its manifold ([`Edge::Branch`]),
-    /// and the far sides of its intersections.
-    pub fn for_each_neighbour(&self, node: usize, mut visit: impl FnMut(usize, Edge)) {
+    /// The edges of `node` ([`Edges`]).
+    pub fn edges_of(&self, node: usize) -> Edges<'_> {
         let (piece, d) = (node / self.k, node % self.k);
-        let base = node - d;
-        for &(d2, dist) in &self.components[d] {
-            visit(base + d2, Edge::Component { distance: dist });
-        }
         let mi = self.piece_manifold[piece];
-        let (first, end) = (self.first_piece[mi], self.first_piece[mi + 1]);
-        if end - first > 1 {
-            for other in (first..end).filter(|&p| p != piece) {
-                visit(other * self.k + d, Edge::Branch);
-            }
+        Edges {
+            node,
+            base: node - d,
+            k: self.k,
+            d,
+            components: self.components[d].iter(),
+            piece,
+            pieces: self.first_piece[mi]..self.first_piece[mi + 1],
+            crossings: self
+                .crossings
+                .get(&node)
+                .map_or(&[][..], Vec::as_slice)
+                .iter(),
         }
-        if let Some(list) = self.crossings.get(&node) {
-            for &(other, x) in list {
-                visit(other, Edge::Intersection { index: x });
-            }
+    }
+}
+
+/// An edge of the [`TaskGraph`] from one of its nodes ([`petgraph::visit::EdgeRef`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TaskEdge {
+    /// The node it leaves.
+    pub source: usize,
+    /// The node it reaches.
+    pub target: usize,
+    /// What kind of edge.
+    pub edge: Edge,
+}
+
+impl EdgeRef for TaskEdge {
+    type NodeId = usize;
+    type EdgeId = TaskEdge;
+    type Weight = Edge;
+    fn source(&self) -> usize {
+        self.source
+    }
+    fn target(&self) -> usize {
+        self.target
+    }
+    fn weight(&self) -> &Edge {
+        &self.edge
+    }
+    fn id(&self) -> TaskEdge {
+        *self
+    }
+}
+
+/// The edges of one node of a [`TaskGraph`], in a fixed order: its component's neighbours in its
+/// piece ([`Edge::Component`]), the same component in the other pieces of its manifold
+/// ([`Edge::Branch`]), and the far sides of its intersections ([`Edge::Intersection`]).
+#[derive(Debug, Clone)]
+pub struct Edges<'a> {
+    node: usize,
+    /// The node of component 0 in this piece.
+    base: usize,
+    k: usize,
+    d: usize,
+    components: std::slice::Iter<'a, (usize, f64)>,
+    piece: usize,
+    pieces: std::ops::Range<usize>,
+    crossings: std::slice::Iter<'a, (usize, usize)>,
+}
+
+impl Iterator for Edges<'_> {
+    type Item = TaskEdge;
+    fn next(&mut self) -> Option<TaskEdge> {
+        let (source, piece) = (self.node, self.piece);
+        let at = |target, edge| TaskEdge {
+            source,
+            target,
+            edge,
+        };
+        if let Some(&(d2, distance)) = self.components.next() {
+            return Some(at(self.base + d2, Edge::Component { distance }));
         }
+        if let Some(p) = self.pieces.by_ref().find(|&p| p != piece) {
+            return Some(at(p * self.k + self.d, Edge::Branch));
+        }
+        let &(other, index) = self.crossings.next()?;
+        Some(at(other, Edge::Intersection { index }))
+    }
+}
+
+/// Every edge of a [`TaskGraph`], node by node, each in both directions
+/// ([`petgraph::visit::IntoEdgeReferences`]).
+#[derive(Debug, Clone)]
+pub struct AllEdges<'a> {
+    graph: &'a TaskGraph,
+    next_node: usize,
+    current: Option<Edges<'a>>,
+}
+
+impl Iterator for AllEdges<'_> {
+    type Item = TaskEdge;
+    fn next(&mut self) -> Option<TaskEdge> {
+        loop {
+            if let Some(e) = self.current.as_mut().and_then(Iterator::next) {
+                return Some(e);
+            }
+            if self.next_node >= self.graph.len() {
+                return None;
+            }
+            self.current = Some(self.graph.edges_of(self.next_node));
+            self.next_node += 1;
+        }
+    }
+}
+
+// petgraph's visit traits: the implicit task graph is a graph petgraph's algorithms (and
+// [`crate::search::shortest_paths`]) walk, node ids the dense `usize` numbers, both directions of
+// every edge listed (the graph is symmetric).
+impl GraphBase for TaskGraph {
+    type NodeId = usize;
+    type EdgeId = TaskEdge;
+}
+
+impl Data for TaskGraph {
+    type NodeWeight = ();
+    type EdgeWeight = Edge;
+}
+
+impl NodeIndexable for TaskGraph {
+    fn node_bound(&self) -> usize {
+        self.len()
+    }
+    fn to_index(&self, a: usize) -> usize {
+        a
+    }
+    fn from_index(&self, i: usize) -> usize {
+        i
+    }
+}
+
+impl NodeCount for TaskGraph {
+    fn node_count(&self) -> usize {
+        self.len()
+    }
+}
+
+impl Visitable for TaskGraph {
+    type Map = HashSet<usize>;
+    fn visit_map(&self) -> HashSet<usize> {
+        HashSet::new()
+    }
+    fn reset_map(&self, map: &mut HashSet<usize>) {
+        map.clear();
+    }
+}
+
+impl<'a> IntoNeighbors for &'a TaskGraph {
+    type Neighbors = std::iter::Map<Edges<'a>, fn(TaskEdge) -> usize>;
+    fn neighbors(self, a: usize) -> Self::Neighbors {
+        self.edges_of(a).map(|e| e.target)
+    }
+}
+
+impl<'a> IntoEdgeReferences for &'a TaskGraph {
+    type EdgeRef = TaskEdge;
+    type EdgeReferences = AllEdges<'a>;
+    fn edge_references(self) -> AllEdges<'a> {
+        AllEdges {
+            graph: self,
+            next_node: 0,
+            current: None,
+        }
+    }
+}
+
+impl<'a> IntoEdges for &'a TaskGraph {
+    type Edges = Edges<'a>;
+    fn edges(self, a: usize) -> Edges<'a> {
+        self.edges_of(a)
     }
 }
 
