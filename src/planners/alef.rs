@@ -125,7 +125,6 @@ impl Alef {
             graph: &self.graph,
             problem: &self.problem,
             start,
-            goal,
             goal_manifold: self.graph.index(goal.manifold),
         };
         let relax = |d: f64, e: Step| {
@@ -164,7 +163,6 @@ struct States<'a> {
     graph: &'a ManifoldGraph,
     problem: &'a Problem,
     start: &'a Endpoint,
-    goal: &'a Endpoint,
     goal_manifold: usize,
 }
 
