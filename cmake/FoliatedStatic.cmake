@@ -14,6 +14,7 @@
 #      defined symbol made
 #      local (the Rust and C++ internals, the cxx bridge's helpers, std); undefined ones (glibc, libstdc++,
 #      OMPL, FCL, ...) stay as they are, resolved by the application's link as before;
+#      STB_GNU_UNIQUE objects, which objcopy cannot make local, renamed (_foliated_local_<name>);
 #   3. `ar`: the object archived alone.
 # An application that links <out> can bind only to foliated_* symbols of it, whatever its link options.
 # GNU binutils (ld.bfd >= 2.29 for --force-group-allocation, objcopy, readelf, ar) on ELF platforms.
@@ -62,9 +63,20 @@ function(_foliated_localize_archive in out)
         message(FATAL_ERROR "Foliated: ${in} defines no foliated_* symbol: is it libfoliated.a?")
     endif()
     file(WRITE "${_work}/c-abi.txt" "${_keep}")
+    # STB_GNU_UNIQUE objects (function-local statics of inline functions: libstdc++'s _Sp_make_shared_tag, the
+    # digits of to_chars, Eigen's cache sizes) cannot be made local, and with their COMDAT groups dissolved they
+    # would clash with the application's own ("multiple definition"): they are renamed, ours alone.
+    string(REGEX MATCHALL "[0-9]+: [0-9a-f]+ +[0-9]+ [A-Z_]+ +UNIQUE +[A-Z]+ +[0-9]+ [^ \n]+" _unique "${_symbols}")
+    set(_rename "")
+    foreach(_line IN LISTS _unique)
+        string(REGEX REPLACE ".* ([^ ]+)$" "\\1" _name "${_line}")
+        string(APPEND _rename "${_name} _foliated_local_${_name}\n")
+    endforeach()
+    file(WRITE "${_work}/unique.txt" "${_rename}")
     # Also without the embedded bitcode and LLVM's address-significance table, which no linker of the
     # application needs and which only LLVM tools read.
     execute_process(COMMAND "${Foliated_OBJCOPY_PROGRAM}" "--keep-global-symbols=${_work}/c-abi.txt"
+                            "--redefine-syms=${_work}/unique.txt"
                             --remove-section=.llvmbc --remove-section=.llvmcmd --remove-section=.llvm_addrsig
                             "${_object}"
                     RESULT_VARIABLE _rc ERROR_VARIABLE _err)

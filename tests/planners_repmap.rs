@@ -321,7 +321,11 @@ fn petgraph_dijkstra_on_the_task_graph_agrees_with_the_lead_search() {
         let reached = ours.dist.iter().filter(|d| d.is_finite()).count();
         assert_eq!(reached, theirs.len(), "from {source}");
         for (n, d) in theirs {
-            assert!((ours.dist[n] - d).abs() < 1e-9, "node {n}: {} vs {d}", ours.dist[n]);
+            assert!(
+                (ours.dist[n] - d).abs() < 1e-9,
+                "node {n}: {} vs {d}",
+                ours.dist[n]
+            );
         }
     }
     let edges: Vec<_> = g.edge_references().collect();
@@ -709,7 +713,8 @@ fn unknown_planner_is_refused() {
 
 #[test]
 fn a_goal_search_stopped_at_a_manifolds_nodes_agrees_with_the_full_search_where_it_is_read() {
-    use foliated::repmap::leads::{ShortestPaths, Stop};
+    use foliated::repmap::leads::ShortestPaths;
+    use foliated::search::Stop;
     let (_, _, problem, gmm) = fetch_slide_cup(true);
     let g = TaskGraph::new(&problem, &gmm, true);
     let p = RepMapParams::for_robot("fetch");

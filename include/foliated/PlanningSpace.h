@@ -79,22 +79,33 @@ public:
     }
 };
 
+namespace detail
+{
+/** The matrix type of the decompositions in these headers: row-major, so that their Eigen instantiations
+    (FullPivLU, HouseholderQR, JacobiSVD of it) are not the column-major ones libompl has. An application's
+    copy of an instantiation libompl also has replaces libompl's own inside libompl (ELF interposition), and
+    if the application is built with other flags the two disagree: libompl's Constraint::project aborted in
+    SVDBase::solve with the application's JacobiSVD<MatrixXd> (issue 13), and under AddressSanitizer
+    libompl's AtlasChart freed with its own code a FullPivLU<MatrixXd> the application's copy had allocated.
+ */
+using RowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+}  // namespace detail
+
 /** \brief Whether the Jacobian of \a constraint at \a x has full row rank with an absolute margin: its
     smallest singular value above \a minSingular (m or rad per rad). An atlas chart can be made there.
 
     AtlasChart's constructor only asks FullPivLU whether J is surjective, with a threshold relative to J's
-    largest pivot, so a Jacobian that is zero up to rounding passes it; this test asks both. The singular
-   values come from a JacobiSVD with a full-pivoting QR preconditioner: not the JacobiSVD<MatrixXd> that
-   libompl instantiates itself, whose out-of-line code an application's copy would replace inside OMPL (issue
-   13: libompl's Constraint::project then aborts in SVDBase::solve). */
+    largest pivot, so a Jacobian that is zero up to rounding passes it; this test asks both, on a row-major
+    copy (detail::RowMatrix). */
 inline bool fullRank(const ompl::base::Constraint &constraint, const Eigen::Ref<const Eigen::VectorXd> &x,
                      double minSingular = 1e-6)
 {
     Eigen::MatrixXd j(constraint.getCoDimension(), constraint.getAmbientDimension());
     constraint.jacobian(x, j);
-    const Eigen::JacobiSVD<Eigen::MatrixXd, Eigen::FullPivHouseholderQRPreconditioner> svd(j);
+    const detail::RowMatrix jr = j;
+    const Eigen::JacobiSVD<detail::RowMatrix, Eigen::FullPivHouseholderQRPreconditioner> svd(jr);
     const auto &s = svd.singularValues();
-    return j.fullPivLu().isSurjective() &&
+    return Eigen::FullPivLU<detail::RowMatrix>(jr).isSurjective() &&
            s.size() == static_cast<Eigen::Index>(constraint.getCoDimension()) && s.minCoeff() > minSingular;
 }
 
@@ -120,10 +131,11 @@ inline TangentChart makeTangentChart(const ompl::base::Constraint *constraint, E
         return chart;  // degenerate
     Eigen::MatrixXd j(constraint->getCoDimension(), n);
     constraint->jacobian(origin, j);
-    const Eigen::MatrixXd kernel = j.fullPivLu().kernel();
+    const detail::RowMatrix kernel = Eigen::FullPivLU<detail::RowMatrix>(detail::RowMatrix(j)).kernel();
     if (kernel.cols() != k)
         return chart;
-    Eigen::MatrixXd basis = kernel.householderQr().householderQ() * Eigen::MatrixXd::Identity(n, k);
+    const Eigen::HouseholderQR<detail::RowMatrix> qr(kernel);
+    Eigen::MatrixXd basis = qr.householderQ() * Eigen::MatrixXd::Identity(n, k);
     if (atlas != nullptr)
     {
         ompl::base::State *s = atlas->allocState();
