@@ -1,5 +1,7 @@
 // A world = robot (kinematics + collision geometry from URDF) + static scene + at most one manipulated
 // object, placed in the scene or held by a link. One World per thread: queries reuse internal buffers.
+// Defined in world.cpp (construction, kinematics), world_collision.cpp (obstacles, object, validity checks)
+// and world_ik.cpp (inverse kinematics); world_internal.h holds what they share.
 #pragma once
 
 #include <fcl/narrowphase/collision_object.h>
@@ -97,8 +99,8 @@ private:
         std::string mesh;
     };
     std::vector<ShapeRecord> shape_records_;
-    std::vector<std::pair<int, int>> self_pairs_;   // indices into robot_ checked for self-collision
-    std::vector<char> gripper_;                     // per link: may touch the object
+    std::vector<std::pair<int, int>> self_pairs_;  // indices into robot_ checked for self-collision
+    std::vector<char> gripper_;                    // per link: may touch the object
     std::vector<Geom> obstacles_;
     std::vector<Geom> object_;
     std::string object_name_;
