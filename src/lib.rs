@@ -12,6 +12,8 @@
 //! - [`foliation`]: foliations, manifolds, intersections, problems, similarity.
 //! - [`gmm`]: the Dirichlet-process GMM of the self-collision-free space.
 //! - [`viz`]: pictures of a scene and a solution: a 2-D SVG, a 3-D HTML page (three.js).
+//! - [`solution_file`]: the solution file `foliated plan --out` writes, read back and checked
+//!   (for `foliated view` and `foliated verify`).
 //! - [`tasks`]: task files and problem generation (the seven paper tasks).
 //! - [`repmap`]: the FoliatedRepMap graph, weights (Eq. 1), leads, guidance (Alg. 1), dynamic roadmap.
 //! - [`planners`]: the six task planners and the shared attempt loop.
@@ -36,6 +38,7 @@ pub mod motion;
 pub mod planners;
 pub mod query;
 pub mod repmap;
+pub mod solution_file;
 pub mod tasks;
 pub mod verify;
 pub mod viz;

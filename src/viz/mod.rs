@@ -6,16 +6,21 @@
 //!   that shows the scene, the robot's links, the held object, the placements and the constraint
 //!   frames in 3-D and animates the solution. The link poses of every frame are computed here in
 //!   Rust ([`model`]); the page only renders them.
-//! - [`read_solution`] ([`solution`]): a solution file as `foliated plan --out` writes it, checked
-//!   against the problem it solves, for `foliated view`.
+//! - [`read_solution`], [`SolutionFile`], [`FileSegment`]: re-exported from
+//!   [`crate::solution_file`], where the reader of solution files lives (`view` and `verify`
+//!   read them); [`solution`] keeps the old paths.
 
 pub mod html;
 pub mod model;
-pub mod solution;
 mod svg;
 
+/// The solution-file reader under its old path; it lives in [`crate::solution_file`].
+pub mod solution {
+    pub use crate::solution_file::{parse_solution, read_solution, FileSegment, SolutionFile};
+}
+
+pub use crate::solution_file::{read_solution, FileSegment, SolutionFile};
 pub use html::solution_html;
-pub use solution::{read_solution, FileSegment, SolutionFile};
 pub use svg::solution_svg;
 
 /// Errors of `foliated view`: a solution file that cannot be read or does not fit its problem.

@@ -361,7 +361,7 @@ pub(crate) struct SolutionInput {
     /// The file, for messages.
     pub(crate) file: String,
     /// What the file holds (shape checked).
-    pub(crate) sol: foliated::viz::SolutionFile,
+    pub(crate) sol: foliated::solution_file::SolutionFile,
     /// The robot.
     pub(crate) robot: Robot,
     /// The task.
@@ -382,7 +382,7 @@ pub(crate) fn read_solution_input(
     seed: Option<u64>,
 ) -> Result<SolutionInput> {
     let file = path.display().to_string();
-    let sol = foliated::viz::read_solution(path)?;
+    let sol = foliated::solution_file::read_solution(path)?;
     let robot_arg = robot
         .map(str::to_owned)
         .or(sol.robot.clone())

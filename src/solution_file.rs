@@ -1,16 +1,21 @@
-//! A solution file as `foliated plan --out` writes it (`DESIGN.md`, "Command-line contract"),
-//! read for `foliated view` and checked before anything is drawn: every number finite, every
-//! waypoint as long as the robot's planning group, the joints those of the problem, every
-//! segment's manifold one of the problem's.
+//! A solution file as `foliated plan --out` writes it (`docs/formats.md`), read for
+//! `foliated view` and `foliated verify` and checked before anything is drawn or verified: every
+//! number finite, every waypoint as long as the robot's planning group, the joints those of the
+//! problem, every segment's manifold one of the problem's.
+//!
+//! Entry points: [`read_solution`] (or [`parse_solution`] for text) gives a [`SolutionFile`];
+//! [`SolutionFile::segments`] matches it to its problem. Its errors are
+//! [`crate::viz::ViewError`]s. The same items stay reachable as `foliated::viz::read_solution`,
+//! `foliated::viz::solution::...`.
 
 use std::path::Path;
 
 use serde_json::Value;
 
-use super::ViewError;
 use crate::foliation::{FoliationId, ManifoldId, Problem};
 use crate::motion::ConstraintSpec;
 use crate::planners::Segment;
+use crate::viz::ViewError;
 
 /// What a solution file says, before it is matched to a problem ([`SolutionFile::segments`]).
 #[derive(Debug, Clone)]
