@@ -111,7 +111,7 @@ private:
     const std::vector<ConstraintRow> inequalities_;
 
     // Work buffers, sized in the constructor.
-    const std::vector<std::size_t> chain_;  // the links from the root to link_ (Kinematics::chain)
+    const std::vector<std::size_t> chain_;          // the links from the root to link_ (Kinematics::chain)
     mutable std::vector<Eigen::Isometry3d> poses_;  // the poses of chain_'s links
     // The configuration err_, poses_, object_ and relative_ are of, when errors_known_: Constraint::project
     // asks F and J at the same x in turn, so errors() computes the kinematics once per x.
