@@ -23,14 +23,7 @@ fn world(name: &str) -> World {
 
 /// A cone about a tilted, turned reference, held with an offset grasp.
 fn cone_spec(tilt: f64, yaw: Option<f64>, position: [Option<f64>; 3]) -> ConstraintSpec {
-    let object = Isometry3::from_parts(
-        Translation3::new(0.03, -0.02, -0.09),
-        UnitQuaternion::from_euler_angles(0.3, -0.2, 0.7),
-    );
-    let reference = Isometry3::from_parts(
-        Translation3::new(0.6, -0.3, 0.9),
-        UnitQuaternion::from_euler_angles(-0.4, 0.25, 1.1),
-    );
+    let (object, reference) = common::offset_grasp_and_tilted_reference();
     ConstraintSpec {
         link: "gripper_link".into(),
         object_in_link: Frame::from_isometry(&object),

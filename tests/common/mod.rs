@@ -320,3 +320,17 @@ pub fn tilt_between(reference: &Isometry3<f64>, object: &Isometry3<f64>) -> f64 
         .into_owned();
     a.cross(&b).norm().atan2(a.dot(&b))
 }
+
+/// The constraint tests' frames: an object held with an offset grasp, and a tilted, turned
+/// reference.
+pub fn offset_grasp_and_tilted_reference() -> (Isometry3<f64>, Isometry3<f64>) {
+    let object = Isometry3::from_parts(
+        Translation3::new(0.03, -0.02, -0.09),
+        UnitQuaternion::from_euler_angles(0.3, -0.2, 0.7),
+    );
+    let reference = Isometry3::from_parts(
+        Translation3::new(0.6, -0.3, 0.9),
+        UnitQuaternion::from_euler_angles(-0.4, 0.25, 1.1),
+    );
+    (object, reference)
+}
