@@ -315,7 +315,7 @@ fn main() {
         .files(&sources)
         .includes(&includes)
         .std("c++17")
-        .flag_if_supported("-O2")
+        .flag_if_supported("-O3")
         .flag_if_supported("-Wno-deprecated-declarations")
         .flag_if_supported("-Wno-unused-parameter")
         .flag_if_supported("-Wno-ignored-attributes")

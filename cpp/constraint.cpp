@@ -92,6 +92,18 @@ void tilt_and_yaw(const Eigen::Quaterniond &q, double &tilt, double &yaw)
     yaw = 2.0 * std::atan2(q.z(), q.w());
 }
 
+// Whether the Cholesky factor L of J J^T is far enough from singular for its step: (min L_ii / max L_ii)^2
+// above 1e-8. It bounds 1 / cond(J J^T) from above (cond >= (max L_ii / min L_ii)^2), so it lets through
+// what LLT::rcond() > 1e-8 did and a few worse; it costs m divisions where rcond(), an L1-norm estimate by
+// triangular solves, took about a fifth of a projection's time. Newton checks F after every step anyway.
+template <typename Llt>
+bool well_conditioned(const Llt &llt)
+{
+    const auto d = llt.matrixLLT().diagonal();
+    const double ratio = d.minCoeff() / d.maxCoeff();
+    return ratio * ratio > 1e-8;
+}
+
 // Below this |e_z x z| the tilt axis is taken as e_x (at theta = 0 every horizontal axis is one).
 constexpr double kTiltAxisMin = 1e-12;
 
@@ -269,7 +281,7 @@ bool PoseConstraint::project(Eigen::Ref<Eigen::VectorXd> x) const
         // Minimum-norm Newton step J^+ F: by Cholesky of J J^T when it is well conditioned, else by SVD.
         jjt_.noalias() = j_ * j_.transpose();
         llt_.compute(jjt_);
-        if (llt_.info() == Eigen::Success && llt_.rcond() > 1e-8)
+        if (llt_.info() == Eigen::Success && well_conditioned(llt_))
         {
             tmp_ = llt_.solve(f_);
             step_.noalias() = j_.transpose() * tmp_;

@@ -30,6 +30,39 @@ Eigen::Isometry3d joint_motion(JointKind kind, const Eigen::Vector3d &axis, doub
         m.linear() = Eigen::AngleAxisd(value, axis).toRotationMatrix();
     return m;
 }
+
+// The pose of link k from its parent's: parent * origin * motion(q), with 3x3 blocks multiplied in place
+// (Eigen's Isometry3d product goes through 4x4 blocks) and a revolute joint about a coordinate axis applied
+// as a turn of two columns. The same values as forward() by products, to rounding.
+void child_pose(const Eigen::Isometry3d &parent, const KinLink &k, const double *q, Eigen::Isometry3d &out)
+{
+    const Eigen::Matrix3d rp = parent.linear();
+    const Eigen::Matrix3d ro = k.origin.linear();
+    Eigen::Matrix3d r;
+    r.noalias() = rp * ro;
+    Eigen::Vector3d t = parent.translation();
+    t.noalias() += rp * k.origin.translation();
+    if (k.q_index >= 0)
+    {
+        const double v = q[k.q_index];
+        if (k.kind == JointKind::Prismatic)
+            t.noalias() += r * (k.axis * v);
+        else if (k.unit_axis >= 0)
+        {
+            // R R_axis(v): the two columns other than the axis turn by v (right-handed about +axis).
+            const double s = std::sin(k.axis_sign * v), c = std::cos(k.axis_sign * v);
+            const int a = (k.unit_axis + 1) % 3, b = (k.unit_axis + 2) % 3;
+            const Eigen::Vector3d ca = r.col(a), cb = r.col(b);
+            r.col(a) = c * ca + s * cb;
+            r.col(b) = c * cb - s * ca;
+        }
+        else
+            r = r * Eigen::AngleAxisd(v, k.axis).toRotationMatrix();
+    }
+    out.linear() = r;
+    out.translation() = t;
+    out.makeAffine();
+}
 }  // namespace
 
 Kinematics::Kinematics(const urdf::ModelInterface &model, const std::vector<std::string> &group,
@@ -77,6 +110,14 @@ Kinematics::Kinematics(const urdf::ModelInterface &model, const std::vector<std:
                 if (axis.norm() < 1e-12)
                     throw std::runtime_error("joint `" + joint->name + "`: zero axis");
                 k.axis = axis.normalized();
+                for (int c = 0; c < 3; ++c)
+                    if (std::abs(std::abs(k.axis[c]) - 1.0) < 1e-15)
+                    {
+                        k.unit_axis = c;
+                        k.axis_sign = k.axis[c] > 0.0 ? 1.0 : -1.0;
+                        k.axis = Eigen::Vector3d::Zero();
+                        k.axis[c] = k.axis_sign;
+                    }
             }
             joint_child[joint->name] = static_cast<int>(links_.size());
         }
@@ -140,6 +181,14 @@ Kinematics::Kinematics(const urdf::ModelInterface &model, const std::vector<std:
                 moving_[l] = 1;
             }
     }
+    static_poses_.assign(links_.size(), Eigen::Isometry3d::Identity());
+    for (std::size_t l = 1; l < links_.size(); ++l)
+    {
+        if (moving_[l])
+            moving_links_.push_back(l);
+        else
+            static_poses_[l] = static_poses_[static_cast<std::size_t>(links_[l].parent)] * links_[l].origin;
+    }
 }
 
 int Kinematics::find_link(const std::string &name) const
@@ -153,15 +202,8 @@ int Kinematics::find_link(const std::string &name) const
 void Kinematics::forward(const double *q, std::vector<Eigen::Isometry3d> &out) const
 {
     out.resize(links_.size());
-    out[0].setIdentity();
-    for (std::size_t i = 1; i < links_.size(); ++i)
-    {
-        const KinLink &k = links_[i];
-        if (k.q_index < 0)
-            out[i] = out[k.parent] * k.origin;
-        else
-            out[i] = out[k.parent] * k.origin * joint_motion(k.kind, k.axis, q[k.q_index]);
-    }
+    std::copy(static_poses_.begin(), static_poses_.end(), out.begin());
+    for (const std::size_t i : moving_links_) child_pose(out[links_[i].parent], links_[i], q, out[i]);
 }
 
 std::vector<std::size_t> Kinematics::chain(std::size_t l) const
@@ -179,13 +221,10 @@ void Kinematics::forward_chain(const double *q, const std::vector<std::size_t> &
     out.resize(links_.size());
     for (const std::size_t i : chain)
     {
-        const KinLink &k = links_[i];
-        if (k.parent < 0)
-            out[i].setIdentity();
-        else if (k.q_index < 0)
-            out[i] = out[k.parent] * k.origin;
+        if (moving_[i])
+            child_pose(out[links_[i].parent], links_[i], q, out[i]);
         else
-            out[i] = out[k.parent] * k.origin * joint_motion(k.kind, k.axis, q[k.q_index]);
+            out[i] = static_poses_[i];
     }
 }
 
@@ -199,15 +238,15 @@ void Kinematics::jacobian(const double * /*q*/, const std::vector<Eigen::Isometr
         if (!moved_by(l, j))
             continue;
         const KinLink &k = links_[q_links_[j]];
-        // The joint frame is the child link's frame before the joint's own motion; for a revolute joint the
-        // axis and the position are the same in both, for a prismatic one the axis is too.
-        const Eigen::Isometry3d frame = poses[k.parent] * k.origin;
-        const Eigen::Vector3d z = frame.linear() * k.axis;
+        // The child link's frame is the joint frame moved by the joint: a rotation about the axis keeps the
+        // axis and the origin, a translation along it keeps the axis, so both read from the child's pose.
+        const Eigen::Isometry3d &child = poses[q_links_[j]];
+        const Eigen::Vector3d z = child.linear() * k.axis;
         if (k.kind == JointKind::Prismatic)
             out.block<3, 1>(0, j) = z;
         else
         {
-            out.block<3, 1>(0, j) = z.cross(p - frame.translation());
+            out.block<3, 1>(0, j) = z.cross(p - child.translation());
             out.block<3, 1>(3, j) = z;
         }
     }

@@ -33,6 +33,10 @@ struct KinLink
     Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();           // joint axis in the joint frame
     int q_index = -1;  // index into the group configuration, -1 if none
     std::string joint_name;
+    // The axis as a coordinate axis of the joint frame when it is one (0, 1, 2 = x, y, z; -1 otherwise) and
+    // its sign: forward() then turns two columns instead of building and multiplying a rotation matrix.
+    int unit_axis = -1;
+    double axis_sign = 1.0;
 };
 
 /// Kinematics of a tree with `dof()` actuated joints. Links are stored parents first.
@@ -78,5 +82,9 @@ private:
     std::vector<double> lower_, upper_;
     std::vector<char> ancestors_;  // num_links x dof
     std::vector<char> moving_;
+    // The poses of the links no group joint moves (constant: the other joints are frozen), identity for the
+    // others; and the moving links, parents first. forward() copies the first and computes only the second.
+    std::vector<Eigen::Isometry3d> static_poses_;
+    std::vector<std::size_t> moving_links_;
 };
 }  // namespace foliated

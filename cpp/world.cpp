@@ -200,6 +200,22 @@ World::World(const RobotSpec &spec, const urdf::ModelInterface &model)
         }
     }
 
+    // The shapes no group joint moves are placed once, here; update_robot places the others.
+    std::vector<Eigen::Isometry3d> rest;
+    const std::vector<double> zero(kin_.dof(), 0.0);
+    kin_.forward(zero.data(), rest);
+    for (std::size_t i = 0; i < robot_.size(); ++i)
+    {
+        all_geoms_.push_back(i);
+        if (kin_.is_moving(static_cast<std::size_t>(robot_[i].link)))
+            moving_geoms_.push_back(i);
+        else
+        {
+            static_geoms_.push_back(i);
+            robot_[i].set_pose(rest[static_cast<std::size_t>(robot_[i].link)] * robot_[i].local);
+        }
+    }
+
     // Self-collision pairs: geometry of different links, not adjacent, not disabled, and not both rigidly
     // attached to the same body (a pair that never moves relative to itself cannot change its verdict).
     std::set<std::pair<std::string, std::string>> disabled;

@@ -84,6 +84,11 @@ private:
     void update_robot(const double *q);
     void update_object();
     bool collide(Geom &a, Geom &b) const;
+    /// Whether a shape of the object touches a robot shape of `geoms` (gripper links and the holding link
+    /// excepted) or an obstacle it may not touch; collects the pairs when `pairs` is given.
+    bool object_hits(const std::vector<std::size_t> &geoms, bool obstacles,
+                     std::vector<std::pair<std::string, std::string>> *pairs);
+    void forget_cached_verdicts();
     void require_q(std::size_t n) const;
     void require_link(std::size_t link) const;
 
@@ -91,6 +96,14 @@ private:
     std::vector<Eigen::Isometry3d> poses_;
     Eigen::Matrix<double, 6, Eigen::Dynamic> jac_;  // Jacobian buffer, sized once
     std::vector<Geom> robot_;                       // robot collision geometry
+    // Indices into robot_ of the geometry no group joint moves (placed once, in the constructor) and of the
+    // rest (placed by update_robot).
+    std::vector<std::size_t> static_geoms_, moving_geoms_, all_geoms_;
+    // Verdicts that no configuration changes, cached for validity() until the scene or the object changes:
+    // whether a static robot shape touches an obstacle, and whether the placed (not held) object touches
+    // an obstacle or a static robot shape. -1 = not known yet.
+    int static_env_hit_ = -1;
+    int placed_object_hit_ = -1;
     /// What `link_shapes` reports, one per entry of robot_: kind (ShapeKind), dims, mesh file.
     struct ShapeRecord
     {

@@ -88,6 +88,7 @@ void World::add_obstacle(rust::Str name, const ShapeSpec &shape)
                 g.classify();
                 g.set_pose(g.local);
                 obstacles_.push_back(std::move(g));
+                forget_cached_verdicts();
                 obstacle_allowed_.push_back(
                     static_cast<char>(std::find(object_allowed_.begin(), object_allowed_.end(),
                                                 obstacles_.back().owner) != object_allowed_.end()));
@@ -98,6 +99,7 @@ void World::clear_obstacles()
 {
     obstacles_.clear();
     obstacle_allowed_.clear();
+    forget_cached_verdicts();
 }
 
 void World::set_object(rust::Str name, rust::Slice<const ShapeSpec> shapes,
@@ -129,6 +131,7 @@ void World::set_object(rust::Str name, rust::Slice<const ShapeSpec> shapes,
                 has_object_ = true;
                 attached_link_ = -1;
                 object_pose_.setIdentity();
+                forget_cached_verdicts();
             });
 }
 
@@ -136,6 +139,7 @@ void World::place_object(const Pose &pose)
 {
     attached_link_ = -1;
     object_pose_ = to_isometry(pose);
+    forget_cached_verdicts();
 }
 
 void World::attach_object(std::size_t link, const Pose &object_in_link)
@@ -148,6 +152,7 @@ void World::attach_object(std::size_t link, const Pose &object_in_link)
                     throw std::runtime_error("no object to attach (call set_object first)");
                 attached_link_ = static_cast<int>(link);
                 object_pose_ = to_isometry(object_in_link);
+                forget_cached_verdicts();
             });
 }
 
@@ -156,15 +161,19 @@ void World::remove_object()
     object_.clear();
     has_object_ = false;
     attached_link_ = -1;
+    forget_cached_verdicts();
+}
+
+void World::forget_cached_verdicts()
+{
+    static_env_hit_ = -1;
+    placed_object_hit_ = -1;
 }
 
 void World::update_robot(const double *q)
 {
     kin_.forward(q, poses_);
-    for (auto &g : robot_)
-    {
-        g.set_pose(poses_[g.link] * g.local);
-    }
+    for (const std::size_t i : moving_geoms_) robot_[i].set_pose(poses_[robot_[i].link] * robot_[i].local);
 }
 
 void World::update_object()
@@ -263,6 +272,36 @@ bool World::collide(Geom &a, Geom &b) const
     return fcl::collide(a.object.get(), b.object.get(), request, result) > 0;
 }
 
+bool World::object_hits(const std::vector<std::size_t> &geoms, bool obstacles,
+                        std::vector<std::pair<std::string, std::string>> *pairs)
+{
+    bool hit = false;
+    for (auto &g : object_)
+    {
+        for (const std::size_t i : geoms)
+        {
+            Geom &r = robot_[i];
+            if (gripper_[r.link] || r.link == attached_link_ || !collide(g, r))
+                continue;
+            if (!pairs)
+                return true;
+            hit = true;
+            pairs->emplace_back(g.owner, r.owner);
+        }
+        if (obstacles)
+            for (std::size_t o = 0; o < obstacles_.size(); ++o)
+            {
+                if (obstacle_allowed_[o] || !collide(g, obstacles_[o]))
+                    continue;
+                if (!pairs)
+                    return true;
+                hit = true;
+                pairs->emplace_back(g.owner, obstacles_[o].owner);
+            }
+    }
+    return hit;
+}
+
 Validity World::validity(const double *q, std::vector<std::pair<std::string, std::string>> *pairs)
 {
     for (std::size_t j = 0; j < kin_.dof(); ++j)
@@ -273,11 +312,6 @@ Validity World::validity(const double *q, std::vector<std::pair<std::string, std
             return Validity::JointLimits;
         }
     update_robot(q);
-    auto report = [&](const Geom &a, const Geom &b)
-    {
-        if (pairs)
-            pairs->emplace_back(a.owner, b.owner);
-    };
     bool hit = false;
     for (const auto &[i, j] : self_pairs_)
         if (collide(robot_[i], robot_[j]))
@@ -285,50 +319,56 @@ Validity World::validity(const double *q, std::vector<std::pair<std::string, std
             hit = true;
             if (!pairs)
                 break;
-            report(robot_[i], robot_[j]);
+            pairs->emplace_back(robot_[i].owner, robot_[j].owner);
         }
     if (hit)
         return Validity::SelfCollision;
-    for (auto &r : robot_)
-        for (auto &o : obstacles_)
-            if (collide(r, o))
-            {
-                if (!pairs)
-                    return Validity::EnvCollision;
-                hit = true;
-                report(r, o);
-            }
-    if (hit)
+    auto env_hits = [&](const std::vector<std::size_t> &geoms)
+    {
+        bool any = false;
+        for (const std::size_t i : geoms)
+            for (auto &o : obstacles_)
+                if (collide(robot_[i], o))
+                {
+                    if (!pairs)
+                        return true;
+                    any = true;
+                    pairs->emplace_back(robot_[i].owner, o.owner);
+                }
+        return any;
+    };
+    if (pairs)
+    {
+        // The report: every pair, in the order of robot_ (static and moving shapes alike).
+        if (env_hits(all_geoms_))
+            return Validity::EnvCollision;
+        if (has_object_)
+        {
+            update_object();
+            if (object_hits(all_geoms_, true, pairs))
+                return Validity::ObjectCollision;
+        }
+        return Validity::Valid;
+    }
+    // The verdict alone: what no configuration changes is checked once (see static_env_hit_).
+    if (static_env_hit_ < 0)
+        static_env_hit_ = env_hits(static_geoms_) ? 1 : 0;
+    if (static_env_hit_ == 1 || env_hits(moving_geoms_))
         return Validity::EnvCollision;
-    if (has_object_)
+    if (!has_object_)
+        return Validity::Valid;
+    if (attached_link_ >= 0)
     {
         update_object();
-        for (auto &g : object_)
-        {
-            for (auto &r : robot_)
-            {
-                if (gripper_[r.link] || r.link == attached_link_)
-                    continue;
-                if (collide(g, r))
-                {
-                    if (!pairs)
-                        return Validity::ObjectCollision;
-                    hit = true;
-                    report(g, r);
-                }
-            }
-            for (std::size_t o = 0; o < obstacles_.size(); ++o)
-                if (!obstacle_allowed_[o] && collide(g, obstacles_[o]))
-                {
-                    if (!pairs)
-                        return Validity::ObjectCollision;
-                    hit = true;
-                    report(g, obstacles_[o]);
-                }
-        }
-        if (hit)
-            return Validity::ObjectCollision;
+        return object_hits(all_geoms_, true, nullptr) ? Validity::ObjectCollision : Validity::Valid;
     }
+    if (placed_object_hit_ < 0)
+    {
+        update_object();
+        placed_object_hit_ = object_hits(static_geoms_, true, nullptr) ? 1 : 0;
+    }
+    if (placed_object_hit_ == 1 || object_hits(moving_geoms_, false, nullptr))
+        return Validity::ObjectCollision;
     return Validity::Valid;
 }
 

@@ -240,3 +240,49 @@ fn capsule_convention_adds_round_caps() {
     assert_eq!(cylinder.check(&[0.0, 0.0]).unwrap(), Validity::Valid);
     assert_eq!(capsule.check(&[0.0, 0.0]).unwrap(), Validity::SelfCollision);
 }
+
+// The world checks once what no configuration changes (a static link against the scene, a placed
+// object against the scene and the static links) and must forget it when the scene or the object moves.
+#[test]
+fn verdicts_of_static_links_follow_the_scene_and_the_placed_object() {
+    let (r, mut w) = world("fetch", Some("slide_cup"));
+    let q = r.srdf.initial.clone();
+    assert_eq!(w.check(&q).unwrap(), Validity::Valid);
+
+    // An obstacle moved onto the base: every configuration collides, whatever the arm does.
+    let scene = Scene::resolve("slide_cup").unwrap();
+    let mut blocked = scene.clone();
+    blocked.obstacles[0].geometry.pose = Isometry3::translation(0.0, 0.0, 0.2);
+    w.set_scene(&blocked).unwrap();
+    assert_eq!(w.check(&q).unwrap(), Validity::EnvCollision);
+    assert_eq!(w.check(&FETCH_TUCKED).unwrap(), Validity::EnvCollision);
+    let report = w.check_report(&q).unwrap();
+    assert!(
+        report.pairs.iter().any(|(a, _)| a == "base_link"),
+        "{:?}",
+        report.pairs
+    );
+    w.set_scene(&scene).unwrap();
+    assert_eq!(w.check(&q).unwrap(), Validity::Valid);
+
+    // The object placed inside the torso (no group joint moves it), then at the gripper, then back.
+    let torso = w
+        .link_pose(&q, w.link_index("torso_lift_link").unwrap())
+        .unwrap();
+    let gripper = w
+        .link_pose(&q, w.link_index("gripper_link").unwrap())
+        .unwrap();
+    let at_gripper = gripper * Isometry3::translation(0.0, 0.0, -0.06);
+    for _ in 0..2 {
+        w.place_object(&(torso * Isometry3::translation(0.0, 0.0, 0.3)));
+        assert_eq!(w.check(&q).unwrap(), Validity::ObjectCollision);
+        assert_eq!(w.check(&FETCH_TUCKED).unwrap(), Validity::ObjectCollision);
+        w.place_object(&at_gripper);
+        assert_eq!(
+            w.check(&q).unwrap(),
+            Validity::Valid,
+            "{:?}",
+            w.check_report(&q).unwrap()
+        );
+    }
+}
