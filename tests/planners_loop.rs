@@ -314,8 +314,11 @@ fn reused_motions_replay_the_solved_tasks_after_a_restart_and_are_not_counted() 
     for reuse_motions in [false, true] {
         // The 4th motion task fails: three solved tasks lie before the restart.
         let mut p = planner("mtg", &robot, &problem);
+        // A motion limit of 3 s: the three tasks before the planned failure must not time out on
+        // a loaded machine (they take well under 1 s alone), or no solved task lies before it.
         let opts = SolveOptions {
             reuse_motions,
+            motion_time: 3.0,
             ..Default::default()
         };
         let mut backend = Recording::new(&mut world, Some(3));

@@ -14,7 +14,7 @@ use foliated::repmap::dynamic::SubRoadmap;
 use foliated::repmap::guidance::build_guidance;
 use foliated::repmap::leads::shortest_lead;
 use foliated::repmap::weights::{apply_failure, apply_update, StageCounts};
-use foliated::repmap::{NodeWeights, RepMapParams, TaskGraph};
+use foliated::repmap::{NodeId, NodeWeights, RepMapParams, TaskGraph};
 use foliated::tasks::{load_problem, TaskSource};
 use foliated::world::{Robot, World};
 use nalgebra::Isometry3;
@@ -94,7 +94,7 @@ fn eq1_adds_similarity_scaled_penalties_and_unscaled_env_collisions() {
     let p = RepMapParams::default();
     // In slide #0, component 1: 10 valid, 2 env, 3 object, 4 constraint-violated samples.
     let counts = StageCounts {
-        by_component: vec![(1, [10, 2, 3, 4, 0])],
+        by_component: vec![(ComponentId(1), [10, 2, 3, 4, 0])],
     };
     let planned = ManifoldId {
         foliation: FoliationId(1),
@@ -118,7 +118,7 @@ fn eq1_adds_similarity_scaled_penalties_and_unscaled_env_collisions() {
                 foliation: FoliationId(1),
                 co_parameter: theta,
             },
-            1,
+            ComponentId(1),
         );
         let expect = 1.0 * 2.0 + s * (0.01 * 10.0 + 1.0 * (3.0 + 4.0));
         assert!(
@@ -133,7 +133,7 @@ fn eq1_adds_similarity_scaled_penalties_and_unscaled_env_collisions() {
                     foliation: FoliationId(1),
                     co_parameter: theta
                 },
-                2
+                ComponentId(2)
             )),
             0.0
         );
@@ -146,7 +146,7 @@ fn eq1_adds_similarity_scaled_penalties_and_unscaled_env_collisions() {
                 foliation: FoliationId(0),
                 co_parameter: 0
             },
-            1
+            ComponentId(1)
         )),
         0.0
     );
@@ -166,14 +166,22 @@ fn a_failed_task_charges_its_goal_nodes_by_similarity_unless_paper_exact() {
                 foliation: FoliationId(1),
                 co_parameter: theta,
             },
-            d,
+            ComponentId(d),
         )
     };
     for atlas in [false, true] {
         let mut w = NodeWeights::new(g.len(), atlas);
         let p = RepMapParams::default();
         // Goals in components 3 and 3 again (counted once) and 1.
-        apply_failure(&mut w, &g, &problem, planned, &[3, 3, 1], &p, &|_| true);
+        apply_failure(
+            &mut w,
+            &g,
+            &problem,
+            planned,
+            &[3, 3, 1].map(ComponentId),
+            &p,
+            &|_| true,
+        );
         let f = &problem.foliations[1];
         for theta in 0..3 {
             let s = f.similarity.get(theta, 0);
@@ -189,8 +197,16 @@ fn a_failed_task_charges_its_goal_nodes_by_similarity_unless_paper_exact() {
             ..RepMapParams::default()
         };
         let mut w = NodeWeights::new(g.len(), atlas);
-        apply_failure(&mut w, &g, &problem, planned, &[3, 1], &exact, &|_| true);
-        assert!((0..g.len()).all(|n| w.get(n) == 0.0));
+        apply_failure(
+            &mut w,
+            &g,
+            &problem,
+            planned,
+            &[3, 1].map(ComponentId),
+            &exact,
+            &|_| true,
+        );
+        assert!((0..g.len()).all(|n| w.get(NodeId(n)) == 0.0));
     }
 }
 
@@ -313,23 +329,23 @@ fn petgraph_dijkstra_on_the_task_graph_agrees_with_the_lead_search() {
         TaskEdgeKind::Branch => p.branch_cost,
         TaskEdgeKind::Intersection { index } => p.intersection_cost + w.crossing(index),
     };
-    for source in [0, g.len() / 2, g.len() - 1] {
+    for source in [0, g.len() / 2, g.len() - 1].map(NodeId) {
         let ours = ShortestPaths::new(&g, &w, &p, source, &|_| true, None);
         let theirs = petgraph::algo::dijkstra(&g, source, None, |e| {
             w.get(e.source()) + w.get(e.target()) + base(e.weight())
         });
         let reached = ours.dist.iter().filter(|d| d.is_finite()).count();
-        assert_eq!(reached, theirs.len(), "from {source}");
+        assert_eq!(reached, theirs.len(), "from {source:?}");
         for (n, d) in theirs {
             assert!(
-                (ours.dist[n] - d).abs() < 1e-9,
-                "node {n}: {} vs {d}",
-                ours.dist[n]
+                (ours.dist[n.0] - d).abs() < 1e-9,
+                "node {n:?}: {} vs {d}",
+                ours.dist[n.0]
             );
         }
     }
     let edges: Vec<_> = g.edge_references().collect();
-    let degrees: usize = (0..g.len()).map(|n| g.edges(n).count()).sum();
+    let degrees: usize = (0..g.len()).map(|n| g.edges(NodeId(n)).count()).sum();
     assert_eq!(edges.len(), degrees);
     assert!(edges.iter().any(|e| matches!(e.edge, TaskEdgeKind::Branch)));
     for e in &edges {
@@ -360,7 +376,7 @@ fn a_grasp_manifold_is_one_roadmap_piece_per_branch_of_its_intersections() {
     assert_eq!(whole.pieces(), 5);
     assert_eq!(split.len(), 6 * gmm.components.len());
     // x0, x2 (branch 0) share a piece of slide #0; x1, x5 (branch 1) the other.
-    let piece = |x: usize| split.intersection_node(x, m(1, 0)) / split.k;
+    let piece = |x: usize| split.intersection_node(x, m(1, 0)).0 / split.k;
     assert_eq!(piece(0), piece(2));
     assert_eq!(piece(1), piece(5));
     assert_ne!(piece(0), piece(1));
@@ -377,7 +393,10 @@ fn a_grasp_manifold_is_one_roadmap_piece_per_branch_of_its_intersections() {
     let crossed = |g: &TaskGraph| {
         let w = NodeWeights::new(g.len(), false);
         let p = RepMapParams::default();
-        let (s, t) = (g.node(m(0, 0), 0), g.node(m(0, 1), 3));
+        let (s, t) = (
+            g.node(m(0, 0), ComponentId(0)),
+            g.node(m(0, 1), ComponentId(3)),
+        );
         let (_, steps) = shortest_lead(g, &w, &p, s, t, &|_| true).unwrap();
         steps.iter().filter_map(|st| st.via).collect::<Vec<_>>()
     };
@@ -435,14 +454,14 @@ fn leads_avoid_penalised_nodes_and_cut_at_intersections() {
             foliation: FoliationId(0),
             co_parameter: 0,
         },
-        0,
+        ComponentId(0),
     );
     let goal = g.node(
         ManifoldId {
             foliation: FoliationId(0),
             co_parameter: 1,
         },
-        3,
+        ComponentId(3),
     );
     let (_, steps) = shortest_lead(&g, &w, &p, start, goal, &|_| true).unwrap();
     let crossings: Vec<_> = steps.iter().filter_map(|s| s.via).collect();
@@ -455,7 +474,10 @@ fn leads_avoid_penalised_nodes_and_cut_at_intersections() {
         co_parameter: first_grasp,
     };
     let counts = StageCounts {
-        by_component: vec![(1, [0, 0, 0, 100, 0]), (2, [0, 0, 0, 100, 0])],
+        by_component: vec![
+            (ComponentId(1), [0, 0, 0, 100, 0]),
+            (ComponentId(2), [0, 0, 0, 100, 0]),
+        ],
     };
     apply_update(
         &mut w,
@@ -487,14 +509,14 @@ fn dynamic_roadmap_grows_by_its_factor_and_clears_new_nodes() {
             foliation: FoliationId(0),
             co_parameter: 0,
         },
-        0,
+        ComponentId(0),
     );
     let goal = g.node(
         ManifoldId {
             foliation: FoliationId(0),
             co_parameter: 1,
         },
-        3,
+        ComponentId(3),
     );
     let mut sub = SubRoadmap::new(&g, start, goal, 1.0);
     assert!((sub.shortest - 3.0).abs() < 1e-9);
@@ -528,7 +550,7 @@ fn guidance_uses_the_task_components_and_no_atlas_means_beta_zero() {
         &w,
         Some(&atlases),
         m,
-        &[0, 1, 2],
+        &[0, 1, 2].map(ComponentId),
         &[0.0],
         &[&[3.0]],
         &p,
@@ -544,14 +566,14 @@ fn guidance_uses_the_task_components_and_no_atlas_means_beta_zero() {
             foliation: FoliationId(1),
             co_parameter: 1,
         },
-        1,
+        ComponentId(1),
     );
     let far = g.node(
         ManifoldId {
             foliation: FoliationId(1),
             co_parameter: 2,
         },
-        1,
+        ComponentId(1),
     );
     atlases.insert(similar, vec![vec![1.1]]);
     atlases.insert(far, vec![vec![0.9]]);
@@ -564,7 +586,7 @@ fn guidance_uses_the_task_components_and_no_atlas_means_beta_zero() {
         &w,
         Some(&atlases),
         m,
-        &[1],
+        &[ComponentId(1)],
         &[0.0],
         &[&[3.0]],
         &p,
@@ -720,7 +742,7 @@ fn a_goal_search_stopped_at_a_manifolds_nodes_agrees_with_the_full_search_where_
     let p = RepMapParams::for_robot("fetch");
     let w = NodeWeights::new(g.len(), false);
     let (k, manifolds) = (g.k, g.len() / g.k);
-    let t = g.len() - 1;
+    let t = NodeId(g.len() - 1);
     let full = ShortestPaths::crossing(&g, &w, &p, t, &|_| true, &|_| true, Stop::Never);
     let mut checked = 0;
     for here in (0..manifolds).step_by(5) {

@@ -140,7 +140,7 @@ pub struct MotionTask {
     /// The constrained space to plan in.
     pub space: SpaceKind,
     /// FoliatedRepMap: the node ids of the task's node sequence (empty for the baselines).
-    pub nodes: Vec<usize>,
+    pub nodes: Vec<crate::repmap::NodeId>,
     /// The share of the motion-time limit this task may use, in (0, 1]: 1 = the whole limit (the
     /// paper, and the baselines); FoliatedRepMap gives less to a manifold's first tries
     /// ([`RepMapParams::budget_start`](crate::repmap::RepMapParams::budget_start)).

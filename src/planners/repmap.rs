@@ -6,13 +6,13 @@ use std::time::Instant;
 
 use super::{MotionTask, PlannerKind, TaskGoal, TaskPlanner};
 use crate::foliation::{Endpoint, FoliationId, ManifoldId, Problem};
-use crate::gmm::Gmm;
+use crate::gmm::{ComponentId, Gmm};
 use crate::motion::{MotionResult, Outcome, SampleStatus, SpaceKind, Stage};
 use crate::repmap::dynamic::SubRoadmap;
 use crate::repmap::guidance::{build_guidance, Atlases};
 use crate::repmap::leads::{shortest_lead, ShortestPaths};
 use crate::repmap::weights::{apply_failure, apply_update, beta_of, count_samples};
-use crate::repmap::{NodeWeights, RepMapParams, TaskGraph};
+use crate::repmap::{NodeId, NodeWeights, RepMapParams, TaskGraph};
 use crate::search::{Item, Stop};
 
 /// Widest dead band (m or rad) of a manifold that the Atlas variant still plans on an atlas.
@@ -56,11 +56,11 @@ struct ExitRule<'a> {
 /// search would give them: the search need not settle the rest of the roadmap.
 struct ExitWatch<'a> {
     /// Per far node v: (near node u, intersection, within(u) + edge(u, v)).
-    exits: HashMap<usize, Vec<(usize, usize, f64)>>,
+    exits: HashMap<NodeId, Vec<(NodeId, usize, f64)>>,
     /// Exits whose v is settled, by cost: (cost, index into `found`).
     pending: BinaryHeap<Item>,
     /// (u, v, intersection) of the exits found.
-    found: Vec<(usize, usize, usize)>,
+    found: Vec<(NodeId, NodeId, usize)>,
     rule: &'a ExitRule<'a>,
     /// Exits known to be downhill candidates.
     known: usize,
@@ -71,17 +71,18 @@ struct ExitWatch<'a> {
 impl<'a> ExitWatch<'a> {
     fn new(
         p: &RepMap,
-        s: usize,
+        s: NodeId,
         here: usize,
         crossable: &dyn Fn(usize) -> bool,
         rule: &'a ExitRule<'a>,
     ) -> ExitWatch<'a> {
         let nodes = p.graph.manifold_nodes(here);
-        let in_m = |n: usize| nodes.contains(&n);
+        let in_m = |n: NodeId| nodes.contains(n);
         let within = ShortestPaths::new(&p.graph, &p.weights, &p.params, s, &in_m, None);
-        let mut exits: HashMap<usize, Vec<(usize, usize, f64)>> = HashMap::new();
-        for u in nodes.clone() {
-            let (Some(list), true) = (p.graph.crossings.get(&u), within.dist[u].is_finite()) else {
+        let mut exits: HashMap<NodeId, Vec<(NodeId, usize, f64)>> = HashMap::new();
+        for u in nodes.iter() {
+            let (Some(list), true) = (p.graph.crossings.get(&u), within.dist[u.0].is_finite())
+            else {
                 continue;
             };
             for &(v, x) in list.iter().filter(|(_, x)| crossable(*x)) {
@@ -92,7 +93,7 @@ impl<'a> ExitWatch<'a> {
                 exits
                     .entry(v)
                     .or_default()
-                    .push((u, x, within.dist[u] + edge));
+                    .push((u, x, within.dist[u.0] + edge));
             }
         }
         ExitWatch {
@@ -108,15 +109,15 @@ impl<'a> ExitWatch<'a> {
     /// Told that the goal search settled node `v` at `key` (its distance plus the heuristic,
     /// which at v, next to the task's manifold, is at most the cost of the exit's edge); whether
     /// it may stop.
-    fn visit(&mut self, key: f64, dist: &[f64], settled: &[bool], v: usize) -> bool {
-        let d = dist[v];
+    fn visit(&mut self, key: f64, dist: &[f64], settled: &[bool], v: NodeId) -> bool {
+        let d = dist[v.0];
         while let Some(&Item(cost, i)) = self.pending.peek() {
             if cost >= key {
                 break;
             }
             self.pending.pop();
             let (u, w, x) = self.found[i];
-            if (self.rule.counts)(x) && (!settled[u] || dist[u] > dist[w]) {
+            if (self.rule.counts)(x) && (!settled[u.0] || dist[u.0] > dist[w.0]) {
                 self.known += 1;
             }
         }
@@ -144,8 +145,8 @@ pub struct RepMap {
     dynamic: bool,
     atlases: Atlases,
     /// Cumulative before-projection counts per node (for β).
-    counts: HashMap<usize, [u32; 5]>,
-    sub: Option<(usize, usize, SubRoadmap)>,
+    counts: HashMap<NodeId, [u32; 5]>,
+    sub: Option<(NodeId, NodeId, SubRoadmap)>,
     /// [`Problem::dead_ends`] of the problem.
     dead: Vec<bool>,
     /// Manifolds the current attempt of the authors' loop has planned in (from its start).
@@ -251,14 +252,16 @@ impl RepMap {
         self.deadline.is_some_and(|d| Instant::now() >= d)
     }
 
-    fn endpoint_node(&self, e: &Endpoint) -> usize {
-        self.graph
-            .node(e.manifold, self.gmm.try_predict(&e.q).map_or(0, |c| c.0))
+    fn endpoint_node(&self, e: &Endpoint) -> NodeId {
+        self.graph.node(
+            e.manifold,
+            self.gmm.try_predict(&e.q).unwrap_or(ComponentId(0)),
+        )
     }
 
     /// The node of `current`, reached through intersection `entry` (its piece of the manifold),
     /// or the query's start.
-    fn current_node(&self, current: &Endpoint, entry: Option<usize>) -> usize {
+    fn current_node(&self, current: &Endpoint, entry: Option<usize>) -> NodeId {
         entry.map_or_else(
             || self.endpoint_node(current),
             |x| self.graph.intersection_node(x, current.manifold),
@@ -266,7 +269,7 @@ impl RepMap {
     }
 
     /// The dynamic sub-roadmap of the query from node `s` to node `t` (kept while they stay).
-    fn ensure_sub(&mut self, s: usize, t: usize) {
+    fn ensure_sub(&mut self, s: NodeId, t: NodeId) {
         if self.dynamic && !matches!(&self.sub, Some((a, b, _)) if *a == s && *b == t) {
             self.sub = Some((
                 s,
@@ -297,8 +300,8 @@ impl RepMap {
     /// is settled.
     fn goal_distances(
         &mut self,
-        s: usize,
-        t: usize,
+        s: NodeId,
+        t: NodeId,
         here: usize,
         crossable: &dyn Fn(usize) -> bool,
         exits: Option<&ExitRule<'_>>,
@@ -309,14 +312,14 @@ impl RepMap {
             }
             let sub = self.sub.as_ref().map(|x| &x.2);
             let nodes = self.graph.manifold_nodes(here);
-            let allowed = |n: usize| nodes.contains(&n) || sub.is_none_or(|r| r.contains(n));
+            let allowed = |n: NodeId| nodes.contains(n) || sub.is_none_or(|r| r.contains(n));
             let h = if self.full_search {
                 Vec::new()
             } else {
                 self.hops_toward(here)
             };
             // The goal search, and the cost of the cheapest path from `s` it found.
-            let search = |allowed: &dyn Fn(usize) -> bool| {
+            let search = |allowed: &dyn Fn(NodeId) -> bool| {
                 let mut watch = exits
                     .filter(|_| !self.full_search)
                     .map(|rule| ExitWatch::new(self, s, here, crossable, rule));
@@ -324,12 +327,12 @@ impl RepMap {
                 let mut visit = |v: usize, key: f64, dist: &[f64], settled: &[bool]| {
                     watch
                         .as_mut()
-                        .is_some_and(|w| w.visit(key, dist, settled, v))
+                        .is_some_and(|w| w.visit(key, dist, settled, NodeId(v)))
                 };
                 let stop = match (watching, self.full_search) {
                     (true, _) => Stop::When(&mut visit),
                     (false, true) => Stop::Never,
-                    (false, false) => Stop::At(s),
+                    (false, false) => Stop::At(s.0),
                 };
                 let paths = ShortestPaths::toward(
                     &self.graph,
@@ -342,7 +345,7 @@ impl RepMap {
                     stop,
                 );
                 let best = watch.map_or(f64::INFINITY, |w| w.best);
-                let d = best.min(paths.dist[s]);
+                let d = best.min(paths.dist[s.0]);
                 (paths, d)
             };
             let (paths, cost) = search(&allowed);
@@ -385,7 +388,7 @@ impl RepMap {
         self.visited.push(m);
         let here = self.graph.manifold_index(m);
         let nodes_of_m = self.graph.manifold_nodes(here);
-        let in_m = |n: usize| nodes_of_m.contains(&n);
+        let in_m = |n: NodeId| nodes_of_m.contains(n);
         // Crossable: not the entry, not a dead end, and in this manifold joined to the entry
         // (`Problem::joined_in`; the roadmap's components do not know a thin manifold's pieces).
         // When nothing is reachable that way, every intersection, as the paper.
@@ -455,16 +458,16 @@ impl RepMap {
             return Some(self.make_task(m, nodes, current.q.clone(), entry, goals));
         }
         // (cost through the edge, near node u, intersection)
-        let mut candidates: Vec<(f64, usize, usize)> = Vec::new();
-        for u in nodes_of_m.clone() {
-            if !within.dist[u].is_finite() {
+        let mut candidates: Vec<(f64, NodeId, usize)> = Vec::new();
+        for u in nodes_of_m.iter() {
+            if !within.dist[u.0].is_finite() {
                 continue;
             }
             let Some(list) = self.graph.crossings.get(&u) else {
                 continue;
             };
             for &(v, x) in list {
-                let (du, dv) = (to_goal.dist[u], to_goal.dist[v]);
+                let (du, dv) = (to_goal.dist[u.0], to_goal.dist[v.0]);
                 if Some(x) == entry || !dv.is_finite() || du <= dv || (filtered && !joined(x)) {
                     continue;
                 }
@@ -472,7 +475,7 @@ impl RepMap {
                     + self.weights.get(v)
                     + self.params.intersection_cost
                     + self.weights.crossing(x);
-                candidates.push((within.dist[u] + edge + dv, u, x));
+                candidates.push((within.dist[u.0] + edge + dv, u, x));
             }
         }
         if aware && candidates.iter().any(|c| !back(c.2)) {
@@ -487,8 +490,8 @@ impl RepMap {
                     format!(
                         "x{} in={:.2} dv={:.2} tot={:.2}",
                         c.2,
-                        within.dist[c.1],
-                        c.0 - within.dist[c.1],
+                        within.dist[c.1 .0],
+                        c.0 - within.dist[c.1 .0],
                         c.0
                     )
                 })
@@ -500,7 +503,7 @@ impl RepMap {
             return None;
         }
         self.routes = candidates.iter().map(|c| (c.2, c.0)).collect();
-        let mut nodes: Vec<usize> = candidates
+        let mut nodes: Vec<NodeId> = candidates
             .iter()
             .filter_map(|c| within.steps_to(c.1))
             .flatten()
@@ -522,12 +525,13 @@ impl RepMap {
     fn make_task(
         &self,
         m: ManifoldId,
-        nodes: Vec<usize>,
+        nodes: Vec<NodeId>,
         start: Vec<f64>,
         entry: Option<usize>,
         goals: Vec<TaskGoal>,
     ) -> MotionTask {
-        let components: Vec<usize> = nodes.iter().map(|n| n % self.graph.k).collect();
+        let components: Vec<ComponentId> =
+            nodes.iter().map(|&n| self.graph.component_of(n)).collect();
         let goal_qs: Vec<&[f64]> = goals.iter().map(|g| g.q.as_slice()).collect();
         let guidance = build_guidance(
             &self.graph,
@@ -594,7 +598,7 @@ impl TaskPlanner for RepMap {
                 return Vec::new();
             }
             let sub = self.sub.as_ref().map(|x| &x.2);
-            let allowed = |n: usize| sub.is_none_or(|r| r.contains(n));
+            let allowed = |n: NodeId| sub.is_none_or(|r| r.contains(n));
             let lead = shortest_lead(&self.graph, &self.weights, &self.params, s, t, &allowed);
             let cost = lead.as_ref().map_or(f64::INFINITY, |l| l.0);
             if self.grow_for(cost) && lead.is_none() {
@@ -614,7 +618,7 @@ impl TaskPlanner for RepMap {
 
         // Cut at intersection edges into motion tasks.
         let mut tasks: Vec<MotionTask> = Vec::new();
-        let mut current: Vec<usize> = Vec::new();
+        let mut current: Vec<NodeId> = Vec::new();
         let mut entry = None;
         let q_of = |x: Option<usize>, end: &Endpoint| {
             x.map_or(end.q.clone(), |x| self.problem.intersections[x].q.clone())
@@ -653,7 +657,7 @@ impl TaskPlanner for RepMap {
             // (without it, the next attempt walks into the same dead end).
             let d = self.graph.intersection_component[e];
             let sub = self.sub.as_ref().map(|x| &x.2);
-            let include = |n: usize| sub.is_none_or(|r| r.contains(n));
+            let include = |n: NodeId| sub.is_none_or(|r| r.contains(n));
             apply_failure(
                 &mut self.weights,
                 &self.graph,
@@ -672,7 +676,7 @@ impl TaskPlanner for RepMap {
         let m = task.manifold;
         if self.atlas {
             // Atlases from valid projected configurations (Sec. V-B), at most N per node and update.
-            let mut added: HashMap<usize, usize> = HashMap::new();
+            let mut added: HashMap<NodeId, usize> = HashMap::new();
             for r in result.samples.iter() {
                 if r.stage != Stage::After || r.status != SampleStatus::Valid {
                     continue;
@@ -680,7 +684,7 @@ impl TaskPlanner for RepMap {
                 let Some(d) = self.gmm.try_predict(r.q) else {
                     continue;
                 };
-                let node = self.graph.node(m, d.0);
+                let node = self.graph.node(m, d);
                 let k = added.entry(node).or_default();
                 if *k < self.params.atlas_per_update {
                     *k += 1;
@@ -694,7 +698,7 @@ impl TaskPlanner for RepMap {
                 }
             }
             // β of every node of this manifold that has samples or an atlas.
-            let mut nodes: Vec<usize> = before
+            let mut nodes: Vec<NodeId> = before
                 .by_component
                 .iter()
                 .map(|(d, _)| self.graph.node(m, *d))
@@ -705,14 +709,14 @@ impl TaskPlanner for RepMap {
             for node in nodes {
                 let has = self.atlases.get(&node).is_some_and(|a| !a.is_empty());
                 if let Some(b) = beta_of(self.counts.get(&node), has) {
-                    for piece_node in self.graph.nodes(m, node % self.graph.k) {
+                    for piece_node in self.graph.nodes(m, self.graph.component_of(node)) {
                         self.weights.set_beta(piece_node, b);
                     }
                 }
             }
         }
         let sub = self.sub.as_ref().map(|x| &x.2);
-        let include = |n: usize| sub.is_none_or(|r| r.contains(n));
+        let include = |n: NodeId| sub.is_none_or(|r| r.contains(n));
         apply_update(
             &mut self.weights,
             &self.graph,
@@ -736,12 +740,12 @@ impl TaskPlanner for RepMap {
             }
         }
         if !result.solved() {
-            let goals: Vec<usize> = task
+            let goals: Vec<ComponentId> = task
                 .goals
                 .iter()
                 .map(|g| match g.exit {
                     Some(x) => self.graph.intersection_component[x],
-                    None => self.gmm.try_predict(&g.q).map_or(0, |c| c.0),
+                    None => self.gmm.try_predict(&g.q).unwrap_or(ComponentId(0)),
                 })
                 .collect();
             apply_failure(
@@ -807,7 +811,7 @@ mod tests {
                                 rng.gen_range(0..20),
                                 0,
                             ];
-                            (rng.gen_range(0..fast.graph.k), n)
+                            (ComponentId(rng.gen_range(0..fast.graph.k)), n)
                         })
                         .collect(),
                 };

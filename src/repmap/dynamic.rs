@@ -2,7 +2,7 @@
 //! h(n) = Distance(start, n) + Distance(n, goal) ≤ r take part; r grows by a factor when the
 //! chosen lead's cost passes a threshold, and the nodes it adds start at weight 0.
 
-use super::graph::TaskGraph;
+use super::graph::{NodeId, TaskGraph};
 use super::leads::distances;
 use super::weights::NodeWeights;
 
@@ -19,11 +19,11 @@ pub struct SubRoadmap {
 
 impl SubRoadmap {
     /// h for a start/goal pair, with the initial radius `initial` × the shortest distance.
-    pub fn new(g: &TaskGraph, start: usize, goal: usize, initial: f64) -> SubRoadmap {
+    pub fn new(g: &TaskGraph, start: NodeId, goal: NodeId, initial: f64) -> SubRoadmap {
         let ds = distances(g, start);
         let dg = distances(g, goal);
         let h: Vec<f32> = ds.iter().zip(&dg).map(|(a, b)| (a + b) as f32).collect();
-        let shortest = ds[goal];
+        let shortest = ds[goal.0];
         // A radius of 0 would keep only the start and goal nodes: give it a floor.
         let radius = (initial * shortest).max(1e-6) * (1.0 + 1e-6);
         SubRoadmap {
@@ -34,8 +34,8 @@ impl SubRoadmap {
     }
 
     /// Whether node `n` is in the sub-roadmap.
-    pub fn contains(&self, n: usize) -> bool {
-        (self.h[n] as f64) <= self.radius
+    pub fn contains(&self, n: NodeId) -> bool {
+        (self.h[n.0] as f64) <= self.radius
     }
 
     /// Grows the radius by `factor`; nodes that enter get weight 0. Returns how many entered.
@@ -46,7 +46,7 @@ impl SubRoadmap {
         for (n, h) in self.h.iter().enumerate() {
             let h = *h as f64;
             if h > old && h <= self.radius {
-                w.clear(n);
+                w.clear(NodeId(n));
                 added += 1;
             }
         }

@@ -19,7 +19,7 @@ use petgraph::visit::{
 };
 
 use crate::foliation::{FoliationId, ManifoldId, Problem};
-use crate::gmm::Gmm;
+use crate::gmm::{ComponentId, Gmm};
 
 /// The paper's node ⟨Ξ, θ, d⟩, the identity of a node across graphs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -27,7 +27,30 @@ pub struct NodeKey {
     /// Manifold ⟨Ξ, θ⟩.
     pub manifold: ManifoldId,
     /// GMM component d.
-    pub component: usize,
+    pub component: ComponentId,
+}
+
+/// A node of one [`TaskGraph`] by its dense number, `piece × K + component` (module
+/// documentation): what the searches, the weights and the atlases are indexed by. Across graphs
+/// (another GMM, another split) a node is known by its [`NodeKey`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct NodeId(pub usize);
+
+/// Consecutive nodes of a [`TaskGraph`]: the nodes of one manifold, all its pieces
+/// ([`TaskGraph::manifold_nodes`]).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct NodeRange(std::ops::Range<usize>);
+
+impl NodeRange {
+    /// Whether `n` is one of them.
+    pub fn contains(&self, n: NodeId) -> bool {
+        self.0.contains(&n.0)
+    }
+
+    /// The nodes, in order.
+    pub fn iter(&self) -> impl Iterator<Item = NodeId> {
+        self.0.clone().map(NodeId)
+    }
 }
 
 /// The implicit task graph of one problem and one GMM.
@@ -45,12 +68,12 @@ pub struct TaskGraph {
     pub piece_manifold: Vec<usize>,
     /// Per intersection: its piece on side `a` and on side `b`.
     pub intersection_pieces: Vec<(usize, usize)>,
-    /// GMM roadmap: neighbours of each component with ‖μ_i − μ_j‖.
-    pub components: Vec<Vec<(usize, f64)>>,
+    /// GMM roadmap: neighbours of each component (by component number) with ‖μ_i − μ_j‖.
+    pub components: Vec<Vec<(ComponentId, f64)>>,
     /// Intersection edges: node → (node on the other side, intersection index).
-    pub crossings: HashMap<usize, Vec<(usize, usize)>>,
+    pub crossings: HashMap<NodeId, Vec<(NodeId, usize)>>,
     /// Component of each intersection's configuration.
-    pub intersection_component: Vec<usize>,
+    pub intersection_component: Vec<ComponentId>,
 }
 
 impl TaskGraph {
@@ -68,8 +91,8 @@ impl TaskGraph {
         }
         let mut components = vec![Vec::new(); k];
         for e in &gmm.edges {
-            components[e.a.0].push((e.b.0, e.mean_distance));
-            components[e.b.0].push((e.a.0, e.mean_distance));
+            components[e.a.0].push((e.b, e.mean_distance));
+            components[e.b.0].push((e.a, e.mean_distance));
         }
         let index = |m: ManifoldId| offsets[m.foliation.0] + m.co_parameter;
         // The branches of each manifold's intersections (None: not split).
@@ -133,10 +156,10 @@ impl TaskGraph {
             intersection_component: Vec::new(),
         };
         for (i, x) in problem.intersections.iter().enumerate() {
-            let d = gmm.try_predict(&x.q).map_or(0, |c| c.0);
+            let d = gmm.try_predict(&x.q).unwrap_or(ComponentId(0));
             g.intersection_component.push(d);
             let (pa, pb) = g.intersection_pieces[i];
-            let (a, b) = (pa * k + d, pb * k + d);
+            let (a, b) = (NodeId(pa * k + d.0), NodeId(pb * k + d.0));
             g.crossings.entry(a).or_default().push((b, i));
             g.crossings.entry(b).or_default().push((a, i));
         }
@@ -160,20 +183,20 @@ impl TaskGraph {
     }
 
     /// The node ⟨m, d⟩ in every piece of `m`.
-    pub fn nodes(&self, m: ManifoldId, d: usize) -> impl Iterator<Item = usize> + '_ {
+    pub fn nodes(&self, m: ManifoldId, d: ComponentId) -> impl Iterator<Item = NodeId> + '_ {
         let k = self.k;
-        self.pieces_of(m).map(move |p| p * k + d)
+        self.pieces_of(m).map(move |p| NodeId(p * k + d.0))
     }
 
     /// The node of intersection `x` on its side in manifold `m` (one of its two manifolds).
-    pub fn intersection_node(&self, x: usize, m: ManifoldId) -> usize {
+    pub fn intersection_node(&self, x: usize, m: ManifoldId) -> NodeId {
         let (pa, pb) = self.intersection_pieces[x];
         let piece = if self.piece_manifold[pa] == self.manifold_index(m) {
             pa
         } else {
             pb
         };
-        piece * self.k + self.intersection_component[x]
+        NodeId(piece * self.k + self.intersection_component[x].0)
     }
 
     /// Whether the graph has no nodes.
@@ -188,13 +211,21 @@ impl TaskGraph {
 
     /// Node id of ⟨m, d⟩ in the first piece of `m` (its only one unless split): the key under
     /// which what is learnt of ⟨m, d⟩ for all its pieces is kept (atlases, sample counts).
-    pub fn node(&self, m: ManifoldId, d: usize) -> usize {
-        self.first_piece[self.manifold_index(m)] * self.k + d
+    pub fn node(&self, m: ManifoldId, d: ComponentId) -> NodeId {
+        NodeId(self.first_piece[self.manifold_index(m)] * self.k + d.0)
+    }
+
+    /// The component d of a node ⟨Ξ, θ, d⟩.
+    pub fn component_of(&self, node: NodeId) -> ComponentId {
+        ComponentId(node.0 % self.k)
     }
 
     /// The key of a node id.
-    pub fn key(&self, node: usize) -> NodeKey {
-        let (gm, d) = (self.piece_manifold[node / self.k], node % self.k);
+    pub fn key(&self, node: NodeId) -> NodeKey {
+        let (gm, d) = (
+            self.piece_manifold[node.0 / self.k],
+            self.component_of(node),
+        );
         let f = self.offsets.partition_point(|&o| o <= gm) - 1;
         NodeKey {
             manifold: ManifoldId {
@@ -206,22 +237,22 @@ impl TaskGraph {
     }
 
     /// The nodes of manifold number `mi`, all its pieces (contiguous).
-    pub fn manifold_nodes(&self, mi: usize) -> std::ops::Range<usize> {
-        self.first_piece[mi] * self.k..self.first_piece[mi + 1] * self.k
+    pub fn manifold_nodes(&self, mi: usize) -> NodeRange {
+        NodeRange(self.first_piece[mi] * self.k..self.first_piece[mi + 1] * self.k)
     }
 
     /// The manifold number of a node.
-    pub fn manifold_of(&self, node: usize) -> usize {
-        self.piece_manifold[node / self.k]
+    pub fn manifold_of(&self, node: NodeId) -> usize {
+        self.piece_manifold[node.0 / self.k]
     }
 
     /// The edges of `node` ([`Edges`]).
-    pub fn edges_of(&self, node: usize) -> Edges<'_> {
-        let (piece, d) = (node / self.k, node % self.k);
+    pub fn edges_of(&self, node: NodeId) -> Edges<'_> {
+        let (piece, d) = (node.0 / self.k, node.0 % self.k);
         let mi = self.piece_manifold[piece];
         Edges {
             node,
-            base: node - d,
+            base: node.0 - d,
             k: self.k,
             d,
             components: self.components[d].iter(),
@@ -240,21 +271,21 @@ impl TaskGraph {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TaskEdge {
     /// The node it leaves.
-    pub source: usize,
+    pub source: NodeId,
     /// The node it reaches.
-    pub target: usize,
+    pub target: NodeId,
     /// What kind of edge.
     pub edge: Edge,
 }
 
 impl EdgeRef for TaskEdge {
-    type NodeId = usize;
+    type NodeId = NodeId;
     type EdgeId = TaskEdge;
     type Weight = Edge;
-    fn source(&self) -> usize {
+    fn source(&self) -> NodeId {
         self.source
     }
-    fn target(&self) -> usize {
+    fn target(&self) -> NodeId {
         self.target
     }
     fn weight(&self) -> &Edge {
@@ -270,15 +301,15 @@ impl EdgeRef for TaskEdge {
 /// ([`Edge::Branch`]), and the far sides of its intersections ([`Edge::Intersection`]).
 #[derive(Debug, Clone)]
 pub struct Edges<'a> {
-    node: usize,
-    /// The node of component 0 in this piece.
+    node: NodeId,
+    /// The number of the node of component 0 in this piece.
     base: usize,
     k: usize,
     d: usize,
-    components: std::slice::Iter<'a, (usize, f64)>,
+    components: std::slice::Iter<'a, (ComponentId, f64)>,
     piece: usize,
     pieces: std::ops::Range<usize>,
-    crossings: std::slice::Iter<'a, (usize, usize)>,
+    crossings: std::slice::Iter<'a, (NodeId, usize)>,
 }
 
 impl Iterator for Edges<'_> {
@@ -291,10 +322,10 @@ impl Iterator for Edges<'_> {
             edge,
         };
         if let Some(&(d2, distance)) = self.components.next() {
-            return Some(at(self.base + d2, Edge::Component { distance }));
+            return Some(at(NodeId(self.base + d2.0), Edge::Component { distance }));
         }
         if let Some(p) = self.pieces.by_ref().find(|&p| p != piece) {
-            return Some(at(p * self.k + self.d, Edge::Branch));
+            return Some(at(NodeId(p * self.k + self.d), Edge::Branch));
         }
         let &(other, index) = self.crossings.next()?;
         Some(at(other, Edge::Intersection { index }))
@@ -320,17 +351,17 @@ impl Iterator for AllEdges<'_> {
             if self.next_node >= self.graph.len() {
                 return None;
             }
-            self.current = Some(self.graph.edges_of(self.next_node));
+            self.current = Some(self.graph.edges_of(NodeId(self.next_node)));
             self.next_node += 1;
         }
     }
 }
 
 // petgraph's visit traits: the implicit task graph is a graph petgraph's algorithms (and
-// [`crate::search::shortest_paths`]) walk, node ids the dense `usize` numbers, both directions of
-// every edge listed (the graph is symmetric).
+// [`crate::search::shortest_paths`]) walk, node ids the dense numbers ([`NodeId`]), both
+// directions of every edge listed (the graph is symmetric).
 impl GraphBase for TaskGraph {
-    type NodeId = usize;
+    type NodeId = NodeId;
     type EdgeId = TaskEdge;
 }
 
@@ -343,11 +374,11 @@ impl NodeIndexable for TaskGraph {
     fn node_bound(&self) -> usize {
         self.len()
     }
-    fn to_index(&self, a: usize) -> usize {
-        a
+    fn to_index(&self, a: NodeId) -> usize {
+        a.0
     }
-    fn from_index(&self, i: usize) -> usize {
-        i
+    fn from_index(&self, i: usize) -> NodeId {
+        NodeId(i)
     }
 }
 
@@ -358,18 +389,18 @@ impl NodeCount for TaskGraph {
 }
 
 impl Visitable for TaskGraph {
-    type Map = HashSet<usize>;
-    fn visit_map(&self) -> HashSet<usize> {
+    type Map = HashSet<NodeId>;
+    fn visit_map(&self) -> HashSet<NodeId> {
         HashSet::new()
     }
-    fn reset_map(&self, map: &mut HashSet<usize>) {
+    fn reset_map(&self, map: &mut HashSet<NodeId>) {
         map.clear();
     }
 }
 
 impl<'a> IntoNeighbors for &'a TaskGraph {
-    type Neighbors = std::iter::Map<Edges<'a>, fn(TaskEdge) -> usize>;
-    fn neighbors(self, a: usize) -> Self::Neighbors {
+    type Neighbors = std::iter::Map<Edges<'a>, fn(TaskEdge) -> NodeId>;
+    fn neighbors(self, a: NodeId) -> Self::Neighbors {
         self.edges_of(a).map(|e| e.target)
     }
 }
@@ -388,7 +419,7 @@ impl<'a> IntoEdgeReferences for &'a TaskGraph {
 
 impl<'a> IntoEdges for &'a TaskGraph {
     type Edges = Edges<'a>;
-    fn edges(self, a: usize) -> Edges<'a> {
+    fn edges(self, a: NodeId) -> Edges<'a> {
         self.edges_of(a)
     }
 }

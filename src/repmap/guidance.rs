@@ -3,18 +3,18 @@
 
 use std::collections::HashMap;
 
-use super::graph::TaskGraph;
+use super::graph::{NodeId, TaskGraph};
 use super::weights::{NodeWeights, RepMapParams};
 use crate::foliation::{ManifoldId, Problem};
 use crate::gmm::{ComponentId, Gmm};
 use crate::motion::{ChartSeed, GaussianComponent, Guidance};
 
 /// Per-node atlases: chart origins (valid projected configurations) of node ⟨Ξ, θ, d⟩.
-pub type Atlases = HashMap<usize, Vec<Vec<f64>>>;
+pub type Atlases = HashMap<NodeId, Vec<Vec<f64>>>;
 
 /// The Gaussian of GMM component `d` as sampling guidance (μ + L z, no scaling).
-pub fn gaussian(gmm: &Gmm, d: usize) -> Option<GaussianComponent> {
-    let c = gmm.component(ComponentId(d))?;
+pub fn gaussian(gmm: &Gmm, d: ComponentId) -> Option<GaussianComponent> {
+    let c = gmm.component(d)?;
     Some(GaussianComponent {
         mean: c.mean.clone(),
         cholesky: c.cholesky().to_vec(),
@@ -45,7 +45,7 @@ pub fn build_guidance(
     weights: &NodeWeights,
     atlases: Option<&Atlases>,
     m: ManifoldId,
-    components: &[usize],
+    components: &[ComponentId],
     start: &[f64],
     goals: &[&[f64]],
     p: &RepMapParams,
@@ -59,7 +59,7 @@ pub fn build_guidance(
     );
     let Some(atlases) = atlases else { return g };
     let f = problem.foliation(m.foliation);
-    let mut alpha: Vec<(f64, usize)> = Vec::new();
+    let mut alpha: Vec<(f64, NodeId)> = Vec::new();
     let mut beta: Vec<(f64, f64)> = Vec::new();
     let mut with_atlas = 0;
     for d in components {

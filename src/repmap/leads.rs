@@ -1,7 +1,7 @@
 //! Leads: the cheapest node sequence from the start node to the goal node (paper Sec. V-A.2,
 //! Fig. 8), cut into motion tasks at intersection edges.
 
-use super::graph::{Edge, TaskEdge, TaskGraph};
+use super::graph::{Edge, NodeId, TaskEdge, TaskGraph};
 use super::weights::{NodeWeights, RepMapParams};
 use crate::search::{shortest_paths, Paths, Stop};
 
@@ -9,7 +9,7 @@ use crate::search::{shortest_paths, Paths, Stop};
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LeadStep {
     /// Node id.
-    pub node: usize,
+    pub node: NodeId,
     /// Intersection crossed from the previous node.
     pub via: Option<usize>,
 }
@@ -30,11 +30,11 @@ impl ShortestPaths {
         g: &TaskGraph,
         w: &NodeWeights,
         p: &RepMapParams,
-        source: usize,
-        allowed: &dyn Fn(usize) -> bool,
-        stop: Option<usize>,
+        source: NodeId,
+        allowed: &dyn Fn(NodeId) -> bool,
+        stop: Option<NodeId>,
     ) -> ShortestPaths {
-        let stop = stop.map_or(Stop::Never, Stop::At);
+        let stop = stop.map_or(Stop::Never, |t| Stop::At(t.0));
         ShortestPaths::crossing(g, w, p, source, allowed, &|_| true, stop)
     }
 
@@ -43,8 +43,8 @@ impl ShortestPaths {
         g: &TaskGraph,
         w: &NodeWeights,
         p: &RepMapParams,
-        source: usize,
-        allowed: &dyn Fn(usize) -> bool,
+        source: NodeId,
+        allowed: &dyn Fn(NodeId) -> bool,
         crossable: &dyn Fn(usize) -> bool,
         stop: Stop<'_>,
     ) -> ShortestPaths {
@@ -61,8 +61,8 @@ impl ShortestPaths {
         g: &TaskGraph,
         w: &NodeWeights,
         p: &RepMapParams,
-        source: usize,
-        allowed: &dyn Fn(usize) -> bool,
+        source: NodeId,
+        allowed: &dyn Fn(NodeId) -> bool,
         crossable: &dyn Fn(usize) -> bool,
         h: &[f64],
         stop: Stop<'_>,
@@ -87,12 +87,12 @@ impl ShortestPaths {
     }
 
     /// The steps from the source to `target` (source first), or `None` when not reached.
-    pub fn steps_to(&self, target: usize) -> Option<Vec<LeadStep>> {
-        let path = self.path_to(target)?;
+    pub fn steps_to(&self, target: NodeId) -> Option<Vec<LeadStep>> {
+        let path = self.path_to(target.0)?;
         Some(
             path.into_iter()
                 .map(|(node, e)| LeadStep {
-                    node,
+                    node: NodeId(node),
                     via: match e {
                         Some(Edge::Intersection { index }) => Some(index),
                         _ => None,
@@ -112,18 +112,18 @@ pub fn shortest_lead(
     g: &TaskGraph,
     w: &NodeWeights,
     p: &RepMapParams,
-    start: usize,
-    goal: usize,
-    allowed: &dyn Fn(usize) -> bool,
+    start: NodeId,
+    goal: NodeId,
+    allowed: &dyn Fn(NodeId) -> bool,
 ) -> Option<(f64, Vec<LeadStep>)> {
     let paths = ShortestPaths::new(g, w, p, start, allowed, Some(goal));
     let steps = paths.steps_to(goal)?;
-    Some((paths.dist[goal], steps))
+    Some((paths.dist[goal.0], steps))
 }
 
 /// Shortest distances from `source` over the graph with edge length ‖μ_i − μ_j‖ (0 across
 /// intersections): the Distance() of the dynamic roadmap's heuristic (Sec. V-C).
-pub fn distances(g: &TaskGraph, source: usize) -> Vec<f64> {
+pub fn distances(g: &TaskGraph, source: NodeId) -> Vec<f64> {
     let relax = |d: f64, e: TaskEdge| {
         Some(match e.edge {
             Edge::Component { distance } => d + distance,

@@ -9,5 +9,5 @@ pub mod guidance;
 pub mod leads;
 pub mod weights;
 
-pub use graph::{NodeKey, TaskGraph};
+pub use graph::{NodeId, NodeKey, NodeRange, TaskGraph};
 pub use weights::{NodeWeights, ParamError, RepMapParams};

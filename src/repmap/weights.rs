@@ -3,9 +3,9 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::graph::TaskGraph;
+use super::graph::{NodeId, TaskGraph};
 use crate::foliation::{ManifoldId, Problem};
-use crate::gmm::Gmm;
+use crate::gmm::{ComponentId, Gmm};
 use crate::motion::{MotionResult, SampleStatus, Stage};
 
 /// Tunables of the FoliatedRepMap planners. `impl Default` is the one place the numbers are
@@ -264,11 +264,11 @@ impl RepMapParams {
 #[derive(Debug, Clone, Default)]
 pub struct StageCounts {
     /// (component, [valid, env, object, constraint, projection failed]) for touched components.
-    pub by_component: Vec<(usize, [u32; 5])>,
+    pub by_component: Vec<(ComponentId, [u32; 5])>,
 }
 
 impl StageCounts {
-    fn add(&mut self, d: usize, status: SampleStatus) {
+    fn add(&mut self, d: ComponentId, status: SampleStatus) {
         match self.by_component.iter_mut().find(|(c, _)| *c == d) {
             Some((_, n)) => n[status as usize] += 1,
             None => {
@@ -296,8 +296,8 @@ pub fn count_samples(gmm: &Gmm, result: &MotionResult) -> (StageCounts, StageCou
             continue;
         };
         match r.stage {
-            Stage::Before => before.add(d.0, r.status),
-            Stage::After => after.add(d.0, r.status),
+            Stage::Before => before.add(d, r.status),
+            Stage::After => after.add(d, r.status),
         }
     }
     (before, after)
@@ -342,7 +342,8 @@ impl NodeWeights {
     }
 
     /// w(n).
-    pub fn get(&self, n: usize) -> f64 {
+    pub fn get(&self, n: NodeId) -> f64 {
+        let n = n.0;
         if self.atlas {
             let b = self.beta[n] as f64;
             (1.0 - b) * self.before[n] + b * self.after[n] // Sec. V-B.1(c)
@@ -352,26 +353,26 @@ impl NodeWeights {
     }
 
     /// β(n) (0 without the Atlas variant).
-    pub fn beta(&self, n: usize) -> f64 {
+    pub fn beta(&self, n: NodeId) -> f64 {
         if self.atlas {
-            self.beta[n] as f64
+            self.beta[n.0] as f64
         } else {
             0.0
         }
     }
 
     /// Sets β(n).
-    pub fn set_beta(&mut self, n: usize, b: f64) {
+    pub fn set_beta(&mut self, n: NodeId, b: f64) {
         if self.atlas {
-            self.beta[n] = b as f32;
+            self.beta[n.0] = b as f32;
         }
     }
 
     /// Resets node `n` to weight 0 (a node newly added to a dynamic sub-roadmap).
-    pub fn clear(&mut self, n: usize) {
-        self.before[n] = 0.0;
+    pub fn clear(&mut self, n: NodeId) {
+        self.before[n.0] = 0.0;
         if self.atlas {
-            self.after[n] = 0.0;
+            self.after[n.0] = 0.0;
         }
     }
 }
@@ -395,7 +396,7 @@ pub fn apply_update(
     before: &StageCounts,
     after: &StageCounts,
     p: &RepMapParams,
-    include: &dyn Fn(usize) -> bool,
+    include: &dyn Fn(NodeId) -> bool,
 ) {
     let f = problem.foliation(planned.foliation);
     let score = |n: &[u32; 5], s: f64| {
@@ -417,7 +418,7 @@ pub fn apply_update(
         for (d, n) in &before.by_component {
             for node in graph.nodes(m, *d) {
                 if include(node) {
-                    w.before[node] += score(n, s);
+                    w.before[node.0] += score(n, s);
                 }
             }
         }
@@ -425,7 +426,7 @@ pub fn apply_update(
             for (d, n) in &after.by_component {
                 for node in graph.nodes(m, *d) {
                     if include(node) {
-                        w.after[node] += score(n, s);
+                        w.after[node.0] += score(n, s);
                     }
                 }
             }
@@ -444,9 +445,9 @@ pub fn apply_failure(
     graph: &TaskGraph,
     problem: &Problem,
     planned: ManifoldId,
-    goal_components: &[usize],
+    goal_components: &[ComponentId],
     p: &RepMapParams,
-    include: &dyn Fn(usize) -> bool,
+    include: &dyn Fn(NodeId) -> bool,
 ) {
     if p.failure_penalty == 0.0 {
         return;
@@ -463,9 +464,9 @@ pub fn apply_failure(
         for &d in &ds {
             for node in graph.nodes(m, d) {
                 if include(node) {
-                    w.before[node] += p.failure_penalty * s;
+                    w.before[node.0] += p.failure_penalty * s;
                     if w.atlas {
-                        w.after[node] += p.failure_penalty * s;
+                        w.after[node.0] += p.failure_penalty * s;
                     }
                 }
             }
@@ -548,10 +549,10 @@ mod tests {
         let mut w = NodeWeights::new(2, true);
         w.before[0] = 10.0;
         w.after[0] = 2.0;
-        w.set_beta(0, 0.25);
-        assert!((w.get(0) - (0.75 * 10.0 + 0.25 * 2.0)).abs() < 1e-12);
-        w.clear(0);
-        assert_eq!(w.get(0), 0.0);
-        assert_eq!(w.get(1), 0.0);
+        w.set_beta(NodeId(0), 0.25);
+        assert!((w.get(NodeId(0)) - (0.75 * 10.0 + 0.25 * 2.0)).abs() < 1e-12);
+        w.clear(NodeId(0));
+        assert_eq!(w.get(NodeId(0)), 0.0);
+        assert_eq!(w.get(NodeId(1)), 0.0);
     }
 }
