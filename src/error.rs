@@ -18,6 +18,9 @@ pub enum Error {
     /// A GMM could not be fitted, read or written; see [`crate::gmm::GmmError`].
     #[error(transparent)]
     Gmm(#[from] crate::gmm::GmmError),
+    /// A solution file could not be read; see [`crate::solution_file::SolutionError`].
+    #[error(transparent)]
+    Solution(#[from] crate::solution_file::SolutionError),
     /// A solution could not be shown; see [`crate::viz::ViewError`].
     #[error(transparent)]
     View(#[from] crate::viz::ViewError),

@@ -4,9 +4,8 @@
 //! problem, every segment's manifold one of the problem's.
 //!
 //! Entry points: [`read_solution`] (or [`parse_solution`] for text) gives a [`SolutionFile`];
-//! [`SolutionFile::segments`] matches it to its problem. Its errors are
-//! [`crate::viz::ViewError`]s. The same items stay reachable as `foliated::viz::read_solution`,
-//! `foliated::viz::solution::...`.
+//! [`SolutionFile::segments`] matches it to its problem. Its errors are [`SolutionError`]s. The
+//! same items stay reachable as `foliated::viz::read_solution`, `foliated::viz::solution::...`.
 
 use std::path::Path;
 
@@ -15,7 +14,25 @@ use serde_json::Value;
 use crate::foliation::{FoliationId, ManifoldId, Problem};
 use crate::motion::ConstraintSpec;
 use crate::planners::Segment;
-use crate::viz::ViewError;
+
+/// Errors of reading a solution file: it cannot be read, or a field does not hold what it must.
+#[derive(Debug, thiserror::Error)]
+pub enum SolutionError {
+    /// The file cannot be read or is beyond [`crate::limits::MAX_TEXT_FILE_BYTES`].
+    #[error(transparent)]
+    Read(#[from] crate::limits::ReadError),
+    /// A field is missing or holds the wrong thing. Fix: write the file with `foliated plan --out`,
+    /// or correct the named field.
+    #[error("{file}: `{field}`: expected {expected}")]
+    Field {
+        /// The solution file.
+        file: String,
+        /// The offending key, e.g. `segments[2].waypoints[5][3]`.
+        field: String,
+        /// What was expected (and what was found).
+        expected: String,
+    },
+}
 
 /// What a solution file says, before it is matched to a problem ([`SolutionFile::segments`]).
 #[derive(Debug, Clone)]
@@ -56,16 +73,16 @@ pub struct FileSegment {
 /// magnitude at most [`crate::limits::MAX_ABS_COORDINATE`]).
 ///
 /// # Errors
-/// [`ViewError::Read`] when the file cannot be read, [`ViewError::Field`] naming the field and
+/// [`SolutionError::Read`] when the file cannot be read, [`SolutionError::Field`] naming the field and
 /// what was expected otherwise.
-pub fn read_solution(path: &Path) -> Result<SolutionFile, ViewError> {
+pub fn read_solution(path: &Path) -> Result<SolutionFile, SolutionError> {
     let file = path.display().to_string();
     let text = crate::limits::read_text_capped(path, crate::limits::MAX_DATA_FILE_BYTES)?;
     parse_solution(&file, &text)
 }
 
-fn field_err(file: &str, field: &str, expected: impl Into<String>) -> ViewError {
-    ViewError::Field {
+fn field_err(file: &str, field: &str, expected: impl Into<String>) -> SolutionError {
+    SolutionError::Field {
         file: file.to_owned(),
         field: field.to_owned(),
         expected: expected.into(),
@@ -87,8 +104,8 @@ fn kind(v: &Value) -> &'static str {
 /// Parses the text of a solution file (`file` names it in messages); see [`read_solution`].
 ///
 /// # Errors
-/// [`ViewError::Field`] naming the field and what was expected.
-pub fn parse_solution(file: &str, text: &str) -> Result<SolutionFile, ViewError> {
+/// [`SolutionError::Field`] naming the field and what was expected.
+pub fn parse_solution(file: &str, text: &str) -> Result<SolutionFile, SolutionError> {
     let root: Value = serde_json::from_str(text).map_err(|e| {
         field_err(
             file,
@@ -103,7 +120,7 @@ pub fn parse_solution(file: &str, text: &str) -> Result<SolutionFile, ViewError>
             format!("a JSON object, found {}", kind(&root)),
         ));
     };
-    let text_field = |key: &str| -> Result<Option<String>, ViewError> {
+    let text_field = |key: &str| -> Result<Option<String>, SolutionError> {
         match map.get(key) {
             None | Some(Value::Null) => Ok(None),
             Some(Value::String(s)) => Ok(Some(s.clone())),
@@ -310,8 +327,8 @@ impl SolutionFile {
     /// same order), each manifold a foliation of the problem with a co-parameter in range.
     ///
     /// # Errors
-    /// [`ViewError::Field`] naming the field, what was expected and what the problem has.
-    pub fn segments(&self, problem: &Problem) -> Result<Vec<Segment>, ViewError> {
+    /// [`SolutionError::Field`] naming the field, what was expected and what the problem has.
+    pub fn segments(&self, problem: &Problem) -> Result<Vec<Segment>, SolutionError> {
         if self.joints != problem.joints {
             return Err(field_err(
                 &self.file,

@@ -19,27 +19,17 @@ pub mod solution {
     pub use crate::solution_file::{parse_solution, read_solution, FileSegment, SolutionFile};
 }
 
-pub use crate::solution_file::{read_solution, FileSegment, SolutionFile};
+pub use crate::solution_file::{read_solution, FileSegment, SolutionError, SolutionFile};
 pub use html::solution_html;
 pub use svg::solution_svg;
 
-/// Errors of `foliated view`: a solution file that cannot be read or does not fit its problem.
+/// Errors of `foliated view`: a solution file that cannot be read or does not fit its problem
+/// ([`SolutionError`]), or a picture that cannot be drawn.
 #[derive(Debug, thiserror::Error)]
 pub enum ViewError {
-    /// The file cannot be read or is beyond [`crate::limits::MAX_TEXT_FILE_BYTES`].
+    /// The solution file cannot be read or does not fit its problem.
     #[error(transparent)]
-    Read(#[from] crate::limits::ReadError),
-    /// A field is missing or holds the wrong thing. Fix: write the file with `foliated plan --out`,
-    /// or correct the named field.
-    #[error("{file}: `{field}`: expected {expected}")]
-    Field {
-        /// The solution file.
-        file: String,
-        /// The offending key, e.g. `segments[2].waypoints[5][3]`.
-        field: String,
-        /// What was expected (and what was found).
-        expected: String,
-    },
+    Solution(#[from] SolutionError),
     /// Forward kinematics or a mesh failed; see [`crate::world::WorldError`].
     #[error(transparent)]
     World(#[from] crate::world::WorldError),
