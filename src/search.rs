@@ -56,8 +56,23 @@ pub struct Paths<E> {
     pub dist: Vec<f64>,
     /// Per node: the previous node and the weight of the edge from it.
     prev: Vec<Option<(u32, E)>>,
+    /// Per node: settled by the search.
+    settled: Vec<bool>,
     /// The source's index.
     source: usize,
+}
+
+impl<E> Paths<E> {
+    /// No paths, no storage: what [`shortest_paths_reusing`] is given when there is nothing to
+    /// reuse.
+    pub fn empty() -> Paths<E> {
+        Paths {
+            dist: Vec::new(),
+            prev: Vec::new(),
+            settled: Vec::new(),
+            source: 0,
+        }
+    }
 }
 
 impl<E: Copy> Paths<E> {
@@ -103,7 +118,7 @@ impl<E: Copy> Paths<E> {
 pub fn shortest_paths<G, F>(
     g: G,
     source: G::NodeId,
-    mut relax: F,
+    relax: F,
     h: &dyn Fn(usize) -> f64,
     stop: Stop<'_>,
 ) -> Paths<G::EdgeWeight>
@@ -112,10 +127,38 @@ where
     G::EdgeWeight: Copy,
     F: FnMut(f64, G::EdgeRef) -> Option<f64>,
 {
+    shortest_paths_reusing(g, source, relax, h, stop, Paths::empty())
+}
+
+/// [`shortest_paths`] in the storage of `spare`, the result of an earlier search (of any graph),
+/// whose paths it replaces: a planner that searches a large graph many times keeps its arrays
+/// instead of allocating (and the kernel zeroing) new ones for every search.
+pub fn shortest_paths_reusing<G, F>(
+    g: G,
+    source: G::NodeId,
+    mut relax: F,
+    h: &dyn Fn(usize) -> f64,
+    stop: Stop<'_>,
+    spare: Paths<G::EdgeWeight>,
+) -> Paths<G::EdgeWeight>
+where
+    G: IntoEdges + NodeIndexable,
+    G::EdgeWeight: Copy,
+    F: FnMut(f64, G::EdgeRef) -> Option<f64>,
+{
     let n = g.node_bound();
-    let mut dist = vec![f64::INFINITY; n];
-    let mut prev: Vec<Option<(u32, G::EdgeWeight)>> = vec![None; n];
-    let mut settled = vec![false; n];
+    let Paths {
+        mut dist,
+        mut prev,
+        mut settled,
+        ..
+    } = spare;
+    dist.clear();
+    dist.resize(n, f64::INFINITY);
+    prev.clear();
+    prev.resize(n, None);
+    settled.clear();
+    settled.resize(n, false);
     let mut heap = BinaryHeap::new();
     let mut stop = stop;
     let s = g.to_index(source);
@@ -151,6 +194,7 @@ where
     Paths {
         dist,
         prev,
+        settled,
         source: s,
     }
 }

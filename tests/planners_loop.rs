@@ -303,6 +303,57 @@ fn each_motion_task_gets_the_share_of_the_motion_limit_its_planner_gave_it() {
     }
 }
 
+/// A planner that asks for the same motion task whenever it stands where it stood before: MTG's
+/// answer from each (manifold, entry), kept until a task from there fails. MTG itself changes its route after a failure
+/// (and adds a penalty to every route it takes), so a restart seldom asks it for a task solved
+/// before; this one always does, which is what `reuse_motions` answers.
+struct SameTasks {
+    inner: Box<dyn foliated::planners::TaskPlanner>,
+    asked: std::collections::HashMap<
+        (foliated::foliation::ManifoldId, Option<usize>),
+        foliated::planners::MotionTask,
+    >,
+}
+
+impl foliated::planners::TaskPlanner for SameTasks {
+    fn name(&self) -> &'static str {
+        self.inner.name()
+    }
+    fn reset(&mut self, problem: &Problem) {
+        self.inner.reset(problem)
+    }
+    fn lead(&mut self, start: &Endpoint, goal: &Endpoint) -> Vec<foliated::planners::MotionTask> {
+        self.inner.lead(start, goal)
+    }
+    fn next_task(
+        &mut self,
+        current: &Endpoint,
+        entry: Option<usize>,
+        goal: &Endpoint,
+    ) -> Option<foliated::planners::MotionTask> {
+        let key = (current.manifold, entry);
+        if let Some(task) = self.asked.get(&key) {
+            return Some(task.clone());
+        }
+        let task = self.inner.next_task(current, entry, goal)?;
+        self.asked.insert(key, task.clone());
+        Some(task)
+    }
+    fn update(
+        &mut self,
+        task: &foliated::planners::MotionTask,
+        result: &foliated::motion::MotionResult,
+    ) {
+        if !result.solved() {
+            self.asked.remove(&(task.manifold, task.entry));
+        }
+        self.inner.update(task, result)
+    }
+    fn roadmap_size(&self) -> (usize, usize) {
+        self.inner.roadmap_size()
+    }
+}
+
 /// After a failure restarts the query, `reuse_motions` answers the tasks solved before it from
 /// their paths (not planned, not counted); off, every task is planned again. Either way the
 /// solution holds (verified).
@@ -312,8 +363,12 @@ fn reused_motions_replay_the_solved_tasks_after_a_restart_and_are_not_counted() 
     let (start, goal) = problem.start_goal[0].clone();
     let mut runs = Vec::new();
     for reuse_motions in [false, true] {
-        // The 4th motion task fails: three solved tasks lie before the restart.
-        let mut p = planner("mtg", &robot, &problem);
+        // The 4th motion task fails: three solved tasks lie before the restart, and the planner
+        // asks for them again.
+        let mut p = SameTasks {
+            inner: planner("mtg", &robot, &problem),
+            asked: Default::default(),
+        };
         // A motion limit of 3 s: the three tasks before the planned failure must not time out on
         // a loaded machine (they take well under 1 s alone), or no solved task lies before it.
         let opts = SolveOptions {
@@ -325,7 +380,7 @@ fn reused_motions_replay_the_solved_tasks_after_a_restart_and_are_not_counted() 
         let r = foliated::planners::solve_with(
             &mut backend,
             &problem,
-            p.as_mut(),
+            &mut p,
             &start,
             &goal,
             &opts,

@@ -1,6 +1,7 @@
 //! FoliatedRepMap and its Atlas and Dynamic-roadmap variants (paper Sec. V-A to V-C), composed
 //! from the plain data and free functions of [`crate::repmap`].
 
+use std::cell::RefCell;
 use std::collections::{BinaryHeap, HashMap};
 use std::time::Instant;
 
@@ -78,7 +79,9 @@ impl<'a> ExitWatch<'a> {
     ) -> ExitWatch<'a> {
         let nodes = p.graph.manifold_nodes(here);
         let in_m = |n: NodeId| nodes.contains(n);
-        let within = ShortestPaths::new(&p.graph, &p.weights, &p.params, s, &in_m, None);
+        let spare = p.spare();
+        let within =
+            ShortestPaths::new_reusing(&p.graph, &p.weights, &p.params, s, &in_m, None, spare);
         let mut exits: HashMap<NodeId, Vec<(NodeId, usize, f64)>> = HashMap::new();
         for u in nodes.iter() {
             let (Some(list), true) = (p.graph.crossings.get(&u), within.dist[u.0].is_finite())
@@ -96,6 +99,7 @@ impl<'a> ExitWatch<'a> {
                     .push((u, x, within.dist[u.0] + edge));
             }
         }
+        p.recycle(within);
         ExitWatch {
             exits,
             pending: BinaryHeap::new(),
@@ -165,6 +169,8 @@ pub struct RepMap {
     full_search: bool,
     /// Per piece ([`TaskGraph`]): the pieces an intersection or a branch edge joins it to.
     neighbours: Vec<Vec<u32>>,
+    /// The storage of searches done with, for the next ones ([`RepMap::spare`]).
+    spares: RefCell<Vec<ShortestPaths>>,
 }
 
 impl RepMap {
@@ -208,6 +214,24 @@ impl RepMap {
             routes: Vec::new(),
             full_search: false,
             neighbours,
+            spares: RefCell::new(Vec::new()),
+        }
+    }
+
+    /// The storage of an earlier search, or none: every search of a motion task fills arrays
+    /// over the whole roadmap, which, allocated anew each time, the kernel zeroes page by page.
+    fn spare(&self) -> ShortestPaths {
+        self.spares
+            .borrow_mut()
+            .pop()
+            .unwrap_or_else(ShortestPaths::empty)
+    }
+
+    /// Keeps the storage of a search done with for [`RepMap::spare`] (a few are kept).
+    fn recycle(&self, paths: ShortestPaths) {
+        let mut spares = self.spares.borrow_mut();
+        if spares.len() < 4 {
+            spares.push(paths);
         }
     }
 
@@ -334,7 +358,7 @@ impl RepMap {
                     (false, true) => Stop::Never,
                     (false, false) => Stop::At(s.0),
                 };
-                let paths = ShortestPaths::toward(
+                let paths = ShortestPaths::toward_reusing(
                     &self.graph,
                     &self.weights,
                     &self.params,
@@ -343,6 +367,7 @@ impl RepMap {
                     crossable,
                     &h,
                     stop,
+                    self.spare(),
                 );
                 let best = watch.map_or(f64::INFINITY, |w| w.best);
                 let d = best.min(paths.dist[s.0]);
@@ -352,9 +377,13 @@ impl RepMap {
             // Growing the sub-roadmap cannot join what the whole roadmap does not: asked once, on
             // the first miss, so an unreachable goal costs one more search, not a growth to the
             // whole roadmap.
-            if round == 0 && sub.is_some() && !cost.is_finite() && !search(&|_| true).1.is_finite()
-            {
-                return None;
+            if round == 0 && sub.is_some() && !cost.is_finite() {
+                let (whole, reachable) = search(&|_| true);
+                self.recycle(whole);
+                if !reachable.is_finite() {
+                    self.recycle(paths);
+                    return None;
+                }
             }
             // Sec. V-C: a costly (or missing) path grows the sub-roadmap; only a missing one is
             // searched again.
@@ -362,6 +391,7 @@ impl RepMap {
             if cost.is_finite() {
                 return Some(paths);
             }
+            self.recycle(paths);
             if !grew {
                 return None;
             }
@@ -439,13 +469,14 @@ impl RepMap {
             }
         };
         let (to_goal, filtered) = to_goal?;
-        let within = ShortestPaths::new(
+        let within = ShortestPaths::new_reusing(
             &self.graph,
             &self.weights,
             &self.params,
             s,
             &in_m,
             (m == goal.manifold).then_some(t),
+            self.spare(),
         );
         if m == goal.manifold {
             let nodes = within
@@ -455,6 +486,8 @@ impl RepMap {
                 q: goal.q.clone(),
                 exit: None,
             }];
+            self.recycle(within);
+            self.recycle(to_goal);
             return Some(self.make_task(m, nodes, current.q.clone(), entry, goals));
         }
         // (cost through the edge, near node u, intersection)
@@ -499,7 +532,9 @@ impl RepMap {
             eprintln!("  candidates from {m:?}: {}", show.join(" | "));
         }
         candidates.truncate(self.params.max_goals);
+        self.recycle(to_goal);
         if candidates.is_empty() {
+            self.recycle(within);
             return None;
         }
         self.routes = candidates.iter().map(|c| (c.2, c.0)).collect();
@@ -511,6 +546,7 @@ impl RepMap {
             .collect();
         nodes.sort_unstable();
         nodes.dedup();
+        self.recycle(within);
         let goals = candidates
             .iter()
             .map(|c| TaskGoal {

@@ -3,7 +3,7 @@
 
 use super::graph::{Edge, NodeId, TaskEdge, TaskGraph};
 use super::weights::{NodeWeights, RepMapParams};
-use crate::search::{shortest_paths, Paths, Stop};
+use crate::search::{shortest_paths, shortest_paths_reusing, Paths, Stop};
 
 /// One step of a lead: a node and the intersection crossed to reach it (if any).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -67,6 +67,37 @@ impl ShortestPaths {
         h: &[f64],
         stop: Stop<'_>,
     ) -> ShortestPaths {
+        let spare = Paths::empty();
+        ShortestPaths::toward_reusing(g, w, p, source, allowed, crossable, h, stop, spare)
+    }
+
+    /// [`ShortestPaths::new`] in the storage of `spare` ([`shortest_paths_reusing`]).
+    pub fn new_reusing(
+        g: &TaskGraph,
+        w: &NodeWeights,
+        p: &RepMapParams,
+        source: NodeId,
+        allowed: &dyn Fn(NodeId) -> bool,
+        stop: Option<NodeId>,
+        spare: ShortestPaths,
+    ) -> ShortestPaths {
+        let stop = stop.map_or(Stop::Never, |t| Stop::At(t.0));
+        ShortestPaths::toward_reusing(g, w, p, source, allowed, &|_| true, &[], stop, spare)
+    }
+
+    /// [`ShortestPaths::toward`] in the storage of `spare` ([`shortest_paths_reusing`]).
+    #[allow(clippy::too_many_arguments)]
+    pub fn toward_reusing(
+        g: &TaskGraph,
+        w: &NodeWeights,
+        p: &RepMapParams,
+        source: NodeId,
+        allowed: &dyn Fn(NodeId) -> bool,
+        crossable: &dyn Fn(usize) -> bool,
+        h: &[f64],
+        stop: Stop<'_>,
+        spare: ShortestPaths,
+    ) -> ShortestPaths {
         let k = g.k.max(1);
         let h = |v: usize| h.get(v / k).copied().unwrap_or(0.0);
         let relax = |d: f64, e: TaskEdge| {
@@ -83,7 +114,7 @@ impl ShortestPaths {
             };
             Some(d + w.get(e.source) + w.get(e.target) + base)
         };
-        shortest_paths(g, source, relax, &h, stop)
+        shortest_paths_reusing(g, source, relax, &h, stop, spare)
     }
 
     /// The steps from the source to `target` (source first), or `None` when not reached.
