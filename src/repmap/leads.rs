@@ -34,8 +34,7 @@ impl ShortestPaths {
         allowed: &dyn Fn(NodeId) -> bool,
         stop: Option<NodeId>,
     ) -> ShortestPaths {
-        let stop = stop.map_or(Stop::Never, |t| Stop::At(t.0));
-        ShortestPaths::crossing(g, w, p, source, allowed, &|_| true, stop)
+        ShortestPaths::new_reusing(g, w, p, source, allowed, stop, Paths::empty())
     }
 
     /// [`ShortestPaths::new`] crossing only the intersections `x` with `crossable(x)`.
