@@ -294,6 +294,34 @@ mod tests {
         assert_eq!(seen, vec![(0, 0.0), (1, 1.0), (2, 1.0)]);
     }
 
+    /// A search in the storage of an earlier one (of a larger graph, stopped early, with a
+    /// refused edge) gives what a fresh search gives: nothing of the old paths is left.
+    #[test]
+    fn a_search_reusing_storage_gives_the_fresh_result() {
+        let g = diamond();
+        let big = UnGraph::<(), f64>::from_edges((0u32..9).map(|i| (i, i + 1, 0.5)));
+        // It settles nodes 0 to 4: a stale `settled` would stop the new search at once.
+        let old = shortest_paths(
+            &big,
+            NodeIndex::new(0),
+            |d, e| Some(d + e.weight()),
+            &|_| 0.0,
+            Stop::At(4),
+        );
+        let relax = |d: f64, e: petgraph::graph::EdgeReference<'_, f64>| {
+            (e.target().index() != 1).then(|| d + e.weight())
+        };
+        let fresh = shortest_paths(&g, NodeIndex::new(0), relax, &|_| 0.0, Stop::Never);
+        let reused =
+            shortest_paths_reusing(&g, NodeIndex::new(0), relax, &|_| 0.0, Stop::Never, old);
+        assert_eq!(reused.dist, fresh.dist);
+        assert_eq!(reused.source(), fresh.source());
+        for v in 0..4 {
+            assert_eq!(reused.path_to(v), fresh.path_to(v), "node {v}");
+        }
+        assert!(reused.path_to(1).is_none());
+    }
+
     #[test]
     fn a_consistent_heuristic_keeps_the_distances_exact() {
         let g = diamond();
