@@ -87,12 +87,143 @@ pub fn load_gmm(robot: &str, arg: Option<&str>) -> Result<crate::gmm::Gmm, crate
     load_gmm_named(&name)
 }
 
-/// A shipped GMM by name, or a GMM file.
-fn load_gmm_named(name: &str) -> Result<crate::gmm::Gmm, crate::gmm::GmmError> {
-    match gmm(name) {
-        Some(text) => crate::gmm::from_str(text, &format!("data/gmm/{name}.json")),
-        None => crate::gmm::load(name),
+/// How a GMM of the paper's Tables I and II is made: `foliated gmm fit --recipe NAME` runs
+/// `foliated gmm fit --robot ROBOT --paths 10000 --components K --seed SEED --time TIME` with the
+/// fit's defaults (Dirichlet process, 4 restarts, at most 500 iterations each).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GmmRecipe {
+    /// The GMM's name (`--gmm NAME`).
+    pub name: &'static str,
+    /// The shipped robot it is for.
+    pub robot: &'static str,
+    /// Components K.
+    pub components: usize,
+    /// Seed of the training paths' endpoints and of the fit.
+    pub seed: u64,
+    /// Time limit of one training query (s).
+    pub time: f64,
+    /// Roughly how long the fit takes on an idle 2-core machine (min).
+    pub minutes: u32,
+}
+
+/// Training paths of every recipe (the paper's 10,000).
+pub const RECIPE_PATHS: usize = 10_000;
+
+/// The GMMs of the paper's Tables I and II (Fetch K = 91, 112, 262, 1310; UR5 K = 127, 186, 275,
+/// 443), fitted with this build's rule. `fetch-k91`, `fetch-k262`, `ur5-k127` and `ur5-k275`
+/// (shipped) are earlier fits that stopped on the per-sample rule (README, "Shipped GMMs"); the
+/// `-refit` ones are the same commands fitted again.
+pub const GMM_RECIPES: &[GmmRecipe] = &[
+    recipe("fetch-k91-refit", "fetch", 91, 1, 1.0, 30),
+    recipe("fetch-k112", "fetch", 112, 6, 1.0, 30),
+    recipe("fetch-k262-refit", "fetch", 262, 2, 1.0, 45),
+    recipe("fetch-k1310", "fetch", 1310, 7, 1.0, 180),
+    recipe("ur5-k127-refit", "ur5", 127, 3, 0.1, 25),
+    recipe("ur5-k186", "ur5", 186, 8, 0.1, 30),
+    recipe("ur5-k275-refit", "ur5", 275, 4, 0.1, 45),
+    recipe("ur5-k443", "ur5", 443, 9, 0.1, 60),
+];
+
+const fn recipe(
+    name: &'static str,
+    robot: &'static str,
+    components: usize,
+    seed: u64,
+    time: f64,
+    minutes: u32,
+) -> GmmRecipe {
+    GmmRecipe {
+        name,
+        robot,
+        components,
+        seed,
+        time,
+        minutes,
     }
+}
+
+/// The recipe of a GMM name, if it has one.
+pub fn gmm_recipe(name: &str) -> Option<&'static GmmRecipe> {
+    GMM_RECIPES.iter().find(|r| r.name == name)
+}
+
+impl GmmRecipe {
+    /// Where `foliated gmm fit --recipe` writes a GMM that is not shipped:
+    /// `<cache>/gmm/NAME.json` ([`crate::tasks::cache_dir`]).
+    pub fn cached_file(&self) -> std::path::PathBuf {
+        crate::tasks::cache_dir()
+            .join("gmm")
+            .join(format!("{}.json", self.name))
+    }
+
+    /// The command that makes it.
+    pub fn command(&self) -> String {
+        format!("foliated gmm fit --recipe {}", self.name)
+    }
+
+    /// The same command with every setting spelled out.
+    pub fn full_command(&self) -> String {
+        format!(
+            "foliated gmm fit --robot {} --paths {RECIPE_PATHS} --components {} --seed {} --time {}",
+            self.robot, self.components, self.seed, self.time
+        )
+    }
+
+    /// Checks that a model read for this recipe is one: its robot, K and seed.
+    ///
+    /// # Errors
+    /// [`crate::gmm::GmmError::Model`] naming the file and the field that differs.
+    pub fn check(&self, g: &crate::gmm::Gmm, file: &str) -> Result<(), crate::gmm::GmmError> {
+        let differs = |field: &str, expected: String, found: String| {
+            Err(crate::gmm::GmmError::Model {
+                field: format!("{file}: {field}"),
+                expected: format!(
+                    "{expected} (recipe `{}`; remake it with `{}`)",
+                    self.name,
+                    self.command()
+                ),
+                found,
+            })
+        };
+        if g.robot != self.robot {
+            return differs("robot", self.robot.to_owned(), g.robot.clone());
+        }
+        if g.meta.components_requested != self.components {
+            return differs(
+                "meta.components_requested",
+                self.components.to_string(),
+                g.meta.components_requested.to_string(),
+            );
+        }
+        if g.meta.seed != self.seed {
+            return differs("meta.seed", self.seed.to_string(), g.meta.seed.to_string());
+        }
+        Ok(())
+    }
+}
+
+/// A shipped GMM by name, a recipe's GMM made by `foliated gmm fit --recipe` (checked against
+/// its recipe), or a GMM file.
+fn load_gmm_named(name: &str) -> Result<crate::gmm::Gmm, crate::gmm::GmmError> {
+    if let Some(text) = gmm(name) {
+        return crate::gmm::from_str(text, &format!("data/gmm/{name}.json"));
+    }
+    if let Some(r) = gmm_recipe(name) {
+        let file = r.cached_file();
+        let shown = file.display().to_string();
+        if !file.exists() {
+            return Err(crate::gmm::GmmError::NotMade {
+                name: name.to_owned(),
+                command: r.command(),
+                minutes: r.minutes,
+                file: shown,
+            });
+        }
+        let g = crate::gmm::load(&file)?;
+        r.check(&g, &shown)?;
+        return Ok(g);
+    }
+    crate::gmm::load(name)
 }
 
 /// The shipped GMM a path names, when it is `data/gmm/<name>.json` (as a shipped robot's

@@ -74,3 +74,57 @@ fn ur5_models() {
     check("ur5-k127", "ur5", 127, 2);
     check("ur5-k275", "ur5", 275, 2);
 }
+
+#[test]
+fn refits() {
+    check("fetch-k91-refit", "fetch", 91, 1);
+    check("fetch-k262-refit", "fetch", 262, 1);
+    check("ur5-k127-refit", "ur5", 127, 2);
+    check("ur5-k275-refit", "ur5", 275, 2);
+}
+
+/// Every shipped GMM that has a recipe is what its recipe makes (robot, K, seed), and the
+/// recipes' names say their robot and K.
+#[test]
+fn shipped_models_match_their_recipes() {
+    for r in foliated::data::GMM_RECIPES {
+        assert!(
+            r.name
+                .starts_with(&format!("{}-k{}", r.robot, r.components)),
+            "{}",
+            r.name
+        );
+        if let Some(text) = foliated::data::gmm(r.name) {
+            let g = foliated::gmm::from_str(text, r.name).unwrap();
+            r.check(&g, r.name).unwrap();
+        }
+    }
+}
+
+/// A recipe's GMM that is not made yet names the command that makes it; a file in its place
+/// made by another command is refused, naming the field.
+#[test]
+fn an_unmade_recipe_names_its_command_and_a_wrong_file_is_refused() {
+    let dir = std::env::temp_dir().join(format!("foliated-recipes-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    // This test binary's only use of the cache directory.
+    std::env::set_var("FOLIATED_CACHE", &dir);
+    let err = foliated::data::load_gmm("fetch", Some("fetch-k1310"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("foliated gmm fit --recipe fetch-k1310") && err.contains("not shipped"),
+        "{err}"
+    );
+    let r = foliated::data::gmm_recipe("fetch-k1310").unwrap();
+    std::fs::create_dir_all(r.cached_file().parent().unwrap()).unwrap();
+    std::fs::write(r.cached_file(), foliated::data::gmm("fetch-k91").unwrap()).unwrap();
+    let err = foliated::data::load_gmm("fetch", Some("fetch-k1310"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("meta.components_requested") && err.contains("1310") && err.contains("91"),
+        "{err}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}

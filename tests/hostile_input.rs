@@ -412,6 +412,15 @@ fn cli_numbers_beyond_the_limits_exit_2_with_one_line() {
         rejects(&args, needle);
     }
     assert!(!Path::new(out).exists(), "a rejected fit wrote {out}");
+    rejects(
+        &["gmm", "fit", "--recipe", "fetch-k5", "--out", out],
+        "--recipe: `fetch-k5` is not a recipe (expected one of fetch-k91-refit,",
+    );
+    rejects(
+        &["gmm", "fit", "--recipe", "fetch-k112", "--components", "3"],
+        "'--recipe <RECIPE>' cannot be used with '--components <COMPONENTS>'",
+    );
+    assert!(!Path::new(out).exists(), "a rejected fit wrote {out}");
     let plan = [
         "plan",
         "--robot",

@@ -37,7 +37,7 @@ pub mod sample;
 mod special;
 
 pub use edges::{connected_component_count, edges_from_paths, is_connected};
-pub use fit::{fit, fit_rows, FitOptions, FitResult, FitState};
+pub use fit::{fit, fit_observed, fit_rows, FitOptions, FitProgress, FitResult, FitState};
 pub use io::{from_str, load, load_for, save, to_string};
 pub use paths::{resample, training_paths, PathOptions};
 
@@ -526,6 +526,20 @@ pub enum GmmError {
         expected: String,
         /// What was there.
         found: String,
+    },
+    /// A GMM of the paper's tables ([`crate::data::GMM_RECIPES`]) that is neither shipped nor
+    /// made yet. Fix: run the command the message gives (it writes the file the name is then
+    /// read from).
+    #[error("GMM `{name}` is not shipped and has not been made yet ({file} does not exist): make it with `{command}` (about {minutes} min on 2 cores)")]
+    NotMade {
+        /// The recipe's name, e.g. `fetch-k1310`.
+        name: String,
+        /// The `foliated gmm fit` command that makes it.
+        command: String,
+        /// Roughly how long that takes on an idle 2-core machine, in minutes.
+        minutes: u32,
+        /// Where the command writes it.
+        file: String,
     },
     /// A count or size beyond its documented limit ([`crate::limits`]). Fix: ask for less.
     #[error(transparent)]

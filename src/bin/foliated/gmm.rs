@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use anyhow::{bail, Result};
+use anyhow::{bail, Context, Result};
 use clap::Subcommand;
 use serde_json::{json, Value};
 
@@ -15,8 +15,13 @@ pub(crate) enum GmmCommand {
     /// Plans training paths in an empty world and fits a Dirichlet-process GMM to their waypoints.
     Fit {
         /// `fetch`, `ur5`, `panda`, a robot description file (.toml) or a URDF.
-        #[arg(long)]
-        robot: String,
+        #[arg(long, required_unless_present = "recipe")]
+        robot: Option<String>,
+        /// A GMM of the paper's tables by name (`fetch-k1310`, ...; `foliated gmm recipes`):
+        /// sets --robot, --paths, --components, --seed and --time, and writes to the cache
+        /// (`.foliated-cache/gmm/NAME.json`) unless --out is given.
+        #[arg(long, conflicts_with_all = ["robot", "srdf", "paths", "components", "seed", "time"])]
+        recipe: Option<String>,
         /// SRDF file for a URDF given by path (or instead of a description's).
         #[arg(long)]
         srdf: Option<PathBuf>,
@@ -47,6 +52,13 @@ pub(crate) enum GmmCommand {
         /// Time limit of one training query (s); a query that times out is skipped.
         #[arg(long, default_value_t = 1.0)]
         time: f64,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
+    /// The GMMs of the paper's Tables I and II: name, K, the command that makes each, and
+    /// whether it is shipped, made (in the cache) or not made yet.
+    Recipes {
         /// Print JSON.
         #[arg(long)]
         json: bool,
@@ -97,8 +109,47 @@ pub(crate) fn gmm_command(cmd: GmmCommand) -> Result<()> {
                 )
             });
         }
+        GmmCommand::Recipes { json: as_json } => {
+            let rows: Vec<Value> = foliated::data::GMM_RECIPES
+                .iter()
+                .map(|r| {
+                    let state = if foliated::data::gmm(r.name).is_some() {
+                        "shipped".to_owned()
+                    } else if r.cached_file().exists() {
+                        format!("made ({})", r.cached_file().display())
+                    } else {
+                        "not made".to_owned()
+                    };
+                    json!({
+                        "name": r.name,
+                        "robot": r.robot,
+                        "components": r.components,
+                        "seed": r.seed,
+                        "command": r.full_command(),
+                        "minutes": r.minutes,
+                        "state": state,
+                    })
+                })
+                .collect();
+            print(as_json, &Value::Array(rows.clone()), || {
+                rows.iter()
+                    .map(|r| {
+                        format!(
+                            "{:<17} K = {:<5} {} (about {} min; {})",
+                            r["name"].as_str().unwrap_or_default(),
+                            r["components"].as_u64().unwrap_or_default(),
+                            r["command"].as_str().unwrap_or_default(),
+                            r["minutes"],
+                            r["state"].as_str().unwrap_or_default()
+                        )
+                    })
+                    .collect::<Vec<_>>()
+                    .join("\n")
+            });
+        }
         GmmCommand::Fit {
             robot,
+            recipe,
             srdf,
             paths,
             components,
@@ -111,6 +162,42 @@ pub(crate) fn gmm_command(cmd: GmmCommand) -> Result<()> {
             time,
             json: as_json,
         } => {
+            let (robot, paths, components, seed, time, out) = match recipe {
+                Some(name) => {
+                    let Some(r) = foliated::data::gmm_recipe(&name) else {
+                        let names: Vec<&str> =
+                            foliated::data::GMM_RECIPES.iter().map(|r| r.name).collect();
+                        bail!(
+                            "--recipe: `{name}` is not a recipe (expected one of {})",
+                            names.join(", ")
+                        );
+                    };
+                    let out = out.unwrap_or_else(|| r.cached_file());
+                    if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
+                        std::fs::create_dir_all(dir).with_context(|| {
+                            format!("{}: cannot create the directory", dir.display())
+                        })?;
+                    }
+                    eprintln!(
+                        "recipe {name}: {} --out {}",
+                        r.full_command(),
+                        out.display()
+                    );
+                    let robot = r.robot.to_owned();
+                    (
+                        robot,
+                        foliated::data::RECIPE_PATHS,
+                        r.components,
+                        r.seed,
+                        r.time,
+                        Some(out),
+                    )
+                }
+                None => {
+                    let robot = robot.context("--robot: required without --recipe")?;
+                    (robot, paths, components, seed, time, out)
+                }
+            };
             let method = match method.as_str() {
                 "dp" => FitMethod::Dp,
                 "em" => FitMethod::Em,
@@ -211,7 +298,29 @@ pub(crate) fn gmm_command(cmd: GmmCommand) -> Result<()> {
                 n_init: restarts,
                 ..Default::default()
             };
-            let result = gmm::fit(&data, dof, &options)?;
+            let iterations = options.max_iter as u64;
+            let fit_bar = indicatif::ProgressBar::new(restarts as u64 * iterations);
+            fit_bar.set_style(
+                indicatif::ProgressStyle::with_template(
+                    "fit {bar:40} restart {msg} [{elapsed_precise} < {eta}]",
+                )
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+            );
+            let result = gmm::fit_observed(&data, dof, &options, &mut |p| {
+                let done = if p.converged {
+                    iterations
+                } else {
+                    p.iteration as u64
+                };
+                fit_bar.set_position(p.restart as u64 * iterations + done);
+                fit_bar.set_message(format!(
+                    "{}/{restarts}, iteration {}, bound {:.4}",
+                    p.restart + 1,
+                    p.iteration,
+                    p.bound
+                ));
+            })?;
+            fit_bar.finish_and_clear();
             let mut g = result.into_gmm(r.name.clone(), r.srdf.group_joints.clone())?;
             g.edges = gmm::edges_from_paths(&g, &train)?;
             g.meta.paths = train.len();

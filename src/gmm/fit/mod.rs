@@ -41,8 +41,12 @@
 //! The E-step and the sufficient statistics run in one pass over fixed chunks of
 //! [`CHUNK_ROWS`] points, in parallel with rayon. Each point is expanded to the features
 //! `[1, x, vech(x xᵀ)]` (`D = 1 + d + d(d+1)/2`), so that all `log ρ_nk` of a chunk are one
-//! matrix product `Θ (K × D) · F (D × n)`, and the statistics `Σ_n r_nk [1, x, vech(x xᵀ)]`
-//! another (`R (K × n) · Fᵀ`); both go to nalgebra's blocked GEMM. Coordinates are centred
+//! matrix product `Θ (K × D) · F (D × n)` (nalgebra's blocked GEMM). A point's
+//! responsibilities are 0 but for the components within `e^-36` of its nearest (about 40 of
+//! K = 262 on 1,000 Fetch paths), so `exp` is evaluated for those alone and the statistics
+//! `Σ_n r_nk [1, x, vech(x xᵀ)]` are summed over them point by point, not as a dense
+//! `R (K × n) · Fᵀ` product of mostly zeros: a K = 262 fit of 1,000 Fetch paths (500
+//! iterations) took 47 s instead of 78 s, with the same bound to 1e-12. Coordinates are centred
 //! on the data mean first so that the one-pass scatter `Σ r x xᵀ / N_k − x̄ x̄ᵀ` keeps its
 //! precision. Chunk results are summed in chunk order, so a fit is bit-for-bit the same for
 //! a seed whatever the number of threads.
@@ -185,6 +189,33 @@ impl FitResult {
 /// assert_eq!(result.components.len(), 4);
 /// ```
 pub fn fit(data: &[f64], dof: usize, options: &FitOptions) -> Result<FitResult, GmmError> {
+    fit_observed(data, dof, options, &mut |_| {})
+}
+
+/// Where a fit is: reported by [`fit_observed`] after every iteration.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FitProgress {
+    /// The restart running, `0 .. n_init`.
+    pub restart: usize,
+    /// Iterations done in this restart, `1 ..= max_iter`.
+    pub iteration: usize,
+    /// The lower bound per sample after this iteration.
+    pub bound: f64,
+    /// Whether this restart has converged (its last report).
+    pub converged: bool,
+}
+
+/// [`fit()`], calling `progress` after every iteration of every restart (for a progress
+/// bar: a restart ends at `max_iter` iterations or at its report with `converged`).
+///
+/// # Errors
+/// As [`fit()`].
+pub fn fit_observed(
+    data: &[f64],
+    dof: usize,
+    options: &FitOptions,
+    progress: &mut dyn FnMut(FitProgress),
+) -> Result<FitResult, GmmError> {
     validate_options(options)?;
     validate_data(data, dof, options.components)?;
     let mut best: Option<(FitState<'_>, bool, usize)> = None;
@@ -193,12 +224,18 @@ pub fn fit(data: &[f64], dof: usize, options: &FitOptions) -> Result<FitResult, 
         let mut state = FitState::new(data, dof, options, restart)?;
         let mut converged = false;
         let mut prev = f64::NEG_INFINITY;
-        for _ in 0..options.max_iter {
+        for iteration in 1..=options.max_iter {
             let bound = state.step();
             // |ΔL| < tol on the total bound L = n · (per-sample bound), as scikit-learn's
             // BayesianGaussianMixture (module docs, "Convergence").
-            if (bound - prev).abs() * (state.n as f64) < options.tol {
-                converged = true;
+            converged = (bound - prev).abs() * (state.n as f64) < options.tol;
+            progress(FitProgress {
+                restart,
+                iteration,
+                bound,
+                converged,
+            });
+            if converged {
                 break;
             }
             prev = bound;
@@ -624,20 +661,72 @@ mod tests {
     #[test]
     fn softmax_matches_direct_formula() {
         let col0: Vec<f64> = (0..91)
-            .map(|i| -0.37 * i as f64 + (i as f64).sin())
+            .map(|i| -0.45 * i as f64 + (i as f64).sin())
             .collect();
         let mut col = col0.clone();
-        let lse = softmax_in_place(&mut col);
+        let mut hits = Vec::new();
+        let lse = softmax_hits(&mut col, &mut hits);
         let max = col0.iter().copied().fold(f64::NEG_INFINITY, f64::max);
         let direct = max + col0.iter().map(|v| (v - max).exp()).sum::<f64>().ln();
         assert!((lse - direct).abs() < 1e-13);
-        for (r, v) in col.iter().zip(&col0) {
-            let expect = if v - max > SOFTMAX_CUTOFF {
-                (v - direct).exp()
-            } else {
-                0.0
-            };
-            assert!((r - expect).abs() < 1e-14, "{r} vs {expect}");
+        for &i in &hits {
+            let expect = (col0[i] - direct).exp();
+            assert!((col[i] - expect).abs() < 1e-14, "{} vs {expect}", col[i]);
+        }
+        let expect_hits: Vec<usize> = (0..col0.len())
+            .filter(|&i| col0[i] - max > SOFTMAX_CUTOFF)
+            .collect();
+        assert_eq!(hits, expect_hits);
+        assert!(hits.len() < col0.len(), "the test should cut some entries");
+    }
+
+    #[test]
+    fn e_pass_sums_the_responsibilities_of_every_point() {
+        // Over two chunks, with log ρ far apart so that many responsibilities are cut: the
+        // sparse statistics equal a dense sum of r_nk f_n, and the bound term the
+        // log-sum-exps.
+        let (d, k, n) = (3, 7, CHUNK_ROWS + 321);
+        let mut rng = ChaCha8Rng::seed_from_u64(9);
+        let data: Vec<f64> = (0..n * d).map(|_| rng.gen_range(-2.0..2.0)).collect();
+        let shift = vec![0.1, -0.2, 0.3];
+        let nf = passes::n_features(d);
+        let theta = DMatrix::from_fn(k, nf, |_, _| rng.gen_range(-30.0..30.0));
+        let (lse, stats) = e_pass(&data, d, &shift, &theta);
+        let (mut lse_direct, mut direct) = (0.0, DMatrix::<f64>::zeros(k, nf));
+        let mut f = vec![0.0; nf];
+        let mut cut = 0;
+        for x in data.chunks_exact(d) {
+            passes::fill_features(x, d, &shift, &mut f);
+            let logs: Vec<f64> = (0..k)
+                .map(|j| (0..nf).map(|c| theta[(j, c)] * f[c]).sum())
+                .collect();
+            let max = logs.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            let l = max + logs.iter().map(|v| (v - max).exp()).sum::<f64>().ln();
+            lse_direct += l;
+            for j in 0..k {
+                if logs[j] - max <= SOFTMAX_CUTOFF {
+                    cut += 1;
+                    continue;
+                }
+                let r = (logs[j] - l).exp();
+                for c in 0..nf {
+                    direct[(j, c)] += r * f[c];
+                }
+            }
+        }
+        assert!(cut > n, "the test should cut responsibilities ({cut})");
+        assert!(
+            (lse - lse_direct).abs() <= 1e-9 * lse_direct.abs(),
+            "{lse} vs {lse_direct}"
+        );
+        for j in 0..k {
+            for c in 0..nf {
+                let (a, b) = (stats[(j, c)], direct[(j, c)]);
+                assert!(
+                    (a - b).abs() <= 1e-9 * (1.0 + b.abs()),
+                    "({j}, {c}): {a} vs {b}"
+                );
+            }
         }
     }
 

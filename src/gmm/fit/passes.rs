@@ -1,7 +1,7 @@
 //! The features `[1, x, vech(x xᵀ)]` of each point and the parallel passes over them: the
 //! E-step (responsibilities and the bound's data term) and the sufficient statistics.
 
-use nalgebra::{DMatrix, DMatrixView};
+use nalgebra::DMatrix;
 use rayon::prelude::*;
 
 use super::*;
@@ -34,6 +34,11 @@ pub(super) fn fill_features(rows: &[f64], d: usize, shift: &[f64], ft: &mut [f64
 /// One E-step pass: `log ρ = Θ F` per chunk, responsibilities by a stable softmax, and the
 /// statistics `R Fᵀ` (`[N_k, Σ r x, Σ r vech(x xᵀ)]` per row k).
 ///
+/// A point's responsibilities are 0 except for the few components within
+/// [`SOFTMAX_CUTOFF`] of its largest `log ρ` (on the robots' waypoints, a handful of K = 91–262),
+/// so the statistics are summed over those alone: `Σ_k r_nk f_n` point by point into the
+/// chunk's `D × K` block, instead of a dense `R Fᵀ` product that multiplies zeros.
+///
 /// Returns `(Σ_n logsumexp_k log ρ_nk, statistics K × D)`.
 pub(super) fn e_pass(
     data: &[f64],
@@ -43,7 +48,7 @@ pub(super) fn e_pass(
 ) -> (f64, DMatrix<f64>) {
     let k = theta.nrows();
     let nf = theta.ncols();
-    let parts: Vec<(f64, DMatrix<f64>)> = data
+    let parts: Vec<(f64, Vec<f64>)> = data
         .par_chunks(CHUNK_ROWS * d)
         .map_init(
             // Scratch reused across the chunks of one rayon job (fully overwritten per chunk).
@@ -51,9 +56,10 @@ pub(super) fn e_pass(
                 (
                     DMatrix::<f64>::zeros(nf, CHUNK_ROWS),
                     DMatrix::<f64>::zeros(k, CHUNK_ROWS),
+                    Vec::with_capacity(k),
                 )
             },
-            |(ft_buf, resp_buf), rows| {
+            |(ft_buf, resp_buf, hits), rows| {
                 let nc = rows.len() / d;
                 if ft_buf.ncols() != nc {
                     *ft_buf = DMatrix::<f64>::zeros(nf, nc);
@@ -62,21 +68,31 @@ pub(super) fn e_pass(
                 fill_features(rows, d, shift, ft_buf.as_mut_slice());
                 resp_buf.gemm(1.0, theta, ft_buf, 0.0); // log ρ_nk, one column per point
                 let mut lse_sum = 0.0;
-                for col in resp_buf.as_mut_slice().chunks_exact_mut(k) {
-                    lse_sum += softmax_in_place(col);
+                // Column j of this D × K block: Σ_n r_nj f_n.
+                let mut stats_t = vec![0.0; nf * k];
+                let features = ft_buf.as_slice().chunks_exact(nf);
+                for (col, f) in resp_buf.as_mut_slice().chunks_exact_mut(k).zip(features) {
+                    lse_sum += softmax_hits(col, hits);
+                    for &j in hits.iter() {
+                        let r = col[j];
+                        for (s, x) in stats_t[j * nf..(j + 1) * nf].iter_mut().zip(f) {
+                            *s += r * x;
+                        }
+                    }
                 }
-                let f = DMatrixView::from_slice_with_strides(ft_buf.as_slice(), nc, nf, nf, 1);
-                (lse_sum, &*resp_buf * f)
+                (lse_sum, stats_t)
             },
         )
         .collect();
-    let mut stats = DMatrix::<f64>::zeros(k, nf);
+    let mut stats_t = vec![0.0; nf * k];
     let mut lse = 0.0;
     for (l, s) in parts {
         lse += l;
-        stats += s;
+        for (a, b) in stats_t.iter_mut().zip(&s) {
+            *a += b;
+        }
     }
-    (lse, stats)
+    (lse, DMatrix::from_column_slice(nf, k, &stats_t).transpose())
 }
 
 /// Log-ratio to the row's largest term below which a responsibility is set to 0:
@@ -86,13 +102,16 @@ pub(super) fn e_pass(
 /// `[-36, 0]`.
 pub const SOFTMAX_CUTOFF: f64 = -36.0;
 
-/// Replaces the log-weights `col` by `exp(col − logsumexp(col))` and returns the
-/// log-sum-exp; entries more than [`SOFTMAX_CUTOFF`] below the maximum become 0.
+/// Sets `hits` to the indices of the entries of the log-weights `col` within
+/// [`SOFTMAX_CUTOFF`] of the maximum (in order), replaces those entries by their
+/// responsibilities `exp(col − logsumexp(col))` and returns the log-sum-exp. The other entries
+/// are left as they are: their responsibilities are 0.
 ///
-/// Written so the compiler vectorises it: the max and the sum use four fixed partial
-/// accumulators (a fixed order, so still deterministic) and `exp` is [`exp_reduced`].
+/// The max uses four fixed partial accumulators (a fixed order, so deterministic) and
+/// vectorises; the scan for the hits tests blocks of eight at once; `exp` ([`exp_reduced`]) is evaluated for
+/// the hits only, which are few (a point lies near a handful of components).
 #[inline]
-pub(super) fn softmax_in_place(col: &mut [f64]) -> f64 {
+pub(super) fn softmax_hits(col: &mut [f64], hits: &mut Vec<usize>) -> f64 {
     let mut m4 = [f64::NEG_INFINITY; 4];
     let mut chunks = col.chunks_exact(4);
     for c in &mut chunks {
@@ -104,26 +123,30 @@ pub(super) fn softmax_in_place(col: &mut [f64]) -> f64 {
         .remainder()
         .iter()
         .fold(m4[0].max(m4[1]).max(m4[2].max(m4[3])), |a, &v| a.max(v));
-    for v in col.iter_mut() {
-        let t = *v - max;
-        let e = exp_reduced(t.max(SOFTMAX_CUTOFF));
-        *v = if t > SOFTMAX_CUTOFF { e } else { 0.0 };
-    }
-    let mut s4 = [0.0; 4];
-    let mut chunks = col.chunks_exact(4);
-    for c in &mut chunks {
-        for (s, v) in s4.iter_mut().zip(c) {
-            *s += v;
+    // Blocks of eight with no hit (most of them) cost one vectorised test.
+    hits.clear();
+    for (b, block) in col.chunks(8).enumerate() {
+        let any = block
+            .iter()
+            .fold(false, |a, v| a | (*v - max > SOFTMAX_CUTOFF));
+        if any {
+            let hit = block
+                .iter()
+                .enumerate()
+                .filter(|(_, v)| **v - max > SOFTMAX_CUTOFF);
+            hits.extend(hit.map(|(j, _)| 8 * b + j));
         }
     }
-    let s = chunks
-        .remainder()
-        .iter()
-        .fold((s4[0] + s4[1]) + (s4[2] + s4[3]), |a, v| a + v);
+    let mut s = 0.0;
+    for &i in hits.iter() {
+        let e = exp_reduced(col[i] - max);
+        col[i] = e;
+        s += e;
+    }
     // r_nk = exp(log ρ_nk − logsumexp_j log ρ_nj)
     let inv = 1.0 / s;
-    for v in col.iter_mut() {
-        *v *= inv;
+    for &i in hits.iter() {
+        col[i] *= inv;
     }
     max + s.ln()
 }
