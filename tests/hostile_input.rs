@@ -421,6 +421,27 @@ fn cli_numbers_beyond_the_limits_exit_2_with_one_line() {
         "'--recipe <RECIPE>' cannot be used with '--components <COMPONENTS>'",
     );
     assert!(!Path::new(out).exists(), "a rejected fit wrote {out}");
+    for n in ["0", "2001"] {
+        rejects(
+            &[
+                "bench",
+                "--robot",
+                "fetch",
+                "--tasks",
+                "slide_cup",
+                "--planners",
+                "mtg",
+                "--trials",
+                "1",
+                "--grasps",
+                n,
+                "--out",
+                out,
+            ],
+            &format!("--grasps: {n}, expected 1..=2000"),
+        );
+    }
+    assert!(!Path::new(out).exists(), "a rejected bench wrote {out}");
     let plan = [
         "plan",
         "--robot",

@@ -347,3 +347,41 @@ fn unknown_task_lists_the_shipped_ones() {
         "{err}"
     );
 }
+
+/// `--grasps N`: every grasp set gets N grasps and every intersection entry's attempts (the
+/// robot section's too) scale by N / the set's count; 0 and counts beyond the limit are refused.
+#[test]
+fn a_task_with_another_grasp_count_scales_its_attempts() {
+    use foliated::tasks::IntersectionSpec;
+    let attempts = |s: &TaskSpec| -> Vec<usize> {
+        s.intersections
+            .iter()
+            .map(|i| match i {
+                IntersectionSpec::PlacementGrasp { attempts, .. } => *attempts,
+                IntersectionSpec::GraspGrasp { attempts, .. } => *attempts,
+            })
+            .collect()
+    };
+    for (robot, task, own) in [("fetch", "slide_cup", 150), ("ur5", "rearrange_shelf", 150)] {
+        let base = TaskSource::resolve(robot, task).unwrap();
+        let before = base.spec().unwrap();
+        assert_eq!(before.grasp_sets["side"].count(), own);
+        let scaled = TaskSource::resolve_with(robot, task, Some(50)).unwrap();
+        assert!(scaled.file.ends_with("(grasps 50)"), "{}", scaled.file);
+        let after = scaled.spec().unwrap();
+        assert_eq!(after.name, before.name);
+        assert_eq!(after.grasp_sets["side"].count(), 50);
+        let expect: Vec<usize> = attempts(&before).iter().map(|a| a.div_ceil(3)).collect();
+        assert_eq!(attempts(&after), expect, "{robot} {task}");
+        assert_eq!(after.foliations.len(), before.foliations.len());
+    }
+    // The UR5's shelf section sets 900 attempts per foliation: scaled too.
+    let ur5 = TaskSource::resolve_with("ur5", "rearrange_shelf", Some(300)).unwrap();
+    assert!(attempts(&ur5.spec().unwrap()).iter().all(|&a| a == 1800));
+    for bad in [0, 2001] {
+        let err = TaskSource::resolve_with("fetch", "slide_cup", Some(bad))
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("grasps") && err.contains("1..=2000"), "{err}");
+    }
+}

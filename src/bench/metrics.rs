@@ -124,6 +124,57 @@ pub struct Summary {
     pub median_length: Option<f64>,
     /// Median oracle-lead time of the successful trials that have one (s).
     pub median_oracle_s: Option<f64>,
+    /// Where the time of every trial that ran (successful or not, errors left out) went, on
+    /// average; `None` when none ran.
+    pub cost: Option<Cost>,
+}
+
+/// Means over a cell's trials of what the planning cost (issue 12's cost growth): roadmap size,
+/// the time of its parts, and the process's peak memory.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Cost {
+    /// Roadmap nodes (`roadmap_total`).
+    pub nodes: f64,
+    /// Building the roadmap (s).
+    pub build_s: f64,
+    /// Generating leads (s).
+    pub lead_s: f64,
+    /// Updating the weights after each motion task (s).
+    pub update_s: f64,
+    /// Motion planning (s).
+    pub motion_s: f64,
+    /// Whole planning time (s).
+    pub planning_s: f64,
+    /// Largest peak resident memory of the trials (MB), if known.
+    pub peak_memory_mb: Option<f64>,
+}
+
+impl Cost {
+    /// `(lead + update) / planning`, in %.
+    pub fn lead_update_pct(&self) -> f64 {
+        if self.planning_s > 0.0 {
+            100.0 * (self.lead_s + self.update_s) / self.planning_s
+        } else {
+            0.0
+        }
+    }
+
+    fn of(rows: &[&TrialRecord]) -> Option<Cost> {
+        let ran: Vec<&&TrialRecord> = rows.iter().filter(|r| !r.is_error()).collect();
+        let avg = |f: fn(&TrialRecord) -> f64| mean(&ran.iter().map(|r| f(r)).collect::<Vec<_>>());
+        Some(Cost {
+            nodes: avg(|r| r.roadmap_total as f64)?,
+            build_s: avg(|r| r.roadmap_build_s)?,
+            lead_s: avg(|r| r.lead_s)?,
+            update_s: avg(|r| r.update_s)?,
+            motion_s: avg(|r| r.motion_s)?,
+            planning_s: avg(|r| r.planning_time_s)?,
+            peak_memory_mb: ran
+                .iter()
+                .filter_map(|r| r.peak_memory_mb)
+                .fold(None, |m: Option<f64>, x| Some(m.map_or(x, |m| m.max(x)))),
+        })
+    }
 }
 
 /// Groups rows by (robot, task, planner) and summarises each group. Means and medians are over
@@ -163,6 +214,7 @@ pub fn summarize(rows: &[TrialRecord]) -> Vec<Summary> {
                 mean_length: mean(&lengths),
                 median_length: median(&lengths),
                 median_oracle_s: median(&ok.iter().filter_map(|r| r.oracle_s).collect::<Vec<_>>()),
+                cost: Cost::of(&rs),
             }
         })
         .collect()
@@ -185,6 +237,25 @@ mod tests {
         r.planning_time_s = time;
         r.solution_length = length;
         r
+    }
+
+    #[test]
+    fn the_cost_is_the_mean_of_the_trials_that_ran_and_the_largest_peak() {
+        let mut a = row("repmap", true, 2.0, 1.0);
+        (a.lead_s, a.update_s, a.roadmap_total, a.peak_memory_mb) = (0.1, 0.1, 100, Some(30.0));
+        let mut b = row("repmap", false, 4.0, 0.0);
+        (b.lead_s, b.update_s, b.roadmap_total, b.peak_memory_mb) = (0.3, 0.1, 300, Some(50.0));
+        let error = TrialRecord::error("fetch", "slide_cup", "repmap", 2, 0, "no GMM");
+        let s = summarize(&[a, b, error]);
+        let c = s[0].cost.unwrap();
+        assert_eq!(
+            (c.nodes, c.planning_s, c.peak_memory_mb),
+            (200.0, 3.0, Some(50.0))
+        );
+        assert!((c.lead_s - 0.2).abs() < 1e-12 && (c.update_s - 0.1).abs() < 1e-12);
+        assert!((c.lead_update_pct() - 10.0).abs() < 1e-9);
+        let only_errors = summarize(&[TrialRecord::error("fetch", "x", "mtg", 0, 0, "e")]);
+        assert_eq!(only_errors[0].cost, None);
     }
 
     #[test]

@@ -102,6 +102,12 @@ pub struct BenchConfig {
     /// one entry.
     #[serde(default)]
     pub gmm: Option<String>,
+    /// Every grasp set of every task with this many grasps ([`TaskSource::with_grasps`];
+    /// `None`: the tasks' own counts), for sweeps over the grasp count.
+    ///
+    /// [`TaskSource::with_grasps`]: crate::tasks::TaskSource::with_grasps
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub grasps: Option<usize>,
     /// The part of the grid this run does ([`Shard`]; the whole grid by default).
     #[serde(default)]
     pub shard: Shard,
@@ -141,7 +147,13 @@ impl BenchConfig {
         self.task_names = self
             .tasks
             .iter()
-            .map(|t| Ok(crate::tasks::TaskSource::resolve(robot, t)?.spec()?.name))
+            .map(|t| {
+                Ok(
+                    crate::tasks::TaskSource::resolve_with(robot, t, self.grasps)?
+                        .spec()?
+                        .name,
+                )
+            })
             .collect::<Result<_, crate::Error>>()?;
         Ok(())
     }
@@ -436,10 +448,9 @@ pub fn run_bench(
         let Some((_, r, gmm)) = &robot else { continue };
         if prep.as_ref().is_none_or(|p| p.0 != (cell.robot, cell.task)) {
             progress.set_message(format!("{robot_name}/{task}: generating the problem"));
-            let p = r
-                .as_ref()
-                .map_err(Clone::clone)
-                .and_then(|r| Prepared::new(r, task, cfg.seed).map_err(|e| e.to_string()));
+            let p = r.as_ref().map_err(Clone::clone).and_then(|r| {
+                Prepared::with_grasps(r, task, cfg.seed, cfg.grasps).map_err(|e| e.to_string())
+            });
             prep = Some(((cell.robot, cell.task), p));
         }
         let Some((_, p)) = &prep else { continue };
@@ -619,6 +630,11 @@ pub fn write_reports(
                     ),
                     ("repmap_params".into(), cfg.extras.params_text()),
                     ("gmm".into(), gmm_text.clone()),
+                    (
+                        "grasps".into(),
+                        cfg.grasps
+                            .map_or("the tasks' own".into(), |n| n.to_string()),
+                    ),
                     ("max_attempts".into(), cfg.solve.max_attempts.to_string()),
                     ("motion_time".into(), cfg.solve.motion_time.to_string()),
                     (
@@ -648,7 +664,7 @@ pub fn write_reports(
         .collect();
     let header = format!(
         "Robots {}; {} trial(s) per planner; problem seed {}; {} loop, reused motions {}{}; \
-         FoliatedRepMap tunables set: {}; GMM {}; query time limit {}; motion time limit {} s; at \
+         FoliatedRepMap tunables set: {}; GMM {}{}; query time limit {}; motion time limit {} s; at \
          most {} attempts{}. Started {}, reported {}.",
         cfg.robots.join(", "),
         cfg.trials,
@@ -662,6 +678,8 @@ pub fn write_reports(
         },
         cfg.extras.params_text(),
         gmm_text,
+        cfg.grasps
+            .map_or(String::new(), |n| format!("; every grasp set {n} grasps")),
         cfg.solve
             .query_time
             .map_or("none".to_owned(), |q| format!("{q} s")),

@@ -158,7 +158,58 @@ pub fn table_markdown(
         }
         s.push('\n');
     }
+    cost_markdown(&mut s, summaries, tasks, planners);
     s
+}
+
+/// The `## Where the time goes` section of `table.md`: per robot, task and planner, the means
+/// over the trials that ran (successful or not) of roadmap nodes, build, lead, update, motion and
+/// planning time, the share of lead + update in the planning time, and the peak memory.
+fn cost_markdown(s: &mut String, summaries: &[Summary], tasks: &[String], planners: &[String]) {
+    if summaries.iter().all(|x| x.cost.is_none()) {
+        return;
+    }
+    let _ = writeln!(
+        s,
+        "## Where the time goes\n\nMeans over every trial that ran, successful or not: roadmap \
+         nodes, the time to build the roadmap, to generate leads, to update the weights, in the \
+         motion planner, and in all (s); `lead + update` as a share of the planning time; the \
+         largest peak resident memory of the process at the end of a trial (MB; `–` when not \
+         recorded).\n"
+    );
+    let _ = writeln!(
+        s,
+        "| Robot | Task | Planner | Nodes | Build | Lead | Update | Motion | Planning | Lead + update | Peak memory |"
+    );
+    let _ = writeln!(s, "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|");
+    let mut rows: Vec<&Summary> = summaries.iter().filter(|x| x.cost.is_some()).collect();
+    let at = |list: &[String], x: &str| list.iter().position(|y| y == x).unwrap_or(usize::MAX);
+    rows.sort_by_key(|x| {
+        (
+            x.robot.clone(),
+            at(tasks, &x.task),
+            at(planners, &x.planner),
+        )
+    });
+    for x in rows {
+        let Some(c) = x.cost else { continue };
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {:.0} | {:.4} | {:.4} | {:.4} | {:.3} | {:.3} | {:.1} % | {} |",
+            x.robot,
+            x.task,
+            x.planner,
+            c.nodes,
+            c.build_s,
+            c.lead_s,
+            c.update_s,
+            c.motion_s,
+            c.planning_s,
+            c.lead_update_pct(),
+            opt(c.peak_memory_mb, 0)
+        );
+    }
+    s.push('\n');
 }
 
 /// The preamble of one OMPL experiment (one (robot, task) pair).

@@ -86,6 +86,20 @@ pub struct TrialRecord {
     /// [`crate::verify::DISAGREEMENT_M`] (0 when nothing was claimed).
     #[serde(default)]
     pub disagreements: usize,
+    /// Peak resident memory of the process that ran the trial, at its end (MB; Linux's
+    /// `VmHWM`, [`peak_memory_mb`]); `None` where it cannot be read. The peak of the whole
+    /// process: a run's largest figure is its peak.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub peak_memory_mb: Option<f64>,
+}
+
+/// The peak resident memory of this process so far (MB), from `/proc/self/status` (`VmHWM`);
+/// `None` off Linux or when it cannot be read.
+pub fn peak_memory_mb() -> Option<f64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb / 1024.0)
 }
 
 impl TrialRecord {
@@ -123,6 +137,7 @@ impl TrialRecord {
             oracle_s: None,
             wall_s: 0.0,
             disagreements: 0,
+            peak_memory_mb: None,
         }
     }
 
@@ -151,7 +166,18 @@ pub struct Prepared {
 impl Prepared {
     /// Resolves the task of `robot` and generates (or reads from the cache) its problem.
     pub fn new(robot: &Robot, task: &str, seed: u64) -> Result<Prepared, crate::Error> {
-        let source = TaskSource::resolve(&robot.name, task)?;
+        Prepared::with_grasps(robot, task, seed, None)
+    }
+
+    /// [`Prepared::new`] with every grasp set of `grasps` grasps when given
+    /// ([`TaskSource::with_grasps`]).
+    pub fn with_grasps(
+        robot: &Robot,
+        task: &str,
+        seed: u64,
+        grasps: Option<usize>,
+    ) -> Result<Prepared, crate::Error> {
+        let source = TaskSource::resolve_with(&robot.name, task, grasps)?;
         let spec = source.spec()?;
         let scene = source.scene(&spec)?;
         let (problem, _) = load_problem(robot, &source, seed, true)?;
@@ -262,6 +288,7 @@ pub fn run_prepared(
         oracle_s,
         disagreements: record.report.as_ref().map_or(0, |r| r.disagreements.len()),
         wall_s: 0.0,
+        peak_memory_mb: peak_memory_mb(),
     }
 }
 

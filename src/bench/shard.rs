@@ -407,6 +407,7 @@ mod tests {
             solve: Default::default(),
             extras: Default::default(),
             gmm: None,
+            grasps: None,
             shard: Shard::default(),
         }
     }

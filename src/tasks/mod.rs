@@ -154,6 +154,121 @@ impl TaskSource {
         })
     }
 
+    /// [`TaskSource::resolve`], then [`TaskSource::with_grasps`] when `grasps` is given.
+    ///
+    /// # Errors
+    /// As those two.
+    pub fn resolve_with(
+        robot: &str,
+        arg: &str,
+        grasps: Option<usize>,
+    ) -> Result<TaskSource, TaskError> {
+        let source = TaskSource::resolve(robot, arg)?;
+        match grasps {
+            Some(n) => source.with_grasps(n),
+            None => Ok(source),
+        }
+    }
+
+    /// This task with `grasps` grasps in every grasp set (before `flip` doubles them and the
+    /// gripper checks drop some), for sweeps over the grasp count: the generators of a set share
+    /// the count in proportion to theirs, and every intersection entry's `attempts` (default
+    /// 2000, and those of the `[robot.NAME]` sections) is scaled by the ratio of the new count
+    /// to the largest set's, so that as large a share of the (placement, grasp) pairs is tried.
+    /// The text is rewritten (its comments dropped) and `file` says `(grasps N)`, so the problem
+    /// is cached apart from the task's own.
+    ///
+    /// # Errors
+    /// [`TaskError::Field`] for a count of 0 or beyond [`crate::limits::MAX_GRASPS`], a task
+    /// without grasp sets, or a file that does not parse.
+    pub fn with_grasps(&self, grasps: usize) -> Result<TaskSource, TaskError> {
+        use toml::Value;
+        let field = |message: String| TaskError::Field {
+            file: self.file.clone(),
+            field: "grasps".into(),
+            message,
+        };
+        if grasps == 0 || grasps > crate::limits::MAX_GRASPS {
+            return Err(field(format!(
+                "{grasps} grasps asked for (expected 1..={})",
+                crate::limits::MAX_GRASPS
+            )));
+        }
+        let mut doc: toml::Table = toml::from_str(&self.text).map_err(|e| TaskError::Toml {
+            file: self.file.clone(),
+            message: crate::limits::toml_message(&self.text, &e),
+        })?;
+        let count = |t: &toml::Table| t.get("count").and_then(Value::as_integer).unwrap_or(0);
+        let mut largest = 0;
+        let Some(Value::Table(sets)) = doc.get_mut("grasps") else {
+            return Err(field("the task has no grasp sets to scale".into()));
+        };
+        for set in sets.iter_mut().filter_map(|(_, v)| v.as_table_mut()) {
+            let own = count(set);
+            match set.get_mut("generators").and_then(Value::as_array_mut) {
+                Some(list) => {
+                    let tables: Vec<&mut toml::Table> =
+                        list.iter_mut().filter_map(Value::as_table_mut).collect();
+                    let counts: Vec<i64> = tables
+                        .iter()
+                        .map(|g| if count(g) > 0 { count(g) } else { own })
+                        .collect();
+                    let total: i64 = counts.iter().sum();
+                    largest = largest.max(total);
+                    for (g, c) in tables.into_iter().zip(counts) {
+                        let share = (c as f64 * grasps as f64 / total.max(1) as f64).round();
+                        g.insert("count".into(), Value::Integer((share as i64).max(1)));
+                    }
+                }
+                None => {
+                    largest = largest.max(own);
+                    set.insert("count".into(), Value::Integer(grasps as i64));
+                }
+            }
+        }
+        if largest <= 0 {
+            return Err(field(
+                "the task's grasp sets have no `count` to scale".into(),
+            ));
+        }
+        let ratio = grasps as f64 / largest as f64;
+        let scale = |entries: Option<&mut Value>, default: Option<i64>| {
+            for e in entries
+                .and_then(Value::as_array_mut)
+                .into_iter()
+                .flatten()
+                .filter_map(Value::as_table_mut)
+            {
+                let Some(a) = e.get("attempts").and_then(Value::as_integer).or(default) else {
+                    continue;
+                };
+                let scaled = ((a as f64 * ratio).ceil() as i64)
+                    .clamp(1, crate::limits::MAX_INTERSECTION_ATTEMPTS as i64);
+                e.insert("attempts".into(), Value::Integer(scaled));
+            }
+        };
+        scale(doc.get_mut("intersection"), Some(2000));
+        if let Some(Value::Table(robots)) = doc.get_mut("robot") {
+            for r in robots.iter_mut().filter_map(|(_, v)| v.as_table_mut()) {
+                scale(r.get_mut("intersection"), None);
+                // A section's own count would undo the sweep's.
+                let sets = r.get_mut("grasps").and_then(Value::as_table_mut);
+                for (_, set) in sets.into_iter().flat_map(|t| t.iter_mut()) {
+                    if let Some(set) = set.as_table_mut().filter(|t| t.contains_key("count")) {
+                        set.insert("count".into(), Value::Integer(grasps as i64));
+                    }
+                }
+            }
+        }
+        let text =
+            toml::to_string(&doc).map_err(|e| field(format!("cannot write the task: {e}")))?;
+        Ok(TaskSource {
+            file: format!("{} (grasps {grasps})", self.file),
+            text,
+            ..self.clone()
+        })
+    }
+
     /// Parses the task file, with the robot's `[robot.NAME]` section applied.
     pub fn spec(&self) -> Result<TaskSpec, TaskError> {
         TaskSpec::parse_for(&self.file, &self.name, &self.text, Some(&self.robot))

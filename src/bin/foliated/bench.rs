@@ -40,6 +40,10 @@ pub(crate) struct BenchArgs {
     /// file; default the robot's Table I model. Needs one --robot.
     #[arg(long)]
     pub(crate) gmm: Option<String>,
+    /// Every grasp set of every task with N grasps (before `flip`), the intersections' attempts
+    /// scaled alike: a sweep over the grasp count (issue 12). 1..=2000.
+    #[arg(long, value_name = "N")]
+    pub(crate) grasps: Option<usize>,
     /// Run only shard I of N (0-based, e.g. a Slurm array index): the cells k of the grid with
     /// k % N == I; combine the shards' directories with `foliated bench merge`.
     #[arg(long, value_name = "I/N", value_parser = foliated::bench::Shard::parse)]
@@ -139,6 +143,12 @@ pub(crate) fn bench(args: BenchArgs) -> Result<()> {
         bench_list(&args.tasks, &foliated::tasks::PAPER_TASKS, "tasks")?
     };
     let planners = bench_list(&args.planners, &PLANNERS, "planners")?;
+    if let Some(n) = args.grasps {
+        let max = foliated::limits::MAX_GRASPS;
+        if n == 0 || n > max {
+            bail!("--grasps: {n}, expected 1..={max} grasps per grasp set");
+        }
+    }
     for r in &robots {
         if let Err(e) = foliated::world::Robot::resolve(r, None) {
             bail!("--robot: {e}");
@@ -147,7 +157,8 @@ pub(crate) fn bench(args: BenchArgs) -> Result<()> {
             // Parsed here, before anything is written: a task file beyond its limits is refused
             // with exit 2, not run as error rows.
             let context = || format!("--tasks: `{t}` for robot `{r}`");
-            let source = foliated::tasks::TaskSource::resolve(r, t).with_context(context)?;
+            let source = foliated::tasks::TaskSource::resolve_with(r, t, args.grasps)
+                .with_context(context)?;
             let spec = source.spec().with_context(context)?;
             source.scene(&spec).with_context(context)?;
         }
@@ -193,6 +204,7 @@ pub(crate) fn bench(args: BenchArgs) -> Result<()> {
             params: args.params.clone(),
         },
         gmm: args.gmm.clone(),
+        grasps: args.grasps,
         shard: args.shard.unwrap_or_default(),
     };
     cfg.name_tasks().context("--tasks")?;
