@@ -560,3 +560,40 @@ fn verify_accepts_a_planned_solution_and_rejects_a_tampered_one() {
     let bad = scratch("not-json.json", "{");
     rejects(&["verify", "--solution", bad.to_str().unwrap()], "(file)");
 }
+
+/// `gmm score`: every GMM scored on the same fresh paths (the same for the same seed), a GMM of
+/// another robot refused.
+#[test]
+fn gmm_score_scores_gmms_on_one_set_of_fresh_paths() {
+    let args = [
+        "gmm",
+        "score",
+        "fetch-k91",
+        "fetch-k262",
+        "--robot",
+        "fetch",
+        "--paths",
+        "40",
+        "--json",
+    ];
+    let v = json(&args);
+    let scores = v["scores"].as_array().unwrap();
+    assert_eq!(scores.len(), 2);
+    assert!(v["waypoints"].as_u64().unwrap() > 40, "{v}");
+    for s in scores {
+        let l = s["mean_log_likelihood"].as_f64().unwrap();
+        assert!(l.is_finite() && l < 0.0, "{s}");
+    }
+    assert_eq!(scores[1]["components"], 262);
+    assert_eq!(
+        json(&args)["scores"],
+        v["scores"],
+        "the same paths for the same seed"
+    );
+    rejects(
+        &[
+            "gmm", "score", "ur5-k127", "--robot", "fetch", "--paths", "5",
+        ],
+        "`ur5-k127`",
+    );
+}

@@ -63,6 +63,31 @@ pub(crate) enum GmmCommand {
         #[arg(long)]
         json: bool,
     },
+    /// Held-out log-likelihood of GMMs on one common set of fresh training-style paths (the files'
+    /// own `heldout_loglik` is each on its own held-out paths, so it does not compare fits).
+    Score {
+        /// GMM files or names (shipped, or recipes made), all of one robot.
+        #[arg(required = true)]
+        gmms: Vec<String>,
+        /// The robot (`fetch`, `ur5`, ... as for `fit`).
+        #[arg(long)]
+        robot: String,
+        /// Fresh paths to score on.
+        #[arg(long, default_value_t = 1000)]
+        paths: usize,
+        /// Seed of their endpoints (use one no fit used).
+        #[arg(long, default_value_t = 777)]
+        seed: u64,
+        /// Time limit of one query (s), as the fit's `--time`.
+        #[arg(long, default_value_t = 1.0)]
+        time: f64,
+        /// Joint-space spacing of the waypoints (rad).
+        #[arg(long, default_value_t = 0.1)]
+        resolution: f64,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
     /// Components, effective components, edges and held-out log-likelihood of a GMM file.
     Info {
         /// The GMM file.
@@ -107,6 +132,85 @@ pub(crate) fn gmm_command(cmd: GmmCommand) -> Result<()> {
                     v["connected_components"],
                     g.meta.heldout_loglik.map_or("not measured".to_owned(), |x| format!("{x:.3}"))
                 )
+            });
+        }
+        GmmCommand::Score {
+            gmms,
+            robot,
+            paths,
+            seed,
+            time,
+            resolution,
+            json: as_json,
+        } => {
+            if !(time.is_finite() && time > 0.0) {
+                bail!("--time: {time}, expected a finite time limit > 0 in seconds");
+            }
+            if !(resolution.is_finite() && resolution >= foliated::limits::MIN_RESOLUTION) {
+                bail!(
+                    "--resolution: {resolution}, expected at least {} rad",
+                    foliated::limits::MIN_RESOLUTION
+                );
+            }
+            if paths == 0 || paths > foliated::limits::MAX_TRAINING_PATHS {
+                bail!(
+                    "--paths: {paths}, expected 1..={}",
+                    foliated::limits::MAX_TRAINING_PATHS
+                );
+            }
+            let r = Robot::resolve(&robot, None)?;
+            let models: Vec<gmm::Gmm> = gmms
+                .iter()
+                .map(|g| {
+                    foliated::data::load_robot_gmm(&r, Some(g)).with_context(|| format!("`{g}`"))
+                })
+                .collect::<Result<_>>()?;
+            for (g, name) in models.iter().zip(&gmms) {
+                if g.joints != r.srdf.group_joints {
+                    bail!(
+                        "`{name}`: its joints are not robot `{}`'s planning group",
+                        r.name
+                    );
+                }
+            }
+            let bar = indicatif::ProgressBar::new(paths as u64);
+            // One thread: the same paths for the same seed, whatever the machine.
+            let opts = PathOptions {
+                paths,
+                resolution,
+                seed,
+                threads: 1,
+                time_limit: time,
+            };
+            let (all, failed) = gmm::training_paths(&r, &opts, &|_| bar.inc(1))?;
+            bar.finish_and_clear();
+            let data: Vec<f64> = all.into_iter().flatten().flatten().collect();
+            let n = data.len() / r.srdf.group_joints.len().max(1);
+            let scores: Vec<Value> = models
+                .iter()
+                .zip(&gmms)
+                .map(|(g, name)| {
+                    Ok(json!({"gmm": name, "components": g.components.len(),
+                              "mean_log_likelihood": g.mean_log_likelihood(&data)?}))
+                })
+                .collect::<Result<_>>()?;
+            let v = json!({"robot": r.name, "paths": paths - failed, "failed": failed,
+                           "waypoints": n, "seed": seed, "scores": scores});
+            print(as_json, &v, || {
+                let mut lines = vec![format!(
+                    "{} waypoints of {} fresh paths (seed {seed}; {failed} queries failed):",
+                    n,
+                    paths - failed
+                )];
+                for s in &scores {
+                    lines.push(format!(
+                        "  {:<24} K = {:<5} mean log-likelihood {:.4}",
+                        s["gmm"].as_str().unwrap_or_default(),
+                        s["components"].as_u64().unwrap_or_default(),
+                        s["mean_log_likelihood"].as_f64().unwrap_or(f64::NAN)
+                    ));
+                }
+                lines.join("\n")
             });
         }
         GmmCommand::Recipes { json: as_json } => {
