@@ -169,10 +169,7 @@ impl Cost {
             update_s: avg(|r| r.update_s)?,
             motion_s: avg(|r| r.motion_s)?,
             planning_s: avg(|r| r.planning_time_s)?,
-            peak_memory_mb: ran
-                .iter()
-                .filter_map(|r| r.peak_memory_mb)
-                .fold(None, |m: Option<f64>, x| Some(m.map_or(x, |m| m.max(x)))),
+            peak_memory_mb: ran.iter().filter_map(|r| r.peak_memory_mb).reduce(f64::max),
         })
     }
 }

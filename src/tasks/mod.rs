@@ -16,7 +16,7 @@ use std::path::{Path, PathBuf};
 
 pub use format::{
     EndSetSpec, FoliationSpec, GeneratorSpec, GraspGenerator, GraspSpec, IntersectionSpec,
-    StartGoalSpec, TaskSpec,
+    StartGoalSpec, TaskSpec, DEFAULT_INTERSECTION_ATTEMPTS,
 };
 pub use generate::{generate, segment_valid};
 pub use grasps::Grasp;
@@ -173,7 +173,7 @@ impl TaskSource {
     /// This task with `grasps` grasps in every grasp set (before `flip` doubles them and the
     /// gripper checks drop some), for sweeps over the grasp count: the generators of a set share
     /// the count in proportion to theirs, and every intersection entry's `attempts` (default
-    /// 2000, and those of the `[robot.NAME]` sections) is scaled by the ratio of the new count
+    /// [`DEFAULT_INTERSECTION_ATTEMPTS`], and those of the `[robot.NAME]` sections) is scaled by the ratio of the new count
     /// to the largest set's, so that as large a share of the (placement, grasp) pairs is tried.
     /// The text is rewritten (its comments dropped) and `file` says `(grasps N)`, so the problem
     /// is cached apart from the task's own.
@@ -247,7 +247,8 @@ impl TaskSource {
                 e.insert("attempts".into(), Value::Integer(scaled));
             }
         };
-        scale(doc.get_mut("intersection"), Some(2000));
+        let default = DEFAULT_INTERSECTION_ATTEMPTS as i64;
+        scale(doc.get_mut("intersection"), Some(default));
         if let Some(Value::Table(robots)) = doc.get_mut("robot") {
             for r in robots.iter_mut().filter_map(|(_, v)| v.as_table_mut()) {
                 scale(r.get_mut("intersection"), None);

@@ -20,6 +20,9 @@ pub(super) struct RawIntersection {
     object_poses: Vec<RawPose>,
 }
 
+/// `attempts` of an `[[intersection]]` entry that does not give it.
+pub const DEFAULT_INTERSECTION_ATTEMPTS: usize = 2000;
+
 /// One `[[intersection]]` entry.
 #[derive(Debug, Clone, PartialEq)]
 pub enum IntersectionSpec {
@@ -66,7 +69,7 @@ pub(super) fn intersections(
         );
         let attempts = c.limit(
             &format!("{field}.attempts"),
-            x.attempts.unwrap_or(2000),
+            x.attempts.unwrap_or(DEFAULT_INTERSECTION_ATTEMPTS),
             limits::MAX_INTERSECTION_ATTEMPTS,
         )?;
         if attempts == 0 {

@@ -32,7 +32,7 @@ use start_goal::RawStartGoal;
 
 pub use foliations::FoliationSpec;
 pub use grasps::{GeneratorSpec, GraspGenerator, GraspSpec};
-pub use intersections::IntersectionSpec;
+pub use intersections::{IntersectionSpec, DEFAULT_INTERSECTION_ATTEMPTS};
 pub use start_goal::{EndSetSpec, StartGoalSpec};
 
 #[derive(Deserialize)]
