@@ -404,6 +404,59 @@ fn a_grasp_manifold_is_one_roadmap_piece_per_branch_of_its_intersections() {
     assert_eq!(crossed(&split), vec![0, 2, 5, 1]);
 }
 
+/// A lead crosses between IK branches inside a manifold only where no route without a crossing
+/// exists, as a motion task's own candidates do (`RepMapParams::branch_cost`): with the re-grasp
+/// at placement 2 made costly (200 environment collisions where its intersections lie), the lead
+/// still goes through it, and only a cheap crossing (10, the earlier default) takes it across
+/// slide #0's branches, a route its motion task in slide #0 would refuse.
+#[test]
+fn a_lead_crosses_ik_branches_only_where_no_route_without_exists() {
+    let gmm = chain_gmm();
+    let m = |f: usize, c: usize| ManifoldId {
+        foliation: FoliationId(f),
+        co_parameter: c,
+    };
+    let problem = branched_problem(true);
+    let g = TaskGraph::new(&problem, &gmm, true);
+    let mut w = NodeWeights::new(g.len(), false);
+    let counts = StageCounts {
+        by_component: vec![
+            (ComponentId(1), [0, 100, 0, 0, 0]),
+            (ComponentId(2), [0, 100, 0, 0, 0]),
+        ],
+    };
+    let p = RepMapParams::default();
+    apply_update(
+        &mut w,
+        &g,
+        &problem,
+        m(0, 2),
+        &counts,
+        &StageCounts::default(),
+        &p,
+        &|_| true,
+    );
+    let (s, t) = (
+        g.node(m(0, 0), ComponentId(0)),
+        g.node(m(0, 1), ComponentId(3)),
+    );
+    let crossed = |p: &RepMapParams| {
+        let (cost, steps) = shortest_lead(&g, &w, p, s, t, &|_| true).unwrap();
+        let xs: Vec<usize> = steps.iter().filter_map(|st| st.via).collect();
+        (cost, xs)
+    };
+    // Through placement 2 (x2), re-grasping there (slide #0's other branch through x5, or slide
+    // #1 through x3), never across slide #0's branches from x0 to x1.
+    let (cost, xs) = crossed(&p);
+    assert!(xs == [0, 2, 5, 1] || xs == [0, 2, 3, 4], "{xs:?}");
+    assert!(cost > 200.0 && cost < p.branch_cost, "{cost}");
+    let cheap = RepMapParams {
+        branch_cost: 10.0,
+        ..p
+    };
+    assert_eq!(crossed(&cheap).1, vec![0, 1]);
+}
+
 #[test]
 fn repmap_aims_a_grasp_manifold_task_only_at_exits_on_its_entry_branch() {
     let gmm = chain_gmm();

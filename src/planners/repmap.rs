@@ -38,6 +38,15 @@ fn thin(problem: &Problem, m: crate::foliation::ManifoldId) -> bool {
     })
 }
 
+/// How two pieces of the roadmap are joined ([`RepMap::heuristic_toward`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+enum Link {
+    /// By an intersection (to another manifold).
+    Intersection,
+    /// By a branch edge (another IK branch of the same manifold).
+    Branch,
+}
+
 /// Which exits of a motion task's manifold count towards ending its goal search ([`ExitWatch`]).
 struct ExitRule<'a> {
     /// Candidates the task keeps at most ([`RepMapParams::max_goals`]).
@@ -50,7 +59,7 @@ struct ExitRule<'a> {
 /// Ends a motion task's goal search once its cheapest candidates are known. An exit u → v of the
 /// task's manifold (u reachable from the task's node s inside it) costs within(u) + edge(u, v) +
 /// d(v); the search from the goal settles nodes in the order of their key, d plus the heuristic
-/// toward the task's manifold ([`RepMap::hops_toward`], at most the edge's cost at v), so an exit
+/// toward the task's manifold ([`RepMap::heuristic_toward`], at most the edge's cost at v), so an exit
 /// whose v is settled later costs at least the key settled then. Once [`ExitRule::need`] exits
 /// that count and cost less than that key are downhill (d(u) > d(v): exact for a settled u, and an
 /// unsettled u is at least that far), they are the task's candidates, with exact costs, as a full
@@ -168,7 +177,7 @@ pub struct RepMap {
     /// ([`ExitWatch`]), without a heuristic; only the tests set it, to compare the two.
     full_search: bool,
     /// Per piece ([`TaskGraph`]): the pieces an intersection or a branch edge joins it to.
-    neighbours: Vec<Vec<u32>>,
+    neighbours: Vec<Vec<(u32, Link)>>,
     /// The storage of searches done with, for the next ones ([`RepMap::spare`]).
     spares: RefCell<Vec<ShortestPaths>>,
 }
@@ -180,14 +189,15 @@ impl RepMap {
         let graph = TaskGraph::new(problem, gmm, params.branch_aware && params.branch_pieces);
         let mut neighbours = vec![Vec::new(); graph.pieces()];
         for &(a, b) in &graph.intersection_pieces {
-            neighbours[a].push(b as u32);
-            neighbours[b].push(a as u32);
+            neighbours[a].push((b as u32, Link::Intersection));
+            neighbours[b].push((a as u32, Link::Intersection));
         }
         // The pieces of one manifold are joined by branch edges.
         for mi in 0..graph.manifolds {
             let pieces = graph.first_piece[mi]..graph.first_piece[mi + 1];
             for a in pieces.clone() {
-                neighbours[a].extend(pieces.clone().filter(|&b| b != a).map(|b| b as u32));
+                let others = pieces.clone().filter(|&b| b != a);
+                neighbours[a].extend(others.map(|b| (b as u32, Link::Branch)));
             }
         }
         for list in &mut neighbours {
@@ -236,39 +246,35 @@ impl RepMap {
     }
 
     /// The goal search's heuristic toward manifold number `here` (A*, [`ShortestPaths::toward`]):
-    /// per piece, the fewest intersections or branch crossings between it and a piece of `here`
-    /// times the cheaper of their costs (∞ where none leads). Every such step costs at least that
-    /// and a move inside a piece
-    /// changes nothing, so it is consistent: the distances stay exact.
-    fn hops_toward(&self, here: usize) -> Vec<f64> {
-        let mut hops = vec![u32::MAX; self.neighbours.len()];
+    /// per piece, the cheapest chain of intersections and branch crossings between it and a piece
+    /// of `here`, each step at its base cost (`intersection_cost`, `branch_cost`; ∞ where none
+    /// leads). Every such step costs at least that on the roadmap and a move inside a piece
+    /// changes nothing, so it is consistent: the distances stay exact. Pricing a branch crossing
+    /// at its own cost, not the cheaper intersection's, keeps a search whose route must cross
+    /// branches from settling every node nearer than the crossing's price.
+    fn heuristic_toward(&self, here: usize) -> Vec<f64> {
+        let cost = |l: Link| match l {
+            Link::Intersection => self.params.intersection_cost.max(0.0),
+            Link::Branch => self.params.branch_cost.max(0.0),
+        };
+        let mut h = vec![f64::INFINITY; self.neighbours.len()];
+        let mut heap = std::collections::BinaryHeap::new();
         let pieces = self.graph.first_piece[here]..self.graph.first_piece[here + 1];
-        let mut queue: std::collections::VecDeque<usize> = pieces.clone().collect();
-        for p in pieces {
-            hops[p] = 0;
-        }
-        while let Some(a) = queue.pop_front() {
-            for &b in &self.neighbours[a] {
-                if hops[b as usize] == u32::MAX {
-                    hops[b as usize] = hops[a] + 1;
-                    queue.push_back(b as usize);
+        h[pieces.clone()].fill(0.0);
+        heap.extend(pieces.map(|p| crate::search::Item(0.0, p)));
+        while let Some(crate::search::Item(d, a)) = heap.pop() {
+            if d > h[a] {
+                continue;
+            }
+            for &(b, link) in &self.neighbours[a] {
+                let (b, nd) = (b as usize, d + cost(link));
+                if nd < h[b] {
+                    h[b] = nd;
+                    heap.push(crate::search::Item(nd, b));
                 }
             }
         }
-        let c = self
-            .params
-            .intersection_cost
-            .min(self.params.branch_cost)
-            .max(0.0);
-        hops.iter()
-            .map(|&n| {
-                if n == u32::MAX {
-                    f64::INFINITY
-                } else {
-                    c * f64::from(n)
-                }
-            })
-            .collect()
+        h
     }
 
     /// Whether the query's deadline has passed (checked between roadmap searches).
@@ -340,7 +346,7 @@ impl RepMap {
             let h = if self.full_search {
                 Vec::new()
             } else {
-                self.hops_toward(here)
+                self.heuristic_toward(here)
             };
             // The goal search, and the cost of the cheapest path from `s` it found.
             let search = |allowed: &dyn Fn(NodeId) -> bool| {
@@ -530,6 +536,27 @@ impl RepMap {
                 })
                 .collect();
             eprintln!("  candidates from {m:?}: {}", show.join(" | "));
+            // The route the cheapest candidate leads on to the goal, intersection by intersection.
+            if let Some(c) = candidates.first() {
+                let v = self
+                    .graph
+                    .crossings
+                    .get(&c.1)
+                    .and_then(|l| l.iter().find(|e| e.1 == c.2))
+                    .map(|e| e.0);
+                if let Some(steps) = v.and_then(|v| to_goal.steps_to(v)) {
+                    let route: Vec<String> = steps
+                        .iter()
+                        .rev()
+                        .filter_map(|s| s.via)
+                        .map(|x| {
+                            let i = &self.problem.intersections[x];
+                            format!("x{x}({}/{})", i.a.co_parameter, i.b.co_parameter)
+                        })
+                        .collect();
+                    eprintln!("    route: x{} then {}", c.2, route.join(" "));
+                }
+            }
         }
         candidates.truncate(self.params.max_goals);
         self.recycle(to_goal);

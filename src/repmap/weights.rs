@@ -64,8 +64,17 @@ pub struct RepMapParams {
     /// ([`branch_pieces`](RepMapParams::branch_pieces)): the generator's branches are where it
     /// found no continuation of the arm, not proof that the pieces are apart (Fetch pour_water has
     /// queries whose only roadmap route crosses branches in a place manifold), so a crossing is
-    /// allowed and priced like a failed motion task ([`RepMapParams::failure_penalty`]'s
-    /// default). At least `intersection_cost` (the goal search's heuristic needs it). Default 10.
+    /// allowed, but priced so that a route takes one only where none without exists: the rule a
+    /// motion task's own candidates follow ([`branch_aware`](RepMapParams::branch_aware): an exit
+    /// not joined to the entry is refused while a joined one is reachable). A cheaper crossing
+    /// makes a lead plan through a manifold's other branch, a route its next motion task refuses,
+    /// and the lead changes after every motion task: on UR5 navigate_maze, 10 (the earlier
+    /// default, a failed motion task's price) sent trial 11 through 32 motion tasks in 16
+    /// placements, each lead from the placement reached planned into the goal cell through a
+    /// branch crossing that the slide then refused. Measured (50 trials, side by side, 1e6 against
+    /// 10): UR5 navigate_maze 94 / 98 / 100 / 100 % against 92 / 94 / 92 / 92 % (repmap, dynamic,
+    /// atlas, atlas-dynamic); the other problems in `docs/results/README.md`. Paper-exact (no
+    /// pieces) it is unused. Default 1e6.
     pub branch_cost: f64,
     /// Goals of one multi-goal motion task at most: the candidates of the authors' rule (every
     /// downhill intersection edge) ranked by their route's cost on the roadmap, the cheapest kept.
@@ -131,7 +140,7 @@ impl Default for RepMapParams {
             failure_penalty: 10.0,
             branch_aware: true,
             branch_pieces: true,
-            branch_cost: 10.0,
+            branch_cost: 1e6,
             budget_start: 0.25,
             budget_foliation_step: 2,
             failure_route: 1.0,
