@@ -67,6 +67,7 @@ fn check(name: &str, robot: &str, k: usize, parts: usize) {
 fn fetch_models() {
     check("fetch-k91", "fetch", 91, 1);
     check("fetch-k262", "fetch", 262, 1);
+    check("fetch-k112", "fetch", 112, 1);
 }
 
 #[test]
