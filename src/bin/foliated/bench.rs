@@ -35,9 +35,9 @@ pub(crate) struct BenchArgs {
     pub(crate) out: Option<PathBuf>,
     #[command(flatten)]
     pub(crate) limits: LimitArgs,
-    /// The FoliatedRepMap planners' GMM: a shipped name (fetch-k91, fetch-k112, fetch-k262, ur5-k127,
-    /// ur5-k275, their -refit), a recipe made by `gmm fit --recipe` (`gmm recipes`) or a GMM
-    /// file; default the robot's Table I model. Needs one --robot.
+    /// The FoliatedRepMap planners' GMM: a shipped name (fetch-k91, fetch-k112, fetch-k262,
+    /// ur5-k127, ur5-k275, their -refit), a recipe made by `gmm fit --recipe` (`gmm recipes`) or a
+    /// GMM file; default the robot's Table I model. Needs one --robot.
     #[arg(long)]
     pub(crate) gmm: Option<String>,
     /// Every grasp set of every task with N grasps (before `flip`), the intersections' attempts
