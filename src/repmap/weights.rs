@@ -73,8 +73,12 @@ pub struct RepMapParams {
     /// placements, each lead from the placement reached planned into the goal cell through a
     /// branch crossing that the slide then refused. Measured (50 trials, side by side, 1e6 against
     /// 10): UR5 navigate_maze 94 / 98 / 100 / 100 % against 92 / 94 / 92 / 92 % (repmap, dynamic,
-    /// atlas, atlas-dynamic); the other problems in `docs/results/README.md`. Paper-exact (no
-    /// pieces) it is unused. Default 1e6.
+    /// atlas, atlas-dynamic); the other problems in `docs/results/README.md`. A preference, not a
+    /// rule: weights and [`failure_route`](RepMapParams::failure_route) charges can grow past it
+    /// (a failed task whose route crossed branches charges its goal that route's cost), and a route
+    /// that must cross costs more than [`dynamic_threshold`](RepMapParams::dynamic_threshold), so
+    /// the dynamic sub-roadmap grows on every such lead. Paper-exact (no pieces) it is unused.
+    /// Default 1e6.
     pub branch_cost: f64,
     /// Goals of one multi-goal motion task at most: the candidates of the authors' rule (every
     /// downhill intersection edge) ranked by their route's cost on the roadmap, the cheapest kept.
