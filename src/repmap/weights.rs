@@ -71,9 +71,10 @@ pub struct RepMapParams {
     /// and the lead changes after every motion task: on UR5 navigate_maze, 10 (the earlier
     /// default, a failed motion task's price) sent trial 11 through 32 motion tasks in 16
     /// placements, each lead from the placement reached planned into the goal cell through a
-    /// branch crossing that the slide then refused. Measured (50 trials, side by side, 1e6 against
-    /// 10): UR5 navigate_maze 94 / 98 / 100 / 100 % against 92 / 94 / 92 / 92 % (repmap, dynamic,
-    /// atlas, atlas-dynamic); the other problems in `docs/results/README.md`. A preference, not a
+    /// branch crossing that the slide then refused. Measured on UR5 navigate_maze (failed trials
+    /// of 100 per variant, two 50-trial runs each): 6 / 1 / 0 / 1 with 1e6 against 7 / 5 / 8 / 6
+    /// with 10 (repmap, dynamic, atlas, atlas-dynamic); the other problems in
+    /// `docs/results/README.md`. A preference, not a
     /// rule: weights and [`failure_route`](RepMapParams::failure_route) charges can grow past it
     /// (a failed task whose route crossed branches charges its goal that route's cost), and a route
     /// that must cross costs more than [`dynamic_threshold`](RepMapParams::dynamic_threshold), so
