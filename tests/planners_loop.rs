@@ -189,8 +189,8 @@ fn a_query_returns_within_its_limit() {
     let mut limited = 0;
     for (name, limit) in [
         ("mtg", 0.15),
-        ("repmap", 0.15),
-        ("repmap-atlas-dynamic", 0.3),
+        ("repmap", 0.05),
+        ("repmap-atlas-dynamic", 0.07),
         ("alef", 0.05),
     ] {
         for trial in 0..3 {
@@ -223,7 +223,8 @@ fn a_query_returns_within_its_limit() {
             }
         }
     }
-    // The limits are far below these planners' planning times: most queries end at the limit.
+    // The limits are below these planners' planning times (FoliatedRepMap's 0.1 s mean on this
+    // problem, MTG's and ALEF's 0.9 s): most queries end at the limit.
     assert!(limited >= 12, "only {limited} queries reached the limit");
 }
 

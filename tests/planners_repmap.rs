@@ -585,6 +585,50 @@ fn dynamic_roadmap_grows_by_its_factor_and_clears_new_nodes() {
     assert!(sub.size() > before);
 }
 
+/// The dynamic roadmap's distances searched over the intersections alone agree with the search
+/// over every node: on the toy graphs (one piece per manifold, and split by branch), with a GMM
+/// component on no roadmap edge (unreachable but from itself), and on Fetch slide_cup with the
+/// shipped GMM, from an endpoint's node and from intersections' nodes.
+#[test]
+fn dynamic_distances_over_the_intersections_are_the_distances_over_every_node() {
+    use foliated::repmap::leads::{distances, distances_over_nodes};
+    let check = |g: &TaskGraph, sources: &[NodeId], what: &str| {
+        for &s in sources {
+            let (ours, all) = (distances(g, s), distances_over_nodes(g, s));
+            assert_eq!(ours.len(), all.len());
+            for (n, (a, b)) in ours.iter().zip(&all).enumerate() {
+                let same =
+                    (a.is_infinite() && b.is_infinite()) || (a - b).abs() <= 1e-9 * (1.0 + b);
+                assert!(same, "{what}, from {s:?}, node {n}: {a} against {b}");
+            }
+        }
+    };
+    let mut lonely = chain_gmm();
+    lonely
+        .components
+        .push(Component::new(0.2, vec![9.0], vec![0.01]).unwrap());
+    for (gmm, name) in [
+        (chain_gmm(), "chain"),
+        (lonely, "chain and a lone component"),
+    ] {
+        for (problem, split) in [(toy_problem(), false), (branched_problem(true), true)] {
+            let g = TaskGraph::new(&problem, &gmm, split);
+            let all: Vec<NodeId> = (0..g.len()).map(NodeId).collect();
+            check(&g, &all, &format!("{name}, {} pieces", g.pieces()));
+        }
+    }
+    let (_, _, problem, gmm) = fetch_slide_cup(true);
+    let g = TaskGraph::new(&problem, &gmm, true);
+    assert!(g.pieces() > g.manifolds, "slide_cup is split by branch");
+    let (start, _) = &problem.start_goal[0];
+    let mut sources = vec![g.node(start.manifold, gmm.try_predict(&start.q).unwrap())];
+    let xs = problem.intersections.len();
+    for x in [0, xs / 3, xs / 2, xs - 1] {
+        sources.push(g.intersection_node(x, problem.intersections[x].b));
+    }
+    check(&g, &sources, "fetch slide_cup");
+}
+
 #[test]
 fn guidance_uses_the_task_components_and_no_atlas_means_beta_zero() {
     let (problem, gmm) = (toy_problem(), chain_gmm());

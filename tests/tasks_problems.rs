@@ -231,6 +231,53 @@ fn ur5_tasks_generate_with_checked_intersections_and_connected_goals() {
     check_all("ur5");
 }
 
+/// A grasp's intersections are carried along its manifolds, each from one in a manifold they
+/// share: on Fetch pour_water a transport's exit into the pour is carried from the transport's
+/// entries (the cup moved upright along the transport line), so where the arm can follow, entry
+/// and exit share a branch and the roadmap joins them without a crossing. Carried from the
+/// nearest intersection of any manifold instead (the goal placement's release, 14 cm from the pour
+/// pose), no grasp with a whole chain (entry, pour, ..., release at the goal) had its transport's
+/// entry on its exit's branch, and every lead crossed branches.
+#[test]
+fn a_grasps_intersections_are_carried_inside_the_manifolds_they_share() {
+    let robot = Robot::resolve("fetch", None).unwrap();
+    let p = problem(&robot, "pour_water", 0);
+    let transport = p
+        .foliations
+        .iter()
+        .position(|f| f.name == "transport")
+        .unwrap();
+    let in_transport = |x: &foliated::foliation::Intersection| {
+        [x.a, x.b].into_iter().find(|m| m.foliation.0 == transport)
+    };
+    // Transports with an entry and an exit, and those with an entry on the exit's branch.
+    let (mut both, mut joined) = (HashSet::new(), HashSet::new());
+    for exit in p
+        .intersections
+        .iter()
+        .filter(|x| x.a.foliation.0 == transport)
+    {
+        let entries: Vec<_> = p
+            .intersections
+            .iter()
+            .filter(|x| in_transport(x) == Some(exit.a) && x.a.foliation.0 != transport)
+            .collect();
+        if !entries.is_empty() {
+            both.insert(exit.a.co_parameter);
+        }
+        if entries.iter().any(|x| x.branch == exit.branch) {
+            joined.insert(exit.a.co_parameter);
+        }
+    }
+    // 21 of 25 (seed 0); carried from the nearest intersection of any manifold, 14 of 25.
+    assert!(
+        both.len() >= 10 && joined.len() * 4 >= both.len() * 3,
+        "{} of {} transports have an entry on their exit's branch",
+        joined.len(),
+        both.len()
+    );
+}
+
 #[test]
 fn generation_is_deterministic_and_the_problem_file_round_trips() {
     let robot = Robot::resolve("fetch", None).unwrap();

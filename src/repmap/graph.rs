@@ -12,6 +12,9 @@
 //! has one.
 
 use std::collections::{HashMap, HashSet};
+use std::sync::OnceLock;
+
+use petgraph::graph::{NodeIndex, UnGraph};
 
 use petgraph::visit::{
     Data, EdgeRef, GraphBase, IntoEdgeReferences, IntoEdges, IntoNeighbors, NodeCount,
@@ -20,6 +23,7 @@ use petgraph::visit::{
 
 use crate::foliation::{FoliationId, ManifoldId, Problem};
 use crate::gmm::{ComponentId, Gmm};
+use crate::search::{shortest_paths, Stop};
 
 /// The paper's node ⟨Ξ, θ, d⟩, the identity of a node across graphs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -74,6 +78,11 @@ pub struct TaskGraph {
     pub crossings: HashMap<NodeId, Vec<(NodeId, usize)>>,
     /// Component of each intersection's configuration.
     pub intersection_component: Vec<ComponentId>,
+    /// The GMM roadmap alone: K nodes, its edges with length ‖μ_i − μ_j‖
+    /// ([`TaskGraph::component_distances`]).
+    roadmap: UnGraph<(), f64>,
+    /// The rows of [`TaskGraph::component_distances`], each computed on first use.
+    component_rows: Vec<OnceLock<Vec<f64>>>,
 }
 
 impl TaskGraph {
@@ -154,6 +163,12 @@ impl TaskGraph {
             components,
             crossings: HashMap::new(),
             intersection_component: Vec::new(),
+            roadmap: UnGraph::from_edges(
+                gmm.edges
+                    .iter()
+                    .map(|e| (e.a.0 as u32, e.b.0 as u32, e.mean_distance)),
+            ),
+            component_rows: (0..k).map(|_| OnceLock::new()).collect(),
         };
         for (i, x) in problem.intersections.iter().enumerate() {
             let d = gmm.try_predict(&x.q).unwrap_or(ComponentId(0));
@@ -197,6 +212,35 @@ impl TaskGraph {
             pb
         };
         NodeId(piece * self.k + self.intersection_component[x].0)
+    }
+
+    /// Shortest distances over the GMM roadmap (edge length ‖μ_i − μ_j‖) from component `c` to
+    /// every component (∞ where the roadmap does not reach): the distances between two nodes of
+    /// one piece, the same in every piece of every manifold. Computed once per component, on first
+    /// use, and kept (K² numbers at most: 14 MB at K = 1310).
+    pub fn component_distances(&self, c: ComponentId) -> &[f64] {
+        self.component_rows[c.0].get_or_init(|| {
+            let k = self.k;
+            let mut dist = if self.roadmap.node_count() > c.0 {
+                let relax =
+                    |d: f64, e: petgraph::graph::EdgeReference<'_, f64>| Some(d + e.weight());
+                shortest_paths(
+                    &self.roadmap,
+                    NodeIndex::new(c.0),
+                    relax,
+                    &|_| 0.0,
+                    Stop::Never,
+                )
+                .dist
+            } else {
+                Vec::new()
+            };
+            // Components on no roadmap edge are not nodes of `roadmap` (from_edges adds up to the
+            // largest index only): unreachable, but for `c` itself.
+            dist.resize(k, f64::INFINITY);
+            dist[c.0] = 0.0;
+            dist
+        })
     }
 
     /// Whether the graph has no nodes.

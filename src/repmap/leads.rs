@@ -152,8 +152,79 @@ pub fn shortest_lead(
 }
 
 /// Shortest distances from `source` over the graph with edge length ‖μ_i − μ_j‖ (0 across
-/// intersections): the Distance() of the dynamic roadmap's heuristic (Sec. V-C).
+/// intersections and between the pieces of a manifold): the Distance() of the dynamic roadmap's
+/// heuristic (Sec. V-C), the same as [`distances_over_nodes`] but searched over the
+/// intersections alone. Inside a manifold every piece is a copy of the GMM roadmap, its pieces
+/// joined at every component for free, so a node's distance is the least, over the intersection
+/// sides in its manifold (and the source, when there), of that side's distance plus the roadmap
+/// distance from its component ([`TaskGraph::component_distances`]); the sides' distances come
+/// from a Dijkstra search whose steps are the crossings (length 0) and the moves between two
+/// sides in one manifold. Its graph is implicit (every pair of sides in a manifold is an edge),
+/// hence its own loop rather than [`shortest_paths`], which walks stored edges.
+///
+/// # Complexity
+/// O(Σ_m P_m² log P + P·K) for P intersection sides, P_m of them in manifold m, and K
+/// components, against O(|E| log |V|) for a search over every node; plus, once per graph and
+/// component used, a search of the GMM roadmap.
 pub fn distances(g: &TaskGraph, source: NodeId) -> Vec<f64> {
+    use crate::search::Item;
+    use std::collections::BinaryHeap;
+    let (k, nx) = (g.k.max(1), g.intersection_pieces.len());
+    // Side 2x + 0 of intersection x is its `a` side, 2x + 1 its `b` side; the source is side 2nx.
+    let src = 2 * nx;
+    let piece_of = |side: usize| match side {
+        s if s == src => source.0 / k,
+        s if s % 2 == 0 => g.intersection_pieces[s / 2].0,
+        s => g.intersection_pieces[s / 2].1,
+    };
+    let component = |side: usize| match side {
+        s if s == src => g.component_of(source),
+        s => g.intersection_component[s / 2],
+    };
+    let mut sides: Vec<Vec<usize>> = vec![Vec::new(); g.manifolds];
+    for side in 0..=src {
+        sides[g.piece_manifold[piece_of(side)]].push(side);
+    }
+    let mut dist = vec![f64::INFINITY; src + 1];
+    let mut heap = BinaryHeap::new();
+    dist[src] = 0.0;
+    heap.push(Item(0.0, src));
+    while let Some(Item(d, u)) = heap.pop() {
+        if d > dist[u] {
+            continue;
+        }
+        let row = g.component_distances(component(u));
+        let crossing = (u != src).then_some(u ^ 1).map(|v| (v, d));
+        let within = sides[g.piece_manifold[piece_of(u)]]
+            .iter()
+            .map(|&v| (v, d + row[component(v).0]));
+        for (v, nd) in crossing.into_iter().chain(within) {
+            if nd < dist[v] {
+                dist[v] = nd;
+                heap.push(Item(nd, v));
+            }
+        }
+    }
+    let mut out = vec![f64::INFINITY; g.len()];
+    let mut best = vec![f64::INFINITY; k];
+    for (mi, list) in sides.iter().enumerate() {
+        best.fill(f64::INFINITY);
+        for &side in list.iter().filter(|&&s| dist[s].is_finite()) {
+            let row = g.component_distances(component(side));
+            for (b, r) in best.iter_mut().zip(row) {
+                *b = b.min(dist[side] + r);
+            }
+        }
+        for nodes in out[g.first_piece[mi] * k..g.first_piece[mi + 1] * k].chunks_mut(k) {
+            nodes.copy_from_slice(&best);
+        }
+    }
+    out
+}
+
+/// [`distances`] by a search over every node of the graph: the definition, kept as the reference
+/// the intersection search is checked against.
+pub fn distances_over_nodes(g: &TaskGraph, source: NodeId) -> Vec<f64> {
     let relax = |d: f64, e: TaskEdge| {
         Some(match e.edge {
             Edge::Component { distance } => d + distance,

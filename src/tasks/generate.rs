@@ -344,11 +344,12 @@ pub fn generate(
         .into_iter()
         .collect();
 
-    // Intersections of one grasp are found in order of their foliations and placements, each IK
-    // starting from the arm of the nearest intersection already found with that grasp, carried to the
-    // new object pose by small IK steps (continuation): the intersections of a grasp then lie on one
-    // IK branch wherever the arm can follow, so a motion inside a manifold can join them (and a
-    // handover at the pose another intersection of the grasp already holds is the same configuration).
+    // Intersections of one grasp are found along its chain of manifolds ([`next_job`]), each IK
+    // starting from the arm of the nearest intersection already found with that grasp in a manifold
+    // they share ([`nearest_found`]), carried to the new object pose by small IK steps
+    // (continuation): the intersections of a grasp then lie on one IK branch wherever the arm can
+    // follow inside the manifold, so a motion in it can join them (and a handover at the pose
+    // another intersection of the grasp already holds is the same configuration).
     let mut groups: BTreeMap<Chain, Vec<usize>> = BTreeMap::new();
     for (i, j) in jobs.iter().enumerate() {
         groups.entry(chain(j)).or_default().push(i);
@@ -378,10 +379,12 @@ pub fn generate(
                 let mut found: Vec<Found> = Vec::new();
                 let mut branches = 0u32;
                 let mut out = Vec::with_capacity(idx.len());
-                for &i in idx {
+                let mut left = idx.clone();
+                while let Some(at) = next_job(&jobs, &left, &found) {
+                    let i = left.remove(at);
                     let job = &jobs[i];
                     // The arm carried from the nearest intersection found, with that one's branch.
-                    let followed = nearest_found(&found, &job.object).and_then(|f| {
+                    let followed = nearest_found(&found, job).and_then(|f| {
                         follow(w, &ee_name, &f.object, &job.object, &job.grasp, &f.q)
                             .map(|q| (q, f.branch))
                     });
@@ -401,6 +404,7 @@ pub fn generate(
                         };
                         x.branch = Some(branch);
                         found.push(Found {
+                            manifolds: [job.a, job.b],
                             object: job.object,
                             q: x.q.clone(),
                             branch,
@@ -483,22 +487,47 @@ pub fn generate(
     })
 }
 
-/// An intersection found for one grasp chain: the object's pose, the arm, its branch.
+/// An intersection found for one grasp chain: its manifolds, the object's pose, the arm, its
+/// branch.
 struct Found {
+    manifolds: [ManifoldId; 2],
     object: Isometry3<f64>,
     q: Vec<f64>,
     branch: u32,
 }
 
-/// The intersection found so far whose object pose is nearest `object` (translation in m plus a
-/// tenth of the rotation angle in rad).
-fn nearest_found<'a>(found: &'a [Found], object: &Isometry3<f64>) -> Option<&'a Found> {
+impl Found {
+    /// Whether this intersection and `job`'s lie in a common manifold.
+    fn shares_manifold(&self, job: &Job) -> bool {
+        self.manifolds.contains(&job.a) || self.manifolds.contains(&job.b)
+    }
+}
+
+/// Which of the jobs `left` of one grasp chain (sorted by their `a` side) is solved next: the
+/// first that shares a manifold with an intersection `found`, else the first (its position in
+/// `left`; `None` when none is left). A chain is then followed along its manifolds — a
+/// transport's entries, its exit into the pour, the pour's exit, ..., the release at the goal
+/// placement last — so that each intersection is carried from one in a manifold they share.
+fn next_job(jobs: &[Job], left: &[usize], found: &[Found]) -> Option<usize> {
+    if left.is_empty() {
+        return None;
+    }
+    let joined = |&i: &usize| found.iter().any(|f| f.shares_manifold(&jobs[i]));
+    Some(left.iter().position(joined).unwrap_or(0))
+}
+
+/// The intersection found so far nearest `job`'s object pose (translation in m plus a tenth of
+/// the rotation angle in rad) among those in a manifold shared with it, or among all when none
+/// is: a continuation between two intersections of one manifold carries the object inside it.
+fn nearest_found<'a>(found: &'a [Found], job: &Job) -> Option<&'a Found> {
     let d = |p: &Isometry3<f64>| {
-        let rel = p.inverse() * object;
+        let rel = p.inverse() * job.object;
         rel.translation.vector.norm() + 0.1 * rel.rotation.angle()
     };
+    let shared = found.iter().any(|f| f.shares_manifold(job));
     found
         .iter()
+        .filter(|f| !shared || f.shares_manifold(job))
         .min_by(|a, b| d(&a.object).total_cmp(&d(&b.object)))
 }
 

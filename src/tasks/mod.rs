@@ -42,7 +42,7 @@ pub const PAPER_TASKS: [&str; 7] = [
 pub const HARD_TASKS: [&str; 3] = ["hard/pour_water", "hard/slide_cup", "hard/rearrange_shelf"];
 
 /// Version of the generated problem format; part of the cache key.
-const PROBLEM_FORMAT: u32 = 7;
+const PROBLEM_FORMAT: u32 = 8;
 
 /// Errors of task files and problem generation.
 #[derive(Debug, thiserror::Error)]
