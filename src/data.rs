@@ -112,8 +112,8 @@ pub const RECIPE_PATHS: usize = 10_000;
 /// The GMMs of the paper's Tables I and II (Fetch K = 91, 112, 262, 1310; UR5 K = 127, 186, 275,
 /// 443), fitted with this build's rule. `fetch-k91`, `fetch-k262`, `ur5-k127` and `ur5-k275`
 /// (shipped) are earlier fits that stopped on the per-sample rule (README, "Shipped GMMs"); the
-/// `-refit` ones are the same commands fitted again. Shipped too: the refits and `fetch-k112`
-/// (`--threads 1`, 3,185 s).
+/// `-refit` ones are the same commands fitted again. Shipped too: the refits, `fetch-k112`
+/// (`--threads 1`, 3,185 s) and `ur5-k186` (`--threads 1`, 3,301 s).
 pub const GMM_RECIPES: &[GmmRecipe] = &[
     recipe("fetch-k91-refit", "fetch", 91, 1, 1.0, 30),
     recipe("fetch-k112", "fetch", 112, 6, 1.0, 30),
