@@ -186,11 +186,11 @@ fn the_authors_loop_is_deterministic_for_a_seed() {
 #[test]
 fn a_query_returns_within_its_limit() {
     let (robot, problem, mut world) = setup("fetch", "pour_water");
-    let mut limited = 0;
+    let mut limited = std::collections::BTreeMap::new();
     for (name, limit) in [
         ("mtg", 0.15),
-        ("repmap", 0.05),
-        ("repmap-atlas-dynamic", 0.07),
+        ("repmap", 0.03),
+        ("repmap-atlas-dynamic", 0.04),
         ("alef", 0.05),
     ] {
         for trial in 0..3 {
@@ -219,13 +219,22 @@ fn a_query_returns_within_its_limit() {
                     "{name} {loop_kind:?} trial {trial}: {wall:.3} s wall for a {limit} s limit ({:?})",
                     r.failure
                 );
-                limited += usize::from(r.failure.as_deref() == Some("query time limit"));
+                *limited.entry(name).or_insert(0) +=
+                    usize::from(r.failure.as_deref() == Some("query time limit"));
             }
         }
     }
     // The limits are below these planners' planning times (FoliatedRepMap's 0.1 s mean on this
-    // problem, MTG's and ALEF's 0.9 s): most queries end at the limit.
-    assert!(limited >= 12, "only {limited} queries reached the limit");
+    // problem, MTG's and ALEF's 0.9 s): most queries end at the limit, and some of each planner's.
+    let total: usize = limited.values().sum();
+    assert!(
+        total >= 12,
+        "only {total} queries reached the limit: {limited:?}"
+    );
+    assert!(
+        limited.values().all(|&n| n > 0),
+        "a planner never reached its limit: {limited:?}"
+    );
 }
 
 /// The motion backend of our world: it records each task's share and the limit it was given,

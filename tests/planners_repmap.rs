@@ -597,8 +597,9 @@ fn dynamic_distances_over_the_intersections_are_the_distances_over_every_node() 
             let (ours, all) = (distances(g, s), distances_over_nodes(g, s));
             assert_eq!(ours.len(), all.len());
             for (n, (a, b)) in ours.iter().zip(&all).enumerate() {
-                let same =
-                    (a.is_infinite() && b.is_infinite()) || (a - b).abs() <= 1e-9 * (1.0 + b);
+                // Unreachable in one exactly where unreachable in the other.
+                let same = a.is_infinite() == b.is_infinite()
+                    && (a.is_infinite() || (a - b).abs() <= 1e-9 * (1.0 + b));
                 assert!(same, "{what}, from {s:?}, node {n}: {a} against {b}");
             }
         }

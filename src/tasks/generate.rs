@@ -309,8 +309,8 @@ pub fn generate(
     };
 
     // One IK seed per grasp: the arm holding the object at the first placement of the task with that
-    // grasp, found from the initial configuration. Every intersection of the grasp starts its IK there, so
-    // that the intersections of one grasp share an IK branch and can be joined inside its manifolds.
+    // grasp, found from the initial configuration: where an intersection of the grasp has no
+    // intersection found before it to be carried from, its IK starts there.
     let mut first_pose: BTreeMap<Chain, (usize, Isometry3<f64>)> = BTreeMap::new();
     for j in &jobs {
         first_pose
@@ -518,7 +518,9 @@ fn next_job(jobs: &[Job], left: &[usize], found: &[Found]) -> Option<usize> {
 
 /// The intersection found so far nearest `job`'s object pose (translation in m plus a tenth of
 /// the rotation angle in rad) among those in a manifold shared with it, or among all when none
-/// is: a continuation between two intersections of one manifold carries the object inside it.
+/// is: a continuation between two intersections of one manifold moves the object between two of
+/// its poses (interpolated, not checked against the manifold's tolerance or for collisions, so a
+/// branch label is a hint, not a proof, that a motion inside the manifold joins them).
 fn nearest_found<'a>(found: &'a [Found], job: &Job) -> Option<&'a Found> {
     let d = |p: &Isometry3<f64>| {
         let rel = p.inverse() * job.object;
@@ -646,4 +648,80 @@ fn intersection_attempt(
         pre_grasp: None,
         branch: None,
     }))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::foliation::FoliationId;
+
+    fn job(a: (usize, usize), b: (usize, usize)) -> Job {
+        let m = |(f, c): (usize, usize)| ManifoldId {
+            foliation: FoliationId(f),
+            co_parameter: c,
+        };
+        Job {
+            entry: 0,
+            attempt: 0,
+            a: m(a),
+            b: m(b),
+            object: Isometry3::identity(),
+            grasp: Isometry3::identity(),
+            placed: false,
+        }
+    }
+
+    fn found(j: &Job) -> Found {
+        Found {
+            manifolds: [j.a, j.b],
+            object: j.object,
+            q: vec![0.0],
+            branch: 0,
+        }
+    }
+
+    /// A chain sorted by its `a` sides (entry at placement 0, release at the goal placement 3,
+    /// the transport's exit, the pour's exit) is solved along its manifolds: the release, which
+    /// shares a manifold only with the last handover, comes last.
+    #[test]
+    fn a_chain_is_solved_along_its_manifolds() {
+        // Foliations: 0 placements, 1 transport, 2 pour, 3 place (grasp 7 throughout).
+        let jobs = vec![
+            job((0, 0), (1, 7)),
+            job((0, 3), (3, 7)),
+            job((1, 7), (2, 7)),
+            job((2, 7), (3, 7)),
+        ];
+        let mut left: Vec<usize> = (0..jobs.len()).collect();
+        let mut found_so_far = Vec::new();
+        let mut order = Vec::new();
+        while let Some(at) = next_job(&jobs, &left, &found_so_far) {
+            let i = left.remove(at);
+            found_so_far.push(found(&jobs[i]));
+            order.push(i);
+        }
+        assert_eq!(order, vec![0, 2, 3, 1]);
+        // With nothing found that shares a manifold, the first job left is next.
+        assert_eq!(next_job(&jobs, &[1, 3], &[found(&jobs[0])]), Some(0));
+        assert_eq!(next_job(&jobs, &[], &[]), None);
+    }
+
+    /// The continuation starts from an intersection in a shared manifold, even a farther one.
+    #[test]
+    fn the_nearest_intersection_in_a_shared_manifold_is_carried() {
+        let mut entry = job((0, 0), (1, 7));
+        entry.object = Isometry3::translation(0.0, -0.4, 0.0);
+        let release = job((0, 3), (3, 7)); // at the origin, in no manifold of the exit
+        let mut exit = job((1, 7), (2, 7));
+        exit.object = Isometry3::translation(0.0, 0.1, 0.0);
+        let found = vec![found(&entry), found(&release)];
+        let from = nearest_found(&found, &exit).unwrap();
+        assert_eq!(from.manifolds, [entry.a, entry.b]);
+        // Sharing nothing with any, the nearest of all.
+        let other = job((5, 1), (6, 1));
+        assert_eq!(
+            nearest_found(&found, &other).unwrap().manifolds,
+            [release.a, release.b]
+        );
+    }
 }
