@@ -277,8 +277,13 @@ fn each_motion_task_gets_the_share_of_the_motion_limit_its_planner_gave_it() {
     let (robot, problem, mut world) = setup("fetch", "pour_water");
     let (start, goal) = problem.start_goal[0].clone();
     let floor = foliated::planners::MIN_TASK_SHARE;
+    // Short first tries are off by default (`budget_start` 1): asked for here.
+    let short_tries = RepMapParams {
+        budget_start: 0.125,
+        ..RepMapParams::for_robot(&robot.name)
+    };
     for (name, motion_time) in [("repmap", 0.4), ("repmap", 0.2), ("mtg", 0.4)] {
-        let mut p = planner(name, &robot, &problem);
+        let mut p = planner_with(name, &robot, &problem, short_tries.clone());
         let opts = SolveOptions {
             max_attempts: 12,
             motion_time,
@@ -311,6 +316,29 @@ fn each_motion_task_gets_the_share_of_the_motion_limit_its_planner_gave_it() {
             assert_eq!(short, 0, "{name} shortened a task");
         }
     }
+    // By default every motion task gets the whole limit.
+    let mut p = planner("repmap", &robot, &problem);
+    let mut backend = Recording::new(&mut world, None);
+    let opts = SolveOptions {
+        max_attempts: 12,
+        motion_time: 0.4,
+        ..Default::default()
+    };
+    foliated::planners::solve_with(
+        &mut backend,
+        &problem,
+        p.as_mut(),
+        &start,
+        &goal,
+        &opts,
+        false,
+    );
+    assert!(!backend.seen.is_empty());
+    assert!(
+        backend.seen.iter().all(|s| s.0 == 1.0),
+        "a default share below the whole limit: {:?}",
+        backend.seen
+    );
 }
 
 /// A planner that asks for the same motion task whenever it stands where it stood before: MTG's

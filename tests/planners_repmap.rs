@@ -909,7 +909,7 @@ fn a_motion_tasks_budget_starts_short_and_doubles_with_timeouts_in_its_manifold_
     let (problem, gmm) = (toy_problem(), chain_gmm());
     let (start, goal, timeout) = toy_query();
     let rejected = foliated::planners::motion_failure("a chord grazes an obstacle".into());
-    // An eighth first (the default is a quarter), so that three doublings stay below the limit.
+    // An eighth first (the default is the whole limit), so that three doublings stay below it.
     let params = RepMapParams {
         budget_start: 0.125,
         ..RepMapParams::default()

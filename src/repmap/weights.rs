@@ -93,24 +93,23 @@ pub struct RepMapParams {
     /// Paper-exact (the authors' framework): 100, which keeps every candidate there is here and
     /// bounds the chart anchoring and endpoint checks of one motion task.
     pub max_goals: usize,
-    /// Extension beyond the paper (1 = paper-exact: every motion task gets the whole motion-time
-    /// limit): the share of the limit a motion task gets in a manifold where no task has timed
-    /// out in this query. Each timeout in the manifold doubles its share, and every second
-    /// timeout in its foliation doubles the share of all the foliation's manifolds, up to the
-    /// whole limit. A motion task with no path spends whatever limit it is given, and one with a
-    /// path mostly needs a small part of it, with heavy-tailed run times (on Fetch pour_water one
-    /// transport took 0.03 s in one query and timed out at 1 s in another): a short try that
-    /// fails is better followed by another manifold, or by a fresh, longer try. The foliation's
-    /// count bounds what the short tries cost where motions are slow but possible (its
-    /// manifolds share the constraint): with the default 0.125, at most six short timeouts per
-    /// foliation. A share is never below [`MIN_TASK_SHARE`](crate::planners::MIN_TASK_SHARE)
-    /// (50 ms). Measured on Fetch (20 trials, 1 s limit): pour_water repmap 2.70 → 0.66 s
-    /// from 1 to 0.125 (counted per manifold alone, 0.65 s but rearrange_shelf 80–90 %: the short
-    /// tries used up the 50 motion tasks). From 0.125 to 0.25 (30 trials per cell, the two run side
-    /// by side; repmap, repmap-atlas-dynamic): Fetch rearrange_shelf 96.7 → 100 % and 1.43 → 0.84 s,
-    /// 1.23 → 0.77 s (its transports need 0.13–0.32 s where they have a path); pour_water 0.94 →
-    /// 1.17 s, 0.93 → 1.06 s (most transports have none); 0.5 and 1 make pour_water 2–3.5× slower.
-    /// Default 0.25.
+    /// Extension beyond the paper, off by default (1 = paper-exact: every motion task gets the
+    /// whole motion-time limit): the share of the limit a motion task gets in a manifold where no
+    /// task has timed out in this query. Each timeout in the manifold doubles its share, and
+    /// every [`budget_foliation_step`](RepMapParams::budget_foliation_step)-th timeout in its
+    /// foliation doubles the share of all the foliation's manifolds, up to the whole limit; a share
+    /// is never below [`MIN_TASK_SHARE`](crate::planners::MIN_TASK_SHARE) (50 ms). Short first
+    /// tries paid where most motion tasks had no path: on the problems before `ebca517`, whose
+    /// IK branch labels could not tell Fetch pour_water's transports apart, 0.25 made pour_water
+    /// 2–3.5× faster than 1. On the problems since, where the roadmap leads to transports that
+    /// have a path, they cost more than they save: measured on both robots' seven tasks (50
+    /// trials per cell, the four FoliatedRepMap planners), 1 against 0.25 lifts UR5
+    /// navigate_maze repmap from 94 to 100 % (its three failing trials each used up the 50 motion
+    /// tasks on short slides and re-grasps that time out) and lowers most means (Fetch
+    /// navigate_maze repmap-atlas 0.93 → 0.63 s, repmap-atlas-dynamic 1.01 → 0.47 s, open_door
+    /// 0.72–0.79 → 0.55–0.64 s), with UR5 navigate_maze repmap-atlas at 98 % (100) and the UR5
+    /// maze means higher (0.19–0.29 → 0.30–0.73 s). `docs/results/README.md` has both grids.
+    /// Default 1.
     pub budget_start: f64,
     /// Timeouts in a foliation per doubling of the share of all its manifolds
     /// ([`RepMapParams::budget_start`]); 0: only a manifold's own timeouts double its share.
@@ -146,7 +145,7 @@ impl Default for RepMapParams {
             branch_aware: true,
             branch_pieces: true,
             branch_cost: 1e6,
-            budget_start: 0.25,
+            budget_start: 1.0,
             budget_foliation_step: 2,
             failure_route: 1.0,
         }

@@ -35,7 +35,7 @@ pub(crate) struct PlanArgs {
     pub(crate) gmm: Option<String>,
     #[command(flatten)]
     pub(crate) limits: LimitArgs,
-    /// FoliatedRepMap exactly as the paper: Eq. 1 alone, without the extensions (failure penalties, IK branches, one goal per task, short first tries).
+    /// FoliatedRepMap exactly as the paper: Eq. 1 alone, without the extensions (failure penalties, IK branches, one goal per task; short first tries, off by default).
     #[arg(long)]
     pub(crate) paper_exact: bool,
     /// A FoliatedRepMap tunable NAME=VALUE (repeatable), set after --paper-exact: the fields of
