@@ -277,13 +277,9 @@ fn each_motion_task_gets_the_share_of_the_motion_limit_its_planner_gave_it() {
     let (robot, problem, mut world) = setup("fetch", "pour_water");
     let (start, goal) = problem.start_goal[0].clone();
     let floor = foliated::planners::MIN_TASK_SHARE;
-    // Short first tries are off by default (`budget_start` 1): asked for here.
-    let short_tries = RepMapParams {
-        budget_start: 0.125,
-        ..RepMapParams::for_robot(&robot.name)
-    };
-    for (name, motion_time) in [("repmap", 0.4), ("repmap", 0.2), ("mtg", 0.4)] {
-        let mut p = planner_with(name, &robot, &problem, short_tries.clone());
+    // The (share, limit) of every motion task of one query.
+    let mut shares = |params: RepMapParams, name: &str, motion_time: f64| {
+        let mut p = planner_with(name, &robot, &problem, params);
         let opts = SolveOptions {
             max_attempts: 12,
             motion_time,
@@ -300,7 +296,16 @@ fn each_motion_task_gets_the_share_of_the_motion_limit_its_planner_gave_it() {
             false,
         );
         assert!(!backend.seen.is_empty(), "{name}");
-        for &(budget, limit) in &backend.seen {
+        backend.seen
+    };
+    // Short first tries are off by default (`budget_start` 1): asked for here.
+    let short_tries = RepMapParams {
+        budget_start: 0.125,
+        ..RepMapParams::for_robot(&robot.name)
+    };
+    for (name, motion_time) in [("repmap", 0.4), ("repmap", 0.2), ("mtg", 0.4)] {
+        let seen = shares(short_tries.clone(), name, motion_time);
+        for &(budget, limit) in &seen {
             assert!(budget > 0.0 && budget <= 1.0, "{name}: share {budget}");
             // The share, never below the floor (0.2 s * 0.125 = 25 ms is raised to 50 ms).
             let expected = (motion_time * budget).max(floor);
@@ -309,7 +314,7 @@ fn each_motion_task_gets_the_share_of_the_motion_limit_its_planner_gave_it() {
                 "{name}: {limit} s for share {budget} of {motion_time} s"
             );
         }
-        let short = backend.seen.iter().filter(|s| s.0 < 1.0).count();
+        let short = seen.iter().filter(|s| s.0 < 1.0).count();
         if name == "repmap" {
             assert!(short > 0, "repmap gave every task the whole limit");
         } else {
@@ -317,27 +322,10 @@ fn each_motion_task_gets_the_share_of_the_motion_limit_its_planner_gave_it() {
         }
     }
     // By default every motion task gets the whole limit.
-    let mut p = planner("repmap", &robot, &problem);
-    let mut backend = Recording::new(&mut world, None);
-    let opts = SolveOptions {
-        max_attempts: 12,
-        motion_time: 0.4,
-        ..Default::default()
-    };
-    foliated::planners::solve_with(
-        &mut backend,
-        &problem,
-        p.as_mut(),
-        &start,
-        &goal,
-        &opts,
-        false,
-    );
-    assert!(!backend.seen.is_empty());
+    let seen = shares(RepMapParams::for_robot(&robot.name), "repmap", 0.4);
     assert!(
-        backend.seen.iter().all(|s| s.0 == 1.0),
-        "a default share below the whole limit: {:?}",
-        backend.seen
+        seen.iter().all(|s| s.0 == 1.0),
+        "a default share below the whole limit: {seen:?}"
     );
 }
 
