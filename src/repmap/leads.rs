@@ -163,13 +163,16 @@ pub fn shortest_lead(
 /// hence its own loop rather than [`shortest_paths`], which walks stored edges.
 ///
 /// # Complexity
-/// O(Σ_m P_m² log P + P·K) for P intersection sides, P_m of them in manifold m, and K
-/// components, against O(|E| log |V|) for a search over every node; plus, once per graph and
-/// component used, a search of the GMM roadmap.
+/// O(Σ_m P_m² log P + P·K + |V|) for P intersection sides, P_m of them in manifold m, K
+/// components and |V| nodes (the result), against O(|E| log |V|) for a search over every node;
+/// plus, once per graph and component used, a search of the GMM roadmap.
 pub fn distances(g: &TaskGraph, source: NodeId) -> Vec<f64> {
     use crate::search::Item;
     use std::collections::BinaryHeap;
-    let (k, nx) = (g.k.max(1), g.intersection_pieces.len());
+    if g.is_empty() {
+        return Vec::new();
+    }
+    let (k, nx) = (g.k, g.intersection_pieces.len());
     // Side 2x + 0 of intersection x is its `a` side, 2x + 1 its `b` side; the source is side 2nx.
     let src = 2 * nx;
     let piece_of = |side: usize| match side {
