@@ -90,6 +90,13 @@ pub struct RepMapParams {
     /// uphill). Measured on Fetch pour_water (20 trials, 1 s motion limit): repmap 3.93 s with
     /// every candidate, 2.96 s with 3, 2.69 s with 1; open_bottle 95 → 100 % (repmap and
     /// repmap-atlas); navigate_maze and rearrange_shelf equal within the noise of 20 trials.
+    /// Again on the problems since `ebca517` (both robots' seven tasks, 50 trials per cell): 3 or
+    /// every candidate halve Fetch navigate_maze's repmap-atlas mean (0.63 → 0.30–0.44 s) but the
+    /// goal search must settle the roadmap until that many candidates are known (UR5 pour_water
+    /// repmap lead 0.008 → 0.032 s per query, mean 0.027 → 0.051–0.056 s), Fetch rearrange_shelf
+    /// takes 8.4–9.0 motion tasks instead of 6.7 (0.40 → 0.52–0.61 s with repmap and
+    /// repmap-atlas) and UR5 navigate_maze repmap-dynamic drops from 98 to 96 %
+    /// (`docs/results/README.md`, "Tried and not landed").
     /// Paper-exact (the authors' framework): 100, which keeps every candidate there is here and
     /// bounds the chart anchoring and endpoint checks of one motion task.
     pub max_goals: usize,
