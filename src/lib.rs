@@ -20,7 +20,7 @@
 //!   planners.
 //! - [`planners`]: the six task planners and the shared attempt loop.
 //! - [`motion`]: planning inside one manifold (pose constraints, guided sampling, sample records).
-//! - [`bench`]: the Table I harness: trial runner, metrics, reports (markdown, SVG, OMPL log).
+//! - [`bench`](mod@bench): the Table I harness: trial runner, metrics, reports (markdown, SVG, OMPL log).
 //! - [`capi`]: the C ABI of `include/foliated.h` for C and C++ applications.
 //! - [`limits`]: the documented maximum of every count and size an input can ask for.
 #![deny(unsafe_code)]

@@ -87,7 +87,7 @@ pub struct TrialRecord {
     #[serde(default)]
     pub disagreements: usize,
     /// Peak resident memory of the process that ran the trial, at its end (MB; Linux's
-    /// `VmHWM`, [`peak_memory_mb`]); `None` where it cannot be read. The peak of the whole
+    /// `VmHWM`, `peak_memory_mb`); `None` where it cannot be read. The peak of the whole
     /// process: a run's largest figure is its peak.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub peak_memory_mb: Option<f64>,

@@ -21,7 +21,7 @@ use super::{BenchConfig, BenchError, TrialRecord};
 /// Largest number of shards (`--shard I/N` checks `N` against it).
 pub const MAX_SHARDS: usize = 100_000;
 
-/// One share of a grid: the cells `k` with `k % count == index` ([module documentation](self)).
+/// One share of a grid: the cells `k` with `k % count == index` (the module documentation).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Shard {
     /// This shard, `0..count`.

@@ -2,9 +2,9 @@
 //! for C and C++ applications (the C++ layer is `include/foliated/*.h`).
 //!
 //! Every exported function returns a status, never panics across the boundary (each body runs
-//! under [`call`], which catches panics) and records a message for `foliated_last_error` on
+//! under `call`, which catches panics) and records a message for `foliated_last_error` on
 //! failure. The header and these exports are checked against each other at compile time
-//! (`build.rs` runs bindgen on the header; see [`header_agrees`]).
+//! (`build.rs` runs bindgen on the header; see `header_agrees`).
 //!
 //! # Safety
 //! The exported functions are `unsafe extern "C"`: every pointer argument must be null or valid

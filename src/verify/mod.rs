@@ -8,7 +8,7 @@
 //! state is inside the joint limits, collision-free and, in a constrained manifold, on the
 //! constraint within [`VerifyOptions::tolerance`].
 //!
-//! The kinematics and the collision shapes are the verifier's own ([`model`]: the URDF read in
+//! The kinematics and the collision shapes are the verifier's own (`model`: the URDF read in
 //! Rust, shapes in parry), not the C++ world's (urdfdom, FCL) that planned the path. Given that
 //! world too, [`Verifier::verify`] asks FCL for its verdict at every state and reports where the
 //! two engines disagree by more than [`DISAGREEMENT_M`].

@@ -1,6 +1,6 @@
 //! Pictures of a scene and a solution.
 //!
-//! - [`solution_svg`] ([`svg`]): a 2-D SVG with a top view (x-y) and a side view (x-z) of the
+//! - [`solution_svg`] (`svg`): a 2-D SVG with a top view (x-y) and a side view (x-z) of the
 //!   obstacles, the placements, the gripper's path and the held object's path.
 //! - [`solution_html`] ([`html`]): one self-contained HTML page (three.js embedded, no network)
 //!   that shows the scene, the robot's links, the held object, the placements and the constraint
