@@ -113,7 +113,8 @@ pub const RECIPE_PATHS: usize = 10_000;
 /// 443), fitted with this build's rule. `fetch-k91`, `fetch-k262`, `ur5-k127` and `ur5-k275`
 /// (shipped) are earlier fits that stopped on the per-sample rule (README, "Shipped GMMs"); the
 /// `-refit` ones are the same commands fitted again. Shipped too: the refits, `fetch-k112`
-/// (`--threads 1`, 3,185 s) and `ur5-k186` (`--threads 1`, 3,301 s).
+/// (`--threads 1`, 3,185 s), `ur5-k186` (`--threads 1`, 3,301 s) and `ur5-k443` (both cores,
+/// 2,526 s).
 pub const GMM_RECIPES: &[GmmRecipe] = &[
     recipe("fetch-k91-refit", "fetch", 91, 1, 1.0, 30),
     recipe("fetch-k112", "fetch", 112, 6, 1.0, 30),
@@ -122,7 +123,7 @@ pub const GMM_RECIPES: &[GmmRecipe] = &[
     recipe("ur5-k127-refit", "ur5", 127, 3, 0.1, 25),
     recipe("ur5-k186", "ur5", 186, 8, 0.1, 30),
     recipe("ur5-k275-refit", "ur5", 275, 4, 0.1, 45),
-    recipe("ur5-k443", "ur5", 443, 9, 0.1, 60),
+    recipe("ur5-k443", "ur5", 443, 9, 0.1, 45),
 ];
 
 const fn recipe(

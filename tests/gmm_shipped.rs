@@ -75,6 +75,7 @@ fn ur5_models() {
     check("ur5-k127", "ur5", 127, 2);
     check("ur5-k275", "ur5", 275, 2);
     check("ur5-k186", "ur5", 186, 2);
+    check("ur5-k443", "ur5", 443, 2);
 }
 
 #[test]
