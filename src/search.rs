@@ -52,12 +52,15 @@ pub enum Stop<'a> {
 /// the edge (its weight) that reached it. Nodes are by index ([`NodeIndexable::to_index`]).
 #[derive(Debug, Clone)]
 pub struct Paths<E> {
-    /// Distance of every node (∞ where not reached).
+    /// Distance of every node (∞ where not reached). Read-only by contract: a search given these
+    /// paths as its spare clears only the nodes this search reached.
     pub dist: Vec<f64>,
     /// Per node: the previous node and the weight of the edge from it.
     prev: Vec<Option<(u32, E)>>,
     /// Per node: settled by the search.
     settled: Vec<bool>,
+    /// The nodes the search reached (finite distance), each once.
+    touched: Vec<u32>,
     /// The source's index.
     source: usize,
 }
@@ -70,6 +73,7 @@ impl<E> Paths<E> {
             dist: Vec::new(),
             prev: Vec::new(),
             settled: Vec::new(),
+            touched: Vec::new(),
             source: 0,
         }
     }
@@ -132,7 +136,9 @@ where
 
 /// [`shortest_paths`] in the storage of `spare`, the result of an earlier search (of any graph),
 /// whose paths it replaces: a planner that searches a large graph many times keeps its arrays
-/// instead of allocating (and the kernel zeroing) new ones for every search.
+/// instead of allocating (and the kernel zeroing) new ones for every search, and clears only the
+/// nodes the earlier search reached, so a search that stays in a small part of a large graph
+/// costs that part alone.
 pub fn shortest_paths_reusing<G, F>(
     g: G,
     source: G::NodeId,
@@ -146,56 +152,116 @@ where
     G::EdgeWeight: Copy,
     F: FnMut(f64, G::EdgeRef) -> Option<f64>,
 {
-    let n = g.node_bound();
-    let Paths {
-        mut dist,
-        mut prev,
-        mut settled,
-        ..
-    } = spare;
-    dist.clear();
-    dist.resize(n, f64::INFINITY);
-    prev.clear();
-    prev.resize(n, None);
-    settled.clear();
-    settled.resize(n, false);
-    let mut heap = BinaryHeap::new();
-    let mut stop = stop;
     let s = g.to_index(source);
-    dist[s] = 0.0;
-    heap.push(Item(h(s), s));
-    while let Some(Item(key, u)) = heap.pop() {
-        if settled[u] {
-            continue;
-        }
-        settled[u] = true;
-        let done = match &mut stop {
-            Stop::Never => false,
-            Stop::At(x) => *x == u,
-            Stop::When(f) => f(u, key, &dist, &settled),
-        };
-        if done {
-            break;
-        }
-        let d = dist[u];
+    let mut search = Search::start(spare, g.node_bound(), s, h(s));
+    let mut stop = stop;
+    while let Some((u, d)) = search.next(&mut stop) {
         for e in g.edges(g.from_index(u)) {
             let Some(nd) = relax(d, e) else {
                 continue;
             };
             let v = g.to_index(e.target());
-            let hv = h(v);
-            if nd < dist[v] && hv.is_finite() {
-                dist[v] = nd;
-                prev[v] = Some((u as u32, *e.weight()));
-                heap.push(Item(nd + hv, v));
-            }
+            search.reach(u, v, nd, h(v), *e.weight());
         }
     }
-    Paths {
-        dist,
-        prev,
-        settled,
-        source: s,
+    search.finish()
+}
+
+/// The state of one [`shortest_paths`] search, for a caller that walks its graph's edges itself
+/// (a graph whose edges it can list faster than through [`IntoEdges`]): [`Search::next`] settles
+/// the next node, [`Search::reach`] offers a path to a node. The order of settling, the ties and
+/// the stop are [`shortest_paths`]'s, so a caller that offers the same edges in the same order
+/// gets the same paths.
+pub struct Search<E> {
+    paths: Paths<E>,
+    heap: BinaryHeap<Item>,
+    /// The nodes whose distance is finite, each once (what the next search must clear).
+    touched: Vec<u32>,
+}
+
+impl<E: Copy> Search<E> {
+    /// A search from node `s` (heuristic `hs`) over `n` nodes in the storage of `spare`.
+    pub fn start(spare: Paths<E>, n: usize, s: usize, hs: f64) -> Search<E> {
+        let Paths {
+            mut dist,
+            mut prev,
+            mut settled,
+            mut touched,
+            ..
+        } = spare;
+        if dist.len() == n && prev.len() == n && settled.len() == n {
+            for &i in &touched {
+                let i = i as usize;
+                dist[i] = f64::INFINITY;
+                prev[i] = None;
+                settled[i] = false;
+            }
+        } else {
+            dist.clear();
+            dist.resize(n, f64::INFINITY);
+            prev.clear();
+            prev.resize(n, None);
+            settled.clear();
+            settled.resize(n, false);
+        }
+        touched.clear();
+        let mut heap = BinaryHeap::new();
+        dist[s] = 0.0;
+        touched.push(s as u32);
+        heap.push(Item(hs, s));
+        Search {
+            paths: Paths {
+                dist,
+                prev,
+                settled,
+                touched: Vec::new(),
+                source: s,
+            },
+            heap,
+            touched,
+        }
+    }
+
+    /// Settles the next node (the least distance + heuristic, ties by index) and returns it with
+    /// its distance, or `None` when no node is left or `stop` says to end.
+    #[inline]
+    pub fn next(&mut self, stop: &mut Stop<'_>) -> Option<(usize, f64)> {
+        let p = &mut self.paths;
+        while let Some(Item(key, u)) = self.heap.pop() {
+            if p.settled[u] {
+                continue;
+            }
+            p.settled[u] = true;
+            let done = match stop {
+                Stop::Never => false,
+                Stop::At(x) => *x == u,
+                Stop::When(f) => f(u, key, &p.dist, &p.settled),
+            };
+            return (!done).then(|| (u, p.dist[u]));
+        }
+        None
+    }
+
+    /// Offers node `v` (heuristic `hv`) the distance `nd` through the edge `e` from `u`: kept when
+    /// shorter than its distance so far and `hv` is finite.
+    #[inline]
+    pub fn reach(&mut self, u: usize, v: usize, nd: f64, hv: f64, e: E) {
+        let p = &mut self.paths;
+        if nd < p.dist[v] && hv.is_finite() {
+            if p.dist[v] == f64::INFINITY {
+                self.touched.push(v as u32);
+            }
+            p.dist[v] = nd;
+            p.prev[v] = Some((u as u32, e));
+            self.heap.push(Item(nd + hv, v));
+        }
+    }
+
+    /// The paths found.
+    pub fn finish(self) -> Paths<E> {
+        let mut paths = self.paths;
+        paths.touched = self.touched;
+        paths
     }
 }
 

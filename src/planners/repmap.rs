@@ -93,10 +93,10 @@ impl<'a> ExitWatch<'a> {
             ShortestPaths::new_reusing(&p.graph, &p.weights, &p.params, s, &in_m, None, spare);
         let mut exits: HashMap<NodeId, Vec<(NodeId, usize, f64)>> = HashMap::new();
         for u in nodes.iter() {
-            let (Some(list), true) = (p.graph.crossings.get(&u), within.dist[u.0].is_finite())
-            else {
+            let list = p.graph.crossings_of(u);
+            if list.is_empty() || !within.dist[u.0].is_finite() {
                 continue;
-            };
+            }
             for &(v, x) in list.iter().filter(|(_, x)| crossable(*x)) {
                 let edge = p.weights.get(u)
                     + p.weights.get(v)
@@ -502,10 +502,7 @@ impl RepMap {
             if !within.dist[u.0].is_finite() {
                 continue;
             }
-            let Some(list) = self.graph.crossings.get(&u) else {
-                continue;
-            };
-            for &(v, x) in list {
+            for &(v, x) in self.graph.crossings_of(u) {
                 let (du, dv) = (to_goal.dist[u.0], to_goal.dist[v.0]);
                 if Some(x) == entry || !dv.is_finite() || du <= dv || (filtered && !joined(x)) {
                     continue;

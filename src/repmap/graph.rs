@@ -76,6 +76,9 @@ pub struct TaskGraph {
     pub components: Vec<Vec<(ComponentId, f64)>>,
     /// Intersection edges: node → (node on the other side, intersection index).
     pub crossings: HashMap<NodeId, Vec<(NodeId, usize)>>,
+    /// One bit per node: whether it has an entry in `crossings` (most nodes have none; the
+    /// searches ask every node they settle).
+    crossing_bits: Vec<u64>,
     /// Component of each intersection's configuration.
     pub intersection_component: Vec<ComponentId>,
     /// The GMM roadmap alone: K nodes, its edges with length ‖μ_i − μ_j‖
@@ -162,6 +165,7 @@ impl TaskGraph {
             intersection_pieces,
             components,
             crossings: HashMap::new(),
+            crossing_bits: Vec::new(),
             intersection_component: Vec::new(),
             roadmap: UnGraph::from_edges(
                 gmm.edges
@@ -178,7 +182,24 @@ impl TaskGraph {
             g.crossings.entry(a).or_default().push((b, i));
             g.crossings.entry(b).or_default().push((a, i));
         }
+        g.crossing_bits = vec![0; g.len().div_ceil(64)];
+        for n in g.crossings.keys() {
+            g.crossing_bits[n.0 / 64] |= 1 << (n.0 % 64);
+        }
         g
+    }
+
+    /// The intersection edges of `node`: (node on the other side, intersection index), in the
+    /// order the intersections are numbered.
+    pub fn crossings_of(&self, node: NodeId) -> &[(NodeId, usize)] {
+        let bit = self
+            .crossing_bits
+            .get(node.0 / 64)
+            .map_or(0, |b| b >> (node.0 % 64) & 1);
+        if bit == 0 {
+            return &[];
+        }
+        self.crossings.get(&node).map_or(&[][..], Vec::as_slice)
     }
 
     /// Number of nodes (pieces × K).
@@ -302,11 +323,7 @@ impl TaskGraph {
             components: self.components[d].iter(),
             piece,
             pieces: self.first_piece[mi]..self.first_piece[mi + 1],
-            crossings: self
-                .crossings
-                .get(&node)
-                .map_or(&[][..], Vec::as_slice)
-                .iter(),
+            crossings: self.crossings_of(node).iter(),
         }
     }
 }

@@ -3,7 +3,7 @@
 
 use super::graph::{Edge, NodeId, TaskEdge, TaskGraph};
 use super::weights::{NodeWeights, RepMapParams};
-use crate::search::{shortest_paths, shortest_paths_reusing, Paths, Stop};
+use crate::search::{shortest_paths, Paths, Search, Stop};
 
 /// One step of a lead: a node and the intersection crossed to reach it (if any).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -97,23 +97,42 @@ impl ShortestPaths {
         stop: Stop<'_>,
         spare: ShortestPaths,
     ) -> ShortestPaths {
+        // The loop of `shortest_paths_reusing` with the task graph's edges listed in place
+        // (`TaskGraph::edges_of`'s order, so the same paths): a settled node's piece, heuristic and
+        // d + w(u) are found once for all its edges, not per edge. Edge cost
+        // d + w(u) + w(v) + base, summed in that order.
         let k = g.k.max(1);
-        let h = |v: usize| h.get(v / k).copied().unwrap_or(0.0);
-        let relax = |d: f64, e: TaskEdge| {
-            if !allowed(e.target) {
-                return None;
-            }
-            let base = match e.edge {
-                Edge::Component { .. } => p.within_cost,
-                Edge::Branch => p.branch_cost,
-                Edge::Intersection { index } if crossable(index) => {
-                    p.intersection_cost + w.crossing(index)
+        let hp = |piece: usize| h.get(piece).copied().unwrap_or(0.0);
+        let mut search = Search::start(spare, g.len(), source.0, hp(source.0 / k));
+        let mut stop = stop;
+        while let Some((u, d)) = search.next(&mut stop) {
+            let (piece, c) = (u / k, u % k);
+            let (base, hu) = (piece * k, hp(piece));
+            let du = d + w.get(NodeId(u));
+            let node = NodeId(u);
+            for &(c2, distance) in &g.components[c] {
+                let v = NodeId(base + c2.0);
+                if allowed(v) {
+                    let nd = du + w.get(v) + p.within_cost;
+                    search.reach(u, v.0, nd, hu, Edge::Component { distance });
                 }
-                Edge::Intersection { .. } => return None,
-            };
-            Some(d + w.get(e.source) + w.get(e.target) + base)
-        };
-        shortest_paths_reusing(g, source, relax, &h, stop, spare)
+            }
+            let mi = g.piece_manifold[piece];
+            for other in (g.first_piece[mi]..g.first_piece[mi + 1]).filter(|&o| o != piece) {
+                let v = NodeId(other * k + c);
+                if allowed(v) {
+                    let nd = du + w.get(v) + p.branch_cost;
+                    search.reach(u, v.0, nd, hp(other), Edge::Branch);
+                }
+            }
+            for &(v, index) in g.crossings_of(node) {
+                if allowed(v) && crossable(index) {
+                    let nd = du + w.get(v) + (p.intersection_cost + w.crossing(index));
+                    search.reach(u, v.0, nd, hp(v.0 / k), Edge::Intersection { index });
+                }
+            }
+        }
+        search.finish()
     }
 
     /// The steps from the source to `target` (source first), or `None` when not reached.
@@ -235,4 +254,123 @@ pub fn distances_over_nodes(g: &TaskGraph, source: NodeId) -> Vec<f64> {
         })
     };
     shortest_paths(g, source, relax, &|_| 0.0, Stop::Never).dist
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::gmm::ComponentId;
+    use crate::repmap::weights::{apply_update, StageCounts};
+    use rand::{Rng, SeedableRng};
+
+    /// The lead search's own loop over the task graph ([`ShortestPaths::toward_reusing`]) gives
+    /// the paths of the generic search ([`shortest_paths`] walking [`TaskGraph::edges_of`]) bit for
+    /// bit: distances, and the path to every node, on Fetch slide_cup split by IK branch (branch
+    /// edges), under Atlas weights from random Eq. 1 updates and β, charged crossings, a random
+    /// sub-roadmap and crossable set, a per-piece heuristic with ∞ in it, both stops, and storage
+    /// reused from searches of other extents.
+    #[test]
+    fn the_lead_search_loop_gives_the_generic_searchs_paths() {
+        let robot = crate::world::Robot::resolve("fetch", None).unwrap();
+        let source = crate::tasks::TaskSource::resolve("fetch", "slide_cup").unwrap();
+        let (problem, _) = crate::tasks::load_problem(&robot, &source, 0, true).unwrap();
+        let gmm = crate::data::load_gmm("fetch", None).unwrap();
+        let g = TaskGraph::new(&problem, &gmm, true);
+        assert!(g.pieces() > g.manifolds, "slide_cup is split by branch");
+        let p = RepMapParams::for_robot("fetch");
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let mut w = NodeWeights::new(g.len(), true);
+        for _ in 0..60 {
+            let x = &problem.intersections[rng.gen_range(0..problem.intersections.len())];
+            let m = if rng.gen_bool(0.5) { x.a } else { x.b };
+            let mut counts = || StageCounts {
+                by_component: (0..8)
+                    .map(|_| {
+                        let n = [rng.gen_range(0..50), rng.gen_range(0..5), 0, 3, 1];
+                        (ComponentId(rng.gen_range(0..g.k)), n)
+                    })
+                    .collect(),
+            };
+            let (before, after) = (counts(), counts());
+            apply_update(&mut w, &g, &problem, m, &before, &after, &p, &|_| true);
+            let n = NodeId(rng.gen_range(0..g.len()));
+            w.set_beta(n, rng.gen_range(0.0..1.0));
+            w.charge_crossing(rng.gen_range(0..problem.intersections.len()), 2.5);
+        }
+        let xs = problem.intersections.len();
+        let mut spare = Paths::empty();
+        for round in 0..24 {
+            let src = NodeId(rng.gen_range(0..g.len()));
+            let keep: Vec<bool> = (0..g.len())
+                .map(|_| round % 3 == 0 || rng.gen_bool(0.8))
+                .collect();
+            let cross: Vec<bool> = (0..xs)
+                .map(|_| round % 2 == 0 || rng.gen_bool(0.7))
+                .collect();
+            let mut h: Vec<f64> = match round % 4 {
+                0 => Vec::new(),
+                _ => (0..g.pieces())
+                    .map(|_| match rng.gen_range(0..10) {
+                        0 => f64::INFINITY,
+                        r => r as f64 * 0.05,
+                    })
+                    .collect(),
+            };
+            if let Some(hs) = h.get_mut(src.0 / g.k) {
+                *hs = 0.0; // a source that is never entered searches nothing
+            }
+            let target = rng.gen_range(0..g.len());
+            let stop = || {
+                if round % 5 == 1 {
+                    Stop::At(target)
+                } else {
+                    Stop::Never
+                }
+            };
+            let allowed = |n: NodeId| keep[n.0];
+            let crossable = |x: usize| cross[x];
+            let ours = ShortestPaths::toward_reusing(
+                &g,
+                &w,
+                &p,
+                src,
+                &allowed,
+                &crossable,
+                &h,
+                stop(),
+                spare,
+            );
+            let relax = |d: f64, e: TaskEdge| {
+                if !allowed(e.target) {
+                    return None;
+                }
+                let base = match e.edge {
+                    Edge::Component { .. } => p.within_cost,
+                    Edge::Branch => p.branch_cost,
+                    Edge::Intersection { index } if crossable(index) => {
+                        p.intersection_cost + w.crossing(index)
+                    }
+                    Edge::Intersection { .. } => return None,
+                };
+                Some(d + w.get(e.source) + w.get(e.target) + base)
+            };
+            let hg = |v: usize| h.get(v / g.k).copied().unwrap_or(0.0);
+            let theirs = shortest_paths(&g, src, relax, &hg, stop());
+            let reached = theirs.dist.iter().filter(|d| d.is_finite()).count();
+            assert!(reached > 1, "round {round}: the search went nowhere");
+            for n in 0..g.len() {
+                assert_eq!(
+                    ours.dist[n].to_bits(),
+                    theirs.dist[n].to_bits(),
+                    "round {round}, node {n}"
+                );
+                assert_eq!(
+                    ours.path_to(n),
+                    theirs.path_to(n),
+                    "round {round}, node {n}"
+                );
+            }
+            spare = ours;
+        }
+    }
 }
