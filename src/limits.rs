@@ -70,9 +70,12 @@ pub const MAX_GMM_EDGES: usize = 2_000_000;
 pub const MAX_GMM_RESTARTS: usize = 100;
 /// Iterations of one GMM fit restart.
 pub const MAX_GMM_ITERATIONS: usize = 100_000;
-/// Rows × components of a GMM fit (its responsibilities, 8 bytes each: 2 GB). The shipped fits
-/// use 1.25e8 (477,232 waypoints × K = 262).
-pub const MAX_FIT_CELLS: usize = 250_000_000;
+/// Rows × components of a GMM fit: the work of one iteration (about 10 ns per cell on one core)
+/// and the statistics the E-step keeps per chunk of 4,096 rows (K × (1 + d + d(d + 1)/2) values
+/// per chunk, 140 MB at this limit for d = 7). The responsibilities are never stored whole. The
+/// paper's largest model, `fetch-k1310`, is 6.3e8 (479,340 waypoints × K = 1310); the other
+/// recipes at most 2.1e8.
+pub const MAX_FIT_CELLS: usize = 2_000_000_000;
 /// Smallest `--resolution` of `gmm fit` (rad): the waypoint spacing of the training paths.
 pub const MIN_RESOLUTION: f64 = 1e-3;
 /// Waypoints of one resampled training path (a path longer than this at `--resolution` is

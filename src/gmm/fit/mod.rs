@@ -571,7 +571,7 @@ fn validate_data(data: &[f64], dof: usize, k: usize) -> Result<(), GmmError> {
         ));
     }
     let n = data.len() / dof;
-    // The fit keeps n × K responsibilities: bounded before any is allocated.
+    // The work and the per-chunk statistics grow as n × K: bounded before any is allocated.
     if n.saturating_mul(k) > crate::limits::MAX_FIT_CELLS {
         return Err(crate::limits::LimitError::new(
             "fit data",
