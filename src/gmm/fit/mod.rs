@@ -917,4 +917,24 @@ mod tests {
             assert!(e.to_string().contains(field), "{e}");
         }
     }
+
+    /// The paper's largest fit (fetch-k1310: 479,340 waypoints × K = 1310) is within the
+    /// rows × components limit, one row more than the limit allows is refused before the fit
+    /// allocates anything, naming the limit.
+    #[test]
+    fn the_cell_limit_admits_k1310_and_refuses_beyond() {
+        let max = crate::limits::MAX_FIT_CELLS;
+        assert!(479_340 * 1310 <= max);
+        let k = 2000;
+        let data = vec![0.0; max / k + 1];
+        let o = FitOptions {
+            components: k,
+            ..FitOptions::default()
+        };
+        let e = fit(&data, 1, &o).unwrap_err().to_string();
+        assert!(
+            e.contains("rows x components") && e.contains(&max.to_string()),
+            "{e}"
+        );
+    }
 }
