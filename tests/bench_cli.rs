@@ -49,6 +49,15 @@ fn run_small_bench(dir: &Path) {
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("stdout is JSON");
     assert_eq!(v["trials"], 4);
     assert_eq!(v["summaries"].as_array().map(Vec::len), Some(2));
+    // stderr is a pipe here, not a terminal: the progress comes as plain lines (the first at once,
+    // then one every 30 s), no bar redrawn in place.
+    let err = String::from_utf8_lossy(&out.stderr);
+    let line = err.lines().find(|l| l.contains("/4 eta"));
+    assert!(line.is_some(), "no progress line in: {err}");
+    assert!(
+        !err.contains('\r') && !err.contains("\x1b["),
+        "terminal codes in: {err}"
+    );
 }
 
 #[test]

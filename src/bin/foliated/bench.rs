@@ -211,15 +211,10 @@ pub(crate) fn bench(args: BenchArgs) -> Result<()> {
     if let Err(e) = cfg.check() {
         bail!("{e}");
     }
-    let bar = indicatif::ProgressBar::with_draw_target(
-        Some(cfg.shard_total() as u64),
-        indicatif::ProgressDrawTarget::stderr(),
-    );
-    if let Ok(style) = indicatif::ProgressStyle::with_template(
+    let bar = progress_bar(
+        cfg.shard_total() as u64,
         "{elapsed_precise} [{bar:30}] {pos}/{len} eta {eta} {msg}",
-    ) {
-        bar.set_style(style.progress_chars("=> "));
-    }
+    );
     if let Some(list) = &args.motion_times {
         let budgets: Vec<f64> = list
             .split(',')

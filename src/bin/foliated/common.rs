@@ -411,3 +411,76 @@ pub(crate) fn read_solution_input(
         seed,
     })
 }
+
+/// Seconds between two progress lines when stderr is not a terminal ([`progress_bar`]).
+pub(crate) const PROGRESS_LINE_EVERY_S: u64 = 30;
+
+/// A progress bar on stderr with `template` (indicatif's): drawn in place on a terminal; when
+/// stderr is a file or a pipe (a batch job's log: Slurm, GNU parallel) one plain line every
+/// [`PROGRESS_LINE_EVERY_S`] seconds instead, so a long run's log shows how far it is and its
+/// estimate of the time left.
+pub(crate) fn progress_bar(len: u64, template: &str) -> indicatif::ProgressBar {
+    use std::io::IsTerminal;
+    let target = if std::io::stderr().is_terminal() {
+        indicatif::ProgressDrawTarget::stderr()
+    } else {
+        indicatif::ProgressDrawTarget::term_like_with_hz(Box::new(LogLines::default()), 1)
+    };
+    let bar = indicatif::ProgressBar::with_draw_target(Some(len), target);
+    if let Ok(style) = indicatif::ProgressStyle::with_template(template) {
+        bar.set_style(style.progress_chars("=> "));
+    }
+    bar
+}
+
+/// indicatif's terminal for a log ([`progress_bar`]): what one draw writes is kept, and written
+/// as one line when the last line is [`PROGRESS_LINE_EVERY_S`] old; cursor moves and clears do
+/// nothing.
+#[derive(Debug, Default)]
+struct LogLines {
+    state: std::sync::Mutex<(String, Option<std::time::Instant>)>,
+}
+
+impl indicatif::TermLike for LogLines {
+    fn width(&self) -> u16 {
+        100
+    }
+    fn move_cursor_up(&self, _: usize) -> std::io::Result<()> {
+        Ok(())
+    }
+    fn move_cursor_down(&self, _: usize) -> std::io::Result<()> {
+        Ok(())
+    }
+    fn move_cursor_right(&self, _: usize) -> std::io::Result<()> {
+        Ok(())
+    }
+    fn move_cursor_left(&self, _: usize) -> std::io::Result<()> {
+        Ok(())
+    }
+    fn write_line(&self, s: &str) -> std::io::Result<()> {
+        self.write_str(s)
+    }
+    fn write_str(&self, s: &str) -> std::io::Result<()> {
+        if let Ok(mut st) = self.state.lock() {
+            st.0.push_str(s);
+        }
+        Ok(())
+    }
+    fn clear_line(&self) -> std::io::Result<()> {
+        Ok(())
+    }
+    fn flush(&self) -> std::io::Result<()> {
+        use std::io::Write;
+        let Ok(mut st) = self.state.lock() else {
+            return Ok(());
+        };
+        let line = std::mem::take(&mut st.0);
+        let due =
+            st.1.is_none_or(|t| t.elapsed().as_secs() >= PROGRESS_LINE_EVERY_S);
+        if due && !line.trim().is_empty() {
+            st.1 = Some(std::time::Instant::now());
+            writeln!(std::io::stderr(), "{}", line.trim_end())?;
+        }
+        Ok(())
+    }
+}

@@ -173,7 +173,10 @@ pub(crate) fn gmm_command(cmd: GmmCommand) -> Result<()> {
                     );
                 }
             }
-            let bar = indicatif::ProgressBar::new(paths as u64);
+            let bar = progress_bar(
+                paths as u64,
+                "scoring paths [{bar:40}] {pos}/{len} [{elapsed_precise} < {eta}]",
+            );
             // One thread: the same paths for the same seed, whatever the machine.
             let opts = PathOptions {
                 paths,
@@ -360,12 +363,9 @@ pub(crate) fn gmm_command(cmd: GmmCommand) -> Result<()> {
                 },
             };
             let started = std::time::Instant::now();
-            let bar = indicatif::ProgressBar::new(paths as u64);
-            bar.set_style(
-                indicatif::ProgressStyle::with_template(
-                    "training paths {bar:40} {pos}/{len} [{elapsed_precise} < {eta}]",
-                )
-                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+            let bar = progress_bar(
+                paths as u64,
+                "training paths [{bar:40}] {pos}/{len} [{elapsed_precise} < {eta}]",
             );
             if time.is_nan() || time <= 0.0 {
                 bail!("--time: expected a positive time limit in seconds");
@@ -403,12 +403,9 @@ pub(crate) fn gmm_command(cmd: GmmCommand) -> Result<()> {
                 ..Default::default()
             };
             let iterations = options.max_iter as u64;
-            let fit_bar = indicatif::ProgressBar::new(restarts as u64 * iterations);
-            fit_bar.set_style(
-                indicatif::ProgressStyle::with_template(
-                    "fit {bar:40} restart {msg} [{elapsed_precise} < {eta}]",
-                )
-                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+            let fit_bar = progress_bar(
+                restarts as u64 * iterations,
+                "fit [{bar:40}] restart {msg} [{elapsed_precise} < {eta}]",
             );
             let result = gmm::fit_observed(&data, dof, &options, &mut |p| {
                 let done = if p.converged {
