@@ -171,6 +171,28 @@ impl GmmRecipe {
         )
     }
 
+    /// The recipe's GMM as `foliated gmm fit --recipe` made it, from the cache (checked against
+    /// the recipe), whether or not this build ships one ([`gmm`] is looked up first by name).
+    ///
+    /// # Errors
+    /// [`crate::gmm::GmmError::NotMade`] naming the command when the cache has no file;
+    /// [`GmmRecipe::check`]'s error when the file is another model.
+    pub fn load_made(&self) -> Result<crate::gmm::Gmm, crate::gmm::GmmError> {
+        let file = self.cached_file();
+        let shown = file.display().to_string();
+        if !file.exists() {
+            return Err(crate::gmm::GmmError::NotMade {
+                name: self.name.to_owned(),
+                command: self.command(),
+                minutes: self.minutes,
+                file: shown,
+            });
+        }
+        let g = crate::gmm::load(&file)?;
+        self.check(&g, &shown)?;
+        Ok(g)
+    }
+
     /// Checks that a model read for this recipe is one: its robot, K and seed.
     ///
     /// # Errors
@@ -211,19 +233,7 @@ fn load_gmm_named(name: &str) -> Result<crate::gmm::Gmm, crate::gmm::GmmError> {
         return crate::gmm::from_str(text, &format!("data/gmm/{name}.json"));
     }
     if let Some(r) = gmm_recipe(name) {
-        let file = r.cached_file();
-        let shown = file.display().to_string();
-        if !file.exists() {
-            return Err(crate::gmm::GmmError::NotMade {
-                name: name.to_owned(),
-                command: r.command(),
-                minutes: r.minutes,
-                file: shown,
-            });
-        }
-        let g = crate::gmm::load(&file)?;
-        r.check(&g, &shown)?;
-        return Ok(g);
+        return r.load_made();
     }
     crate::gmm::load(name)
 }

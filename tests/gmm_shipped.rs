@@ -112,19 +112,16 @@ fn an_unmade_recipe_names_its_command_and_a_wrong_file_is_refused() {
     std::fs::create_dir_all(&dir).unwrap();
     // This test binary's only use of the cache directory.
     std::env::set_var("FOLIATED_CACHE", &dir);
-    let err = foliated::data::load_gmm("fetch", Some("fetch-k1310"))
-        .unwrap_err()
-        .to_string();
+    // The recipe's made file alone (`load_gmm` finds a shipped one first).
+    let r = foliated::data::gmm_recipe("fetch-k1310").unwrap();
+    let err = r.load_made().unwrap_err().to_string();
     assert!(
         err.contains("foliated gmm fit --recipe fetch-k1310") && err.contains("not shipped"),
         "{err}"
     );
-    let r = foliated::data::gmm_recipe("fetch-k1310").unwrap();
     std::fs::create_dir_all(r.cached_file().parent().unwrap()).unwrap();
     std::fs::write(r.cached_file(), foliated::data::gmm("fetch-k91").unwrap()).unwrap();
-    let err = foliated::data::load_gmm("fetch", Some("fetch-k1310"))
-        .unwrap_err()
-        .to_string();
+    let err = r.load_made().unwrap_err().to_string();
     assert!(
         err.contains("meta.components_requested") && err.contains("1310") && err.contains("91"),
         "{err}"

@@ -74,7 +74,8 @@ pub struct TaskGraph {
     pub intersection_pieces: Vec<(usize, usize)>,
     /// GMM roadmap: neighbours of each component (by component number) with ‖μ_i − μ_j‖.
     pub components: Vec<Vec<(ComponentId, f64)>>,
-    /// Intersection edges: node → (node on the other side, intersection index).
+    /// Intersection edges: node → (node on the other side, intersection index). Read-only after
+    /// [`TaskGraph::new`]: [`TaskGraph::crossings_of`] asks a bit per node built from it first.
     pub crossings: HashMap<NodeId, Vec<(NodeId, usize)>>,
     /// One bit per node: whether it has an entry in `crossings` (most nodes have none; the
     /// searches ask every node they settle).
