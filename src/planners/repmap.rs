@@ -11,7 +11,7 @@ use crate::gmm::{ComponentId, Gmm};
 use crate::motion::{MotionResult, Outcome, SampleStatus, SpaceKind, Stage};
 use crate::repmap::dynamic::SubRoadmap;
 use crate::repmap::guidance::{build_guidance, Atlases};
-use crate::repmap::leads::{shortest_lead, ShortestPaths};
+use crate::repmap::leads::{shortest_lead, NodeHeuristic, ShortestPaths};
 use crate::repmap::weights::{apply_failure, apply_update, beta_of, count_samples};
 use crate::repmap::{NodeId, NodeWeights, RepMapParams, TaskGraph};
 use crate::search::{Item, Stop};
@@ -76,6 +76,11 @@ struct ExitWatch<'a> {
     known: usize,
     /// The cheapest exit found: d(s) once the search has stopped.
     best: f64,
+    /// The least cost of an exit from s, within(u) + edge(u, v), lowered by 1e-9 relative
+    /// ([`ExitWatch::heuristic`]).
+    floor: f64,
+    /// Per node of the manifold (in order): min(within(u), `floor`), within lowered alike.
+    near: Vec<f64>,
 }
 
 impl<'a> ExitWatch<'a> {
@@ -92,6 +97,7 @@ impl<'a> ExitWatch<'a> {
         let within =
             ShortestPaths::new_reusing(&p.graph, &p.weights, &p.params, s, &in_m, None, spare);
         let mut exits: HashMap<NodeId, Vec<(NodeId, usize, f64)>> = HashMap::new();
+        let mut floor = f64::INFINITY;
         for u in nodes.iter() {
             let list = p.graph.crossings_of(u);
             if list.is_empty() || !within.dist[u.0].is_finite() {
@@ -102,12 +108,17 @@ impl<'a> ExitWatch<'a> {
                     + p.weights.get(v)
                     + p.params.intersection_cost
                     + p.weights.crossing(x);
-                exits
-                    .entry(v)
-                    .or_default()
-                    .push((u, x, within.dist[u.0] + edge));
+                let cost = within.dist[u.0] + edge;
+                floor = floor.min(cost);
+                exits.entry(v).or_default().push((u, x, cost));
             }
         }
+        // Below the rounding of the sums the bounds come from (relative 1e-16 per addition).
+        let floor = floor * (1.0 - 1e-9);
+        let near = nodes
+            .iter()
+            .map(|u| (within.dist[u.0] * (1.0 - 1e-9)).min(floor))
+            .collect();
         p.recycle(within);
         ExitWatch {
             exits,
@@ -116,7 +127,25 @@ impl<'a> ExitWatch<'a> {
             rule,
             known: 0,
             best: f64::INFINITY,
+            floor,
+            near,
         }
+    }
+
+    /// The goal search's heuristic with this task's exits in it: a path from a node outside the
+    /// task's manifold to s enters the manifold a last time, through an exit, and goes on inside
+    /// it, so it costs at least the cheapest exit's within(u) + edge(u, v) (`floor`); one from a
+    /// node u of the manifold costs at least the least of within(u) and `floor`. Both are
+    /// consistent (|h(a) − h(b)| ≤ the cost of every edge a–b) and so is their maximum with the
+    /// piece heuristic `h` outside the manifold; every exit still costs at least the heuristic at
+    /// its far node, which is what [`ExitWatch::visit`] needs. Returns the per-piece and the
+    /// per-node parts ([`ShortestPaths::toward_nodes_reusing`]).
+    fn heuristic(&self, h: &[f64], here_nodes: usize) -> (Vec<f64>, NodeHeuristic) {
+        if h.is_empty() || !self.floor.is_finite() {
+            return (h.to_vec(), NodeHeuristic::none());
+        }
+        let pieces = h.iter().map(|&x| x.max(self.floor)).collect();
+        (pieces, NodeHeuristic::new(here_nodes, self.near.clone()))
     }
 
     /// Told that the goal search settled node `v` at `key` (its distance plus the heuristic,
@@ -353,6 +382,16 @@ impl RepMap {
                 let mut watch = exits
                     .filter(|_| !self.full_search)
                     .map(|rule| ExitWatch::new(self, s, here, crossable, rule));
+                let first = self
+                    .graph
+                    .manifold_nodes(here)
+                    .iter()
+                    .next()
+                    .map_or(0, |n| n.0);
+                let (h, h_nodes) = match &watch {
+                    Some(w) => w.heuristic(&h, first),
+                    None => (h.clone(), NodeHeuristic::none()),
+                };
                 let watching = watch.is_some();
                 let mut visit = |v: usize, key: f64, dist: &[f64], settled: &[bool]| {
                     watch
@@ -364,7 +403,7 @@ impl RepMap {
                     (false, true) => Stop::Never,
                     (false, false) => Stop::At(s.0),
                 };
-                let paths = ShortestPaths::toward_reusing(
+                let paths = ShortestPaths::toward_nodes_reusing(
                     &self.graph,
                     &self.weights,
                     &self.params,
@@ -372,6 +411,7 @@ impl RepMap {
                     allowed,
                     crossable,
                     &h,
+                    &h_nodes,
                     stop,
                     self.spare(),
                 );
@@ -927,5 +967,150 @@ mod tests {
             }
         }
         assert!(compared > 60, "only {compared} tasks compared");
+    }
+
+    /// The goal search's heuristic with a task's exits in it ([`ExitWatch::heuristic`]) is
+    /// consistent on every edge the search may take, h(a) ≤ cost(a, b) + h(b), and at most the
+    /// cost of every exit at its far node, on Fetch slide_cup (its slide manifolds split by IK
+    /// branch) under random Eq. 1 updates, β and charged crossings, from the nodes behind random
+    /// intersections; and it is not the piece heuristic alone (the floor of
+    /// the exits is above it somewhere).
+    #[test]
+    fn the_goal_search_heuristic_with_the_exits_is_consistent() {
+        use crate::repmap::graph::Edge;
+        let robot = crate::world::Robot::resolve("fetch", None).unwrap();
+        let source = crate::tasks::TaskSource::resolve("fetch", "slide_cup").unwrap();
+        let (problem, _) = crate::tasks::load_problem(&robot, &source, 0, true).unwrap();
+        let gmm = crate::data::load_gmm("fetch", None).unwrap();
+        let params = RepMapParams::for_robot("fetch");
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(17);
+        let mut p = RepMap::new(PlannerKind::RepMapAtlas, &problem, &gmm, &params);
+        let xs = problem.intersections.len();
+        let (mut edges, mut stronger) = (0usize, 0usize);
+        for round in 0..12 {
+            for _ in 0..10 {
+                let x = &problem.intersections[rng.gen_range(0..xs)];
+                let m = if rng.gen_bool(0.5) { x.a } else { x.b };
+                let counts = StageCounts {
+                    by_component: (0..6)
+                        .map(|_| {
+                            let n = [rng.gen_range(0..50), 0, 0, 4, 1];
+                            (ComponentId(rng.gen_range(0..p.graph.k)), n)
+                        })
+                        .collect(),
+                };
+                apply_update(
+                    &mut p.weights,
+                    &p.graph,
+                    &problem,
+                    m,
+                    &counts,
+                    &counts,
+                    &params,
+                    &|_| true,
+                );
+                p.weights
+                    .charge_crossing(rng.gen_range(0..xs), rng.gen_range(0.0..3.0));
+                let n = NodeId(rng.gen_range(0..p.graph.len()));
+                p.weights.set_beta(n, rng.gen_range(0.0..1.0));
+            }
+            let xi = rng.gen_range(0..xs);
+            let m = if round % 2 == 0 {
+                problem.intersections[xi].a
+            } else {
+                problem.intersections[xi].b
+            };
+            // Uneven weights in the task's own manifold, light at its exits and heavy between:
+            // exits far apart in within(u), each cheap to cross.
+            let exits: Vec<usize> = problem
+                .intersections_of(m)
+                .map(|(x, _)| p.graph.intersection_component[x].0)
+                .collect();
+            let heavy = StageCounts {
+                by_component: (0..p.graph.k)
+                    .filter(|c| !exits.contains(c))
+                    .map(|c| (ComponentId(c), [0, rng.gen_range(0..40), 0, 0, 0]))
+                    .collect(),
+            };
+            apply_update(
+                &mut p.weights,
+                &p.graph,
+                &problem,
+                m,
+                &heavy,
+                &heavy,
+                &params,
+                &|_| true,
+            );
+            let (here, s) = (p.graph.manifold_index(m), p.graph.intersection_node(xi, m));
+            let crossable = |x: usize| x != xi;
+            let rule = ExitRule {
+                need: 1,
+                counts: Box::new(|_| true),
+            };
+            let watch = ExitWatch::new(&p, s, here, &crossable, &rule);
+            let pieces = p.heuristic_toward(here);
+            let first = p.graph.manifold_nodes(here).iter().next().unwrap().0;
+            let (hp, hn) = watch.heuristic(&pieces, first);
+            let h = |v: usize| hn.get(v).unwrap_or(hp[v / p.graph.k]);
+            stronger += (0..p.graph.len())
+                .filter(|&v| h(v) > pieces[v / p.graph.k])
+                .count();
+            let (w, pr) = (&p.weights, &p.params);
+            for a in 0..p.graph.len() {
+                for e in p.graph.edges_of(NodeId(a)) {
+                    let base = match e.edge {
+                        Edge::Component { .. } => pr.within_cost,
+                        Edge::Branch => pr.branch_cost,
+                        Edge::Intersection { index } if crossable(index) => {
+                            pr.intersection_cost + w.crossing(index)
+                        }
+                        Edge::Intersection { .. } => continue,
+                    };
+                    let (ha, hb) = (h(a), h(e.target.0));
+                    if ha.is_infinite() || hb.is_infinite() {
+                        continue; // never entered
+                    }
+                    let cost = w.get(NodeId(a)) + w.get(e.target) + base;
+                    assert!(
+                        ha <= cost + hb,
+                        "round {round}: {a} -> {:?} ({:?}): h {ha} > {cost} + {hb}",
+                        e.target,
+                        e.edge
+                    );
+                    edges += 1;
+                }
+            }
+            // A lower bound of the distance to s (admissible): against a full search from s.
+            let to_s = ShortestPaths::crossing(
+                &p.graph,
+                &p.weights,
+                &p.params,
+                s,
+                &|_| true,
+                &crossable,
+                Stop::Never,
+            );
+            for (v, d) in to_s.dist.iter().enumerate() {
+                assert!(
+                    h(v) <= *d,
+                    "round {round}: h({v}) = {} above its distance {d}",
+                    h(v)
+                );
+            }
+            for (v, list) in &watch.exits {
+                for &(_, _, c) in list {
+                    assert!(
+                        h(v.0) <= c,
+                        "round {round}: exit to {v:?} costs {c} < h {}",
+                        h(v.0)
+                    );
+                }
+            }
+        }
+        assert!(
+            edges > 100_000 && stronger > 1000,
+            "{edges} edges, {stronger} nodes above the piece heuristic"
+        );
     }
 }

@@ -97,24 +97,57 @@ impl ShortestPaths {
         stop: Stop<'_>,
         spare: ShortestPaths,
     ) -> ShortestPaths {
+        let none = NodeHeuristic::none();
+        ShortestPaths::toward_nodes_reusing(
+            g, w, p, source, allowed, crossable, h, &none, stop, spare,
+        )
+    }
+
+    /// [`ShortestPaths::toward_reusing`] with the heuristic given per node on one manifold's
+    /// nodes (`h_nodes`, in place of `h` of their pieces); the same condition of consistency.
+    #[allow(clippy::too_many_arguments)]
+    pub fn toward_nodes_reusing(
+        g: &TaskGraph,
+        w: &NodeWeights,
+        p: &RepMapParams,
+        source: NodeId,
+        allowed: &dyn Fn(NodeId) -> bool,
+        crossable: &dyn Fn(usize) -> bool,
+        h: &[f64],
+        h_nodes: &NodeHeuristic,
+        stop: Stop<'_>,
+        spare: ShortestPaths,
+    ) -> ShortestPaths {
         // The loop of `shortest_paths_reusing` with the task graph's edges listed in place
         // (`TaskGraph::edges_of`'s order, so the same paths): a settled node's piece, heuristic and
         // d + w(u) are found once for all its edges, not per edge. Edge cost
         // d + w(u) + w(v) + base, summed in that order.
         let k = g.k.max(1);
         let hp = |piece: usize| h.get(piece).copied().unwrap_or(0.0);
-        let mut search = Search::start(spare, g.len(), source.0, hp(source.0 / k));
+        let hn = |v: usize| h_nodes.get(v).unwrap_or_else(|| hp(v / k));
+        let mut search = Search::start(spare, g.len(), source.0, hn(source.0));
         let mut stop = stop;
         while let Some((u, d)) = search.next(&mut stop) {
             let (piece, c) = (u / k, u % k);
-            let (base, hu) = (piece * k, hp(piece));
+            let base = piece * k;
             let du = d + w.get(NodeId(u));
             let node = NodeId(u);
-            for &(c2, distance) in &g.components[c] {
-                let v = NodeId(base + c2.0);
-                if allowed(v) {
-                    let nd = du + w.get(v) + p.within_cost;
-                    search.reach(u, v.0, nd, hu, Edge::Component { distance });
+            if h_nodes.covers(u) {
+                for &(c2, distance) in &g.components[c] {
+                    let v = NodeId(base + c2.0);
+                    if allowed(v) {
+                        let nd = du + w.get(v) + p.within_cost;
+                        search.reach(u, v.0, nd, hn(v.0), Edge::Component { distance });
+                    }
+                }
+            } else {
+                let hu = hp(piece);
+                for &(c2, distance) in &g.components[c] {
+                    let v = NodeId(base + c2.0);
+                    if allowed(v) {
+                        let nd = du + w.get(v) + p.within_cost;
+                        search.reach(u, v.0, nd, hu, Edge::Component { distance });
+                    }
                 }
             }
             let mi = g.piece_manifold[piece];
@@ -122,13 +155,13 @@ impl ShortestPaths {
                 let v = NodeId(other * k + c);
                 if allowed(v) {
                     let nd = du + w.get(v) + p.branch_cost;
-                    search.reach(u, v.0, nd, hp(other), Edge::Branch);
+                    search.reach(u, v.0, nd, hn(v.0), Edge::Branch);
                 }
             }
             for &(v, index) in g.crossings_of(node) {
                 if allowed(v) && crossable(index) {
                     let nd = du + w.get(v) + (p.intersection_cost + w.crossing(index));
-                    search.reach(u, v.0, nd, hp(v.0 / k), Edge::Intersection { index });
+                    search.reach(u, v.0, nd, hn(v.0), Edge::Intersection { index });
                 }
             }
         }
@@ -149,6 +182,40 @@ impl ShortestPaths {
                 })
                 .collect(),
         )
+    }
+}
+
+/// A search's heuristic on a range of consecutive nodes (one manifold's, [`TaskGraph::manifold_nodes`]),
+/// one value per node ([`ShortestPaths::toward_nodes_reusing`]); elsewhere the per-piece one.
+#[derive(Debug, Clone, Default)]
+pub struct NodeHeuristic {
+    /// The first node covered.
+    first: usize,
+    /// The values, node `first + i` at `i`.
+    values: Vec<f64>,
+}
+
+impl NodeHeuristic {
+    /// No node covered.
+    pub fn none() -> NodeHeuristic {
+        NodeHeuristic::default()
+    }
+
+    /// `values[i]` for node `first + i`.
+    pub fn new(first: usize, values: Vec<f64>) -> NodeHeuristic {
+        NodeHeuristic { first, values }
+    }
+
+    /// Whether node `v` has its own value.
+    #[inline]
+    pub fn covers(&self, v: usize) -> bool {
+        v.wrapping_sub(self.first) < self.values.len()
+    }
+
+    /// Node `v`'s value, if covered.
+    #[inline]
+    pub fn get(&self, v: usize) -> Option<f64> {
+        self.values.get(v.wrapping_sub(self.first)).copied()
     }
 }
 
@@ -267,8 +334,9 @@ mod tests {
     /// the paths of the generic search ([`shortest_paths`] walking [`TaskGraph::edges_of`]) bit for
     /// bit: distances, and the path to every node, on Fetch slide_cup split by IK branch (branch
     /// edges), under Atlas weights from random Eq. 1 updates and β, charged crossings, a random
-    /// sub-roadmap and crossable set, a per-piece heuristic with ∞ in it, both stops, and storage
-    /// reused from searches of other extents.
+    /// sub-roadmap and crossable set, a per-piece heuristic with ∞ in it and a per-node one on a
+    /// manifold ([`NodeHeuristic`]), both stops, and storage reused from searches of other
+    /// extents.
     #[test]
     fn the_lead_search_loop_gives_the_generic_searchs_paths() {
         let robot = crate::world::Robot::resolve("fetch", None).unwrap();
@@ -329,7 +397,28 @@ mod tests {
             };
             let allowed = |n: NodeId| keep[n.0];
             let crossable = |x: usize| cross[x];
-            let ours = ShortestPaths::toward_reusing(
+            // Every third round, a per-node heuristic on a random manifold's nodes (the source's
+            // manifold on some), ∞ on some of them.
+            let hn = if round % 3 == 2 {
+                let mi = if round % 2 == 0 {
+                    g.manifold_of(src)
+                } else {
+                    rng.gen_range(0..g.manifolds)
+                };
+                let nodes = g.manifold_nodes(mi);
+                let first = nodes.iter().next().map_or(0, |n| n.0);
+                let values = nodes
+                    .iter()
+                    .map(|n| match rng.gen_range(0..12) {
+                        0 if n != src => f64::INFINITY,
+                        r => r as f64 * 0.03,
+                    })
+                    .collect();
+                NodeHeuristic::new(first, values)
+            } else {
+                NodeHeuristic::none()
+            };
+            let ours = ShortestPaths::toward_nodes_reusing(
                 &g,
                 &w,
                 &p,
@@ -337,6 +426,7 @@ mod tests {
                 &allowed,
                 &crossable,
                 &h,
+                &hn,
                 stop(),
                 spare,
             );
@@ -354,7 +444,10 @@ mod tests {
                 };
                 Some(d + w.get(e.source) + w.get(e.target) + base)
             };
-            let hg = |v: usize| h.get(v / g.k).copied().unwrap_or(0.0);
+            let hg = |v: usize| {
+                hn.get(v)
+                    .unwrap_or_else(|| h.get(v / g.k).copied().unwrap_or(0.0))
+            };
             let theirs = shortest_paths(&g, src, relax, &hg, stop());
             let reached = theirs.dist.iter().filter(|d| d.is_finite()).count();
             assert!(reached > 1, "round {round}: the search went nowhere");
