@@ -59,8 +59,9 @@ struct ExitRule<'a> {
 /// Ends a motion task's goal search once its cheapest candidates are known. An exit u → v of the
 /// task's manifold (u reachable from the task's node s inside it) costs within(u) + edge(u, v) +
 /// d(v); the search from the goal settles nodes in the order of their key, d plus the heuristic
-/// toward the task's manifold ([`RepMap::heuristic_toward`], at most the edge's cost at v), so an exit
-/// whose v is settled later costs at least the key settled then. Once [`ExitRule::need`] exits
+/// toward the task's manifold ([`RepMap::heuristic_toward`] with the exits in it,
+/// [`ExitWatch::heuristic`]: at v at most every exit's within(u) + edge(u, v)), so an exit whose v
+/// is settled later costs at least the key settled then. Once [`ExitRule::need`] exits
 /// that count and cost less than that key are downhill (d(u) > d(v): exact for a settled u, and an
 /// unsettled u is at least that far), they are the task's candidates, with exact costs, as a full
 /// search would give them: the search need not settle the rest of the roadmap.
@@ -149,8 +150,8 @@ impl<'a> ExitWatch<'a> {
     }
 
     /// Told that the goal search settled node `v` at `key` (its distance plus the heuristic,
-    /// which at v, next to the task's manifold, is at most the cost of the exit's edge); whether
-    /// it may stop.
+    /// which at v is at most the cost within(u) + edge(u, v) of each exit there); whether it may
+    /// stop.
     fn visit(&mut self, key: f64, dist: &[f64], settled: &[bool], v: NodeId) -> bool {
         let d = dist[v.0];
         while let Some(&Item(cost, i)) = self.pending.peek() {
