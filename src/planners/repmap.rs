@@ -140,7 +140,7 @@ impl<'a> ExitWatch<'a> {
     /// consistent (|h(a) − h(b)| ≤ the cost of every edge a–b) and so is their maximum with the
     /// piece heuristic `h` outside the manifold; every exit still costs at least the heuristic at
     /// its far node, which is what [`ExitWatch::visit`] needs. Returns the per-piece and the
-    /// per-node parts ([`ShortestPaths::toward_nodes_reusing`]).
+    /// per-node parts ([`ShortestPaths::toward_reusing`]).
     fn heuristic(&self, h: &[f64], here_nodes: usize) -> (Vec<f64>, NodeHeuristic) {
         if h.is_empty() || !self.floor.is_finite() {
             return (h.to_vec(), NodeHeuristic::none());
@@ -404,7 +404,7 @@ impl RepMap {
                     (false, true) => Stop::Never,
                     (false, false) => Stop::At(s.0),
                 };
-                let paths = ShortestPaths::toward_nodes_reusing(
+                let paths = ShortestPaths::toward_reusing(
                     &self.graph,
                     &self.weights,
                     &self.params,

@@ -67,10 +67,11 @@ impl ShortestPaths {
         stop: Stop<'_>,
     ) -> ShortestPaths {
         let spare = Paths::empty();
-        ShortestPaths::toward_reusing(g, w, p, source, allowed, crossable, h, stop, spare)
+        let none = NodeHeuristic::none();
+        ShortestPaths::toward_reusing(g, w, p, source, allowed, crossable, h, &none, stop, spare)
     }
 
-    /// [`ShortestPaths::new`] in the storage of `spare` ([`shortest_paths_reusing`]).
+    /// [`ShortestPaths::new`] in the storage of `spare` ([`crate::search::shortest_paths_reusing`]).
     pub fn new_reusing(
         g: &TaskGraph,
         w: &NodeWeights,
@@ -81,32 +82,15 @@ impl ShortestPaths {
         spare: ShortestPaths,
     ) -> ShortestPaths {
         let stop = stop.map_or(Stop::Never, |t| Stop::At(t.0));
-        ShortestPaths::toward_reusing(g, w, p, source, allowed, &|_| true, &[], stop, spare)
+        let none = NodeHeuristic::none();
+        ShortestPaths::toward_reusing(g, w, p, source, allowed, &|_| true, &[], &none, stop, spare)
     }
 
-    /// [`ShortestPaths::toward`] in the storage of `spare` ([`shortest_paths_reusing`]).
+    /// [`ShortestPaths::toward`] in the storage of `spare` ([`crate::search::shortest_paths_reusing`]), the
+    /// heuristic given per node on one manifold's nodes (`h_nodes`, in place of `h` of their
+    /// pieces; [`NodeHeuristic::none`]: none), with the same condition of consistency.
     #[allow(clippy::too_many_arguments)]
     pub fn toward_reusing(
-        g: &TaskGraph,
-        w: &NodeWeights,
-        p: &RepMapParams,
-        source: NodeId,
-        allowed: &dyn Fn(NodeId) -> bool,
-        crossable: &dyn Fn(usize) -> bool,
-        h: &[f64],
-        stop: Stop<'_>,
-        spare: ShortestPaths,
-    ) -> ShortestPaths {
-        let none = NodeHeuristic::none();
-        ShortestPaths::toward_nodes_reusing(
-            g, w, p, source, allowed, crossable, h, &none, stop, spare,
-        )
-    }
-
-    /// [`ShortestPaths::toward_reusing`] with the heuristic given per node on one manifold's
-    /// nodes (`h_nodes`, in place of `h` of their pieces); the same condition of consistency.
-    #[allow(clippy::too_many_arguments)]
-    pub fn toward_nodes_reusing(
         g: &TaskGraph,
         w: &NodeWeights,
         p: &RepMapParams,
@@ -132,22 +116,14 @@ impl ShortestPaths {
             let base = piece * k;
             let du = d + w.get(NodeId(u));
             let node = NodeId(u);
-            if h_nodes.covers(u) {
-                for &(c2, distance) in &g.components[c] {
-                    let v = NodeId(base + c2.0);
-                    if allowed(v) {
-                        let nd = du + w.get(v) + p.within_cost;
-                        search.reach(u, v.0, nd, hn(v.0), Edge::Component { distance });
-                    }
-                }
-            } else {
-                let hu = hp(piece);
-                for &(c2, distance) in &g.components[c] {
-                    let v = NodeId(base + c2.0);
-                    if allowed(v) {
-                        let nd = du + w.get(v) + p.within_cost;
-                        search.reach(u, v.0, nd, hu, Edge::Component { distance });
-                    }
+            // A piece's nodes share its heuristic unless they have their own.
+            let (covered, hu) = (h_nodes.covers(u), hp(piece));
+            for &(c2, distance) in &g.components[c] {
+                let v = NodeId(base + c2.0);
+                if allowed(v) {
+                    let nd = du + w.get(v) + p.within_cost;
+                    let hv = if covered { hn(v.0) } else { hu };
+                    search.reach(u, v.0, nd, hv, Edge::Component { distance });
                 }
             }
             let mi = g.piece_manifold[piece];
@@ -186,7 +162,7 @@ impl ShortestPaths {
 }
 
 /// A search's heuristic on a range of consecutive nodes (one manifold's, [`TaskGraph::manifold_nodes`]),
-/// one value per node ([`ShortestPaths::toward_nodes_reusing`]); elsewhere the per-piece one.
+/// one value per node ([`ShortestPaths::toward_reusing`]); elsewhere the per-piece one.
 #[derive(Debug, Clone, Default)]
 pub struct NodeHeuristic {
     /// The first node covered.
@@ -418,7 +394,7 @@ mod tests {
             } else {
                 NodeHeuristic::none()
             };
-            let ours = ShortestPaths::toward_nodes_reusing(
+            let ours = ShortestPaths::toward_reusing(
                 &g,
                 &w,
                 &p,
