@@ -1,5 +1,6 @@
 //! Criterion benchmarks of the GMM module (`src/gmm/`): the per-sample operations the
-//! planner calls (predict, log-likelihood, sampling) at the paper's size (K = 91, d = 7),
+//! planner calls (predict, log-likelihood, sampling) at the paper's size (K = 91, d = 7), a
+//! motion result's samples predicted at once at K = 91, 262 and 1310,
 //! and one E+M iteration of the DP fit on 100k points.
 //!
 //! Run: `cargo bench --bench gmm`.
@@ -16,7 +17,12 @@ const D: usize = 7;
 
 /// A K = 91, d = 7 mixture with random means in [-2.5, 2.5]^7 and random SPD covariances.
 fn model(rng: &mut ChaCha8Rng) -> Gmm {
-    let comps: Vec<Component> = (0..K)
+    model_of(K, rng)
+}
+
+/// [`model`] with `k` components.
+fn model_of(k: usize, rng: &mut ChaCha8Rng) -> Gmm {
+    let comps: Vec<Component> = (0..k)
         .map(|_| {
             let mean: Vec<f64> = (0..D).map(|_| rng.gen_range(-2.5..2.5)).collect();
             let a: Vec<f64> = (0..D * D).map(|_| rng.gen_range(-0.5..0.5)).collect();
@@ -27,7 +33,7 @@ fn model(rng: &mut ChaCha8Rng) -> Gmm {
                     cov[i * D + j] = s / D as f64 + if i == j { 0.05 } else { 0.0 };
                 }
             }
-            Component::new(1.0 / K as f64, mean, cov).expect("SPD by construction")
+            Component::new(1.0 / k as f64, mean, cov).expect("SPD by construction")
         })
         .collect();
     let joints = (0..D).map(|i| format!("joint_{i}")).collect();
@@ -38,7 +44,7 @@ fn model(rng: &mut ChaCha8Rng) -> Gmm {
 fn points(g: &Gmm, n: usize, rng: &mut ChaCha8Rng) -> Vec<f64> {
     let mut out = vec![0.0; n * D];
     for row in out.chunks_exact_mut(D) {
-        let k = ComponentId(rng.gen_range(0..K));
+        let k = ComponentId(rng.gen_range(0..g.components.len()));
         g.sample_into(k, rng, row);
     }
     out
@@ -92,5 +98,27 @@ fn fit_iteration(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, per_sample, fit_iteration);
+/// A motion result's worth of samples (1,024) assigned one at a time and eight at a time
+/// (`Gmm::try_predict_rows`, what the planner's Eq. 1 update uses), at the paper's K.
+fn predict_rows(c: &mut Criterion) {
+    let mut group = c.benchmark_group("gmm/predict 1024 rows d=7");
+    for k in [91, 262, 1310] {
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let g = model_of(k, &mut rng);
+        let qs = points(&g, 1024, &mut rng);
+        group.bench_function(format!("one at a time K={k}"), |b| {
+            b.iter(|| {
+                qs.chunks(D)
+                    .map(|q| g.predict(black_box(q)).0)
+                    .sum::<usize>()
+            })
+        });
+        group.bench_function(format!("try_predict_rows K={k}"), |b| {
+            b.iter(|| g.try_predict_rows(black_box(&qs)).len())
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, per_sample, predict_rows, fit_iteration);
 criterion_main!(benches);

@@ -51,6 +51,54 @@ fn argmax_kernel(components: &[Component], q: &[f64], d: usize) -> usize {
     best
 }
 
+/// Rows per block of [`Gmm::try_predict_rows`]: each component is read once per block, and the
+/// block's rows are independent lanes of the same arithmetic.
+const BLOCK: usize = 8;
+
+/// [`argmax_kernel`] of `BLOCK` rows at once (`rows[j][s]`: joint `j` of row `s`; `d ≤ D`): per
+/// row the same operations in the same order, so the same component bit for bit.
+#[inline(always)]
+fn argmax_block_kernel<const D: usize>(
+    components: &[Component],
+    rows: &[[f64; BLOCK]; MAX_DOF],
+    d: usize,
+) -> [usize; BLOCK] {
+    let mut best = [0; BLOCK];
+    let mut best_score = [f64::NEG_INFINITY; BLOCK];
+    for (k, c) in components.iter().enumerate() {
+        let (u, mean) = (&c.inverse_cholesky()[..d * d], &c.mean[..d]);
+        let mut diff = [[0.0_f64; BLOCK]; D];
+        for j in 0..d {
+            for s in 0..BLOCK {
+                diff[j][s] = rows[j][s] - mean[j];
+            }
+        }
+        let mut acc = [0.0_f64; BLOCK];
+        for i in 0..d {
+            let row = &u[i * d..i * d + i + 1];
+            let mut y = [0.0_f64; BLOCK];
+            for j in 0..=i {
+                let a = row[j];
+                for s in 0..BLOCK {
+                    y[s] += a * diff[j][s]; // y_i = (L⁻¹ (q − μ))_i
+                }
+            }
+            for s in 0..BLOCK {
+                acc[s] += y[s] * y[s];
+            }
+        }
+        let log_norm = c.log_normaliser();
+        for s in 0..BLOCK {
+            let score = log_norm - 0.5 * acc[s];
+            if score > best_score[s] {
+                best_score[s] = score;
+                best[s] = k;
+            }
+        }
+    }
+    best
+}
+
 /// `log Σ_k exp(score_k)` by a running log-sum-exp (the partial sum is rescaled whenever
 /// the maximum grows).
 #[inline(always)]
@@ -131,6 +179,58 @@ impl Gmm {
             return None;
         }
         Some(self.predict(q))
+    }
+
+    /// [`Gmm::try_predict`] of many configurations, `rows` holding them one after the other
+    /// (`dof()` values each, e.g. a motion result's samples): one entry per row, `None` for a row
+    /// with a non-finite value and for a trailing remainder shorter than a row.
+    ///
+    /// # Behavior
+    /// The same component as [`Gmm::try_predict`] for every row, bit for bit (the same
+    /// arithmetic in the same order), but the rows go through the components eight at a time,
+    /// so each component is read once per eight rows and the rows' sums are independent
+    /// (`benchmarks/gmm.rs`, `predict_rows`).
+    ///
+    /// # Example
+    /// ```
+    /// use foliated::gmm::{Component, ComponentId, FitMeta, Gmm};
+    /// let c = |x: f64| Component::new(0.5, vec![x], vec![1.0]).unwrap();
+    /// let g = Gmm::new("r", vec!["j".into()], vec![c(0.0), c(10.0)], vec![], FitMeta::default()).unwrap();
+    /// let ids = g.try_predict_rows(&[9.0, f64::NAN, 1.0]);
+    /// assert_eq!(ids, vec![Some(ComponentId(1)), None, Some(ComponentId(0))]);
+    /// ```
+    pub fn try_predict_rows(&self, rows: &[f64]) -> Vec<Option<ComponentId>> {
+        let d = self.dof();
+        let n = rows.len().div_ceil(d);
+        let mut out = Vec::with_capacity(n);
+        let mut first = 0;
+        while first < n {
+            let count = BLOCK.min(n - first);
+            // The block's rows by joint; a non-finite or partial row and the block's padding are
+            // computed as zeros and reported as `None`.
+            let mut block = [[0.0_f64; BLOCK]; MAX_DOF];
+            let mut usable = [false; BLOCK];
+            for (s, ok) in usable.iter_mut().enumerate().take(count) {
+                let start = (first + s) * d;
+                let Some(q) = rows.get(start..start + d) else {
+                    continue;
+                };
+                if q.iter().all(|v| v.is_finite()) {
+                    *ok = true;
+                    for (j, v) in q.iter().enumerate() {
+                        block[j][s] = *v;
+                    }
+                }
+            }
+            let best = match d {
+                7 => argmax_block_kernel::<7>(&self.components, &block, 7),
+                6 => argmax_block_kernel::<6>(&self.components, &block, 6),
+                d => argmax_block_kernel::<MAX_DOF>(&self.components, &block, d),
+            };
+            out.extend((0..count).map(|s| usable[s].then_some(ComponentId(best[s]))));
+            first += count;
+        }
+        out
     }
 
     /// `log Σ_k π_k N(q | μ_k, Σ_k)`, computed stably (running log-sum-exp), no allocation.
@@ -223,6 +323,46 @@ mod tests {
                     |b, (k, s)| if s > b.1 { (k, s) } else { b },
                 );
             assert_eq!(g.predict(&q), ComponentId(full.0));
+        }
+    }
+
+    /// Eight rows at a time give every row's own `try_predict`, on the shipped Fetch (7 joints)
+    /// and UR5 (6) models and the 2-joint model: rows near the means (where the argmax is
+    /// contested) and far out, row counts that are not multiples of the block, non-finite rows and
+    /// a trailing partial row.
+    #[test]
+    fn predict_rows_gives_each_rows_own_component() {
+        use rand::{Rng, SeedableRng};
+        let shipped = |name: &str| crate::gmm::from_str(crate::data::gmm(name).unwrap(), name);
+        let models = [
+            shipped("fetch-k262-refit").unwrap(),
+            shipped("ur5-k127").unwrap(),
+            model(),
+        ];
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(12);
+        for g in &models {
+            let d = g.dof();
+            for n in [0, 1, 7, 8, 9, 61] {
+                let mut rows = Vec::with_capacity(n * d);
+                for i in 0..n {
+                    let c = &g.components[rng.gen_range(0..g.components.len())];
+                    let spread = if i % 3 == 0 { 2.0 } else { 0.05 };
+                    rows.extend(c.mean.iter().map(|m| m + rng.gen_range(-spread..spread)));
+                }
+                if n > 4 {
+                    rows[3 * d + d / 2] = f64::NAN;
+                    rows[4 * d] = f64::INFINITY;
+                }
+                let got = g.try_predict_rows(&rows);
+                let want: Vec<_> = rows.chunks(d).map(|q| g.try_predict(q)).collect();
+                assert_eq!(got, want, "{} joints, {n} rows", d);
+                if n > 4 {
+                    assert_eq!((got[3], got[4]), (None, None));
+                }
+                rows.push(0.5); // a partial row
+                let got = g.try_predict_rows(&rows);
+                assert_eq!((got.len(), got.last()), (n + 1, Some(&None)));
+            }
         }
     }
 

@@ -417,6 +417,17 @@ impl SampleRecords {
         self.tags.len()
     }
 
+    /// Joints per configuration.
+    pub fn dof(&self) -> usize {
+        self.dof
+    }
+
+    /// Every record's configuration, one after the other (`dof()` values each, in record
+    /// order): the rows of [`crate::gmm::Gmm::try_predict_rows`].
+    pub fn configurations(&self) -> &[f64] {
+        &self.q
+    }
+
     /// Whether there are none.
     pub fn is_empty(&self) -> bool {
         self.tags.is_empty()

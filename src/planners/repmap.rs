@@ -12,7 +12,9 @@ use crate::motion::{MotionResult, Outcome, SampleStatus, SpaceKind, Stage};
 use crate::repmap::dynamic::SubRoadmap;
 use crate::repmap::guidance::{build_guidance, Atlases};
 use crate::repmap::leads::{shortest_lead, NodeHeuristic, ShortestPaths};
-use crate::repmap::weights::{apply_failure, apply_update, beta_of, count_samples};
+use crate::repmap::weights::{
+    apply_failure, apply_update, beta_of, count_samples, sample_components,
+};
 use crate::repmap::{NodeId, NodeWeights, RepMapParams, TaskGraph};
 use crate::search::{Item, Stop};
 
@@ -773,16 +775,17 @@ impl TaskPlanner for RepMap {
     }
 
     fn update(&mut self, task: &MotionTask, result: &MotionResult) {
-        let (before, after) = count_samples(&self.gmm, result);
+        let components = sample_components(&self.gmm, result);
+        let (before, after) = count_samples(result, &components);
         let m = task.manifold;
         if self.atlas {
             // Atlases from valid projected configurations (Sec. V-B), at most N per node and update.
             let mut added: HashMap<NodeId, usize> = HashMap::new();
-            for r in result.samples.iter() {
+            for (r, d) in result.samples.iter().zip(&components) {
                 if r.stage != Stage::After || r.status != SampleStatus::Valid {
                     continue;
                 }
-                let Some(d) = self.gmm.try_predict(r.q) else {
+                let Some(d) = *d else {
                     continue;
                 };
                 let node = self.graph.node(m, d);

@@ -308,11 +308,26 @@ impl StageCounts {
     }
 }
 
-/// Counts of a motion result per component, before and after projection.
-pub fn count_samples(gmm: &Gmm, result: &MotionResult) -> (StageCounts, StageCounts) {
+/// The component of every record of a motion result, in record order ([`Gmm::try_predict_rows`]:
+/// `None` for a non-finite configuration; all `None` when the records are not of the model's
+/// joints).
+pub fn sample_components(gmm: &Gmm, result: &MotionResult) -> Vec<Option<ComponentId>> {
+    let samples = &result.samples;
+    if samples.dof() != gmm.dof() {
+        return vec![None; samples.len()];
+    }
+    gmm.try_predict_rows(samples.configurations())
+}
+
+/// Counts of a motion result per component, before and after projection, from its records'
+/// components ([`sample_components`]).
+pub fn count_samples(
+    result: &MotionResult,
+    components: &[Option<ComponentId>],
+) -> (StageCounts, StageCounts) {
     let (mut before, mut after) = (StageCounts::default(), StageCounts::default());
-    for r in result.samples.iter() {
-        let Some(d) = gmm.try_predict(r.q) else {
+    for (r, d) in result.samples.iter().zip(components) {
+        let Some(d) = *d else {
             continue;
         };
         match r.stage {
