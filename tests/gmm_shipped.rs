@@ -20,10 +20,13 @@ fn check(name: &str, robot: &str, k: usize, parts: usize) {
         "{name}: joint order differs from the robot model"
     );
     assert_eq!(g.components.len(), k);
+    // Effective: at least a tenth of the mean weight 1/K (at K = 1310 that is 7.6e-5), and
+    // never more than 1e-3.
+    let floor = (0.1 / k as f64).min(1e-3);
     assert!(
-        g.effective_components(1e-3) > k / 2,
-        "{name}: only {} effective components",
-        g.effective_components(1e-3)
+        g.effective_components(floor) > k / 2,
+        "{name}: only {} effective components (weight > {floor:.1e})",
+        g.effective_components(floor)
     );
     assert!(
         connected_component_count(&g, 1e-3) <= parts,
