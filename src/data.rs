@@ -113,13 +113,13 @@ pub const RECIPE_PATHS: usize = 10_000;
 /// 443), fitted with this build's rule. `fetch-k91`, `fetch-k262`, `ur5-k127` and `ur5-k275`
 /// (shipped) are earlier fits that stopped on the per-sample rule (README, "Shipped GMMs"); the
 /// `-refit` ones are the same commands fitted again. Shipped too: the refits, `fetch-k112`
-/// (`--threads 1`, 3,185 s), `ur5-k186` (`--threads 1`, 3,301 s) and `ur5-k443` (both cores,
-/// 2,526 s).
+/// (`--threads 1`, 3,185 s), `ur5-k186` (`--threads 1`, 3,301 s), `ur5-k443` (both cores,
+/// 2,526 s) and `fetch-k1310` (both cores, 8,369 s).
 pub const GMM_RECIPES: &[GmmRecipe] = &[
     recipe("fetch-k91-refit", "fetch", 91, 1, 1.0, 30),
     recipe("fetch-k112", "fetch", 112, 6, 1.0, 30),
     recipe("fetch-k262-refit", "fetch", 262, 2, 1.0, 45),
-    recipe("fetch-k1310", "fetch", 1310, 7, 1.0, 180),
+    recipe("fetch-k1310", "fetch", 1310, 7, 1.0, 140),
     recipe("ur5-k127-refit", "ur5", 127, 3, 0.1, 25),
     recipe("ur5-k186", "ur5", 186, 8, 0.1, 30),
     recipe("ur5-k275-refit", "ur5", 275, 4, 0.1, 45),

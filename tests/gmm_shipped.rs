@@ -71,6 +71,7 @@ fn fetch_models() {
     check("fetch-k91", "fetch", 91, 1);
     check("fetch-k262", "fetch", 262, 1);
     check("fetch-k112", "fetch", 112, 1);
+    check("fetch-k1310", "fetch", 1310, 1);
 }
 
 #[test]

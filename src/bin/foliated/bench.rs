@@ -36,7 +36,7 @@ pub(crate) struct BenchArgs {
     #[command(flatten)]
     pub(crate) limits: LimitArgs,
     /// The FoliatedRepMap planners' GMM: a shipped name (fetch-k91, fetch-k112, fetch-k262,
-    /// ur5-k127, ur5-k186, ur5-k275, ur5-k443, their -refit), a recipe made by `gmm fit --recipe` (`gmm recipes`) or a
+    /// ur5-k127, ur5-k186, ur5-k275, ur5-k443, fetch-k1310, their -refit), a recipe made by `gmm fit --recipe` (`gmm recipes`) or a
     /// GMM file; default the robot's Table I model. Needs one --robot.
     #[arg(long)]
     pub(crate) gmm: Option<String>,
